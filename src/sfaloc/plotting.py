@@ -1,0 +1,57 @@
+"""Figure and table output shared by all notebooks: one function each, deterministic bytes."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from . import atomic  # noqa: E402
+from .paths import figures_dir  # noqa: E402
+
+# Fixed metadata so that re-running a notebook gives byte-identical PNG/PDF files.
+_PNG_META = {"Software": None}
+_PDF_META = {"Creator": None, "Producer": None, "CreationDate": None}
+
+plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 9})
+
+
+def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
+    """Save ``fig`` as ``<name>.png`` and ``<name>.pdf`` in the profile's figures folder.
+
+    ``name`` should say what the figure shows and start with the notebook number, e.g.
+    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths.
+    """
+    os.environ.setdefault("SOURCE_DATE_EPOCH", "1572825600")
+    out = figures_dir(profile)
+    paths = []
+    for ext, meta in (("png", _PNG_META), ("pdf", _PDF_META)):
+        path = out / f"{name}.{ext}"
+        with atomic.atomic_path(path) as tmp:
+            fig.savefig(tmp, metadata=meta, bbox_inches="tight")
+        paths.append(path)
+    return paths
+
+
+def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{:.3f}") -> list[Path]:
+    """Save a list of row dicts as ``<name>.csv`` and ``<name>.md`` (a Markdown table).
+
+    Columns are taken from the first row in order. Floats are formatted with ``floatfmt``
+    in both files so that the two agree. Returns both paths.
+    """
+    if not rows:
+        raise ValueError(f"table {name!r} has no rows")
+    cols = list(rows[0])
+
+    def fmt(v):
+        return floatfmt.format(v) if isinstance(v, float) else str(v)
+
+    csv = ",".join(cols) + "\n" + "".join(",".join(fmt(r[c]) for c in cols) + "\n" for r in rows)
+    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    md += "".join("| " + " | ".join(fmt(r[c]) for c in cols) + " |\n" for r in rows)
+    out = figures_dir(profile)
+    return [atomic.write_text(out / f"{name}.csv", csv), atomic.write_text(out / f"{name}.md", md)]
