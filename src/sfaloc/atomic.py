@@ -6,9 +6,11 @@ file, never a half-written one, even if the writer is killed.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -49,8 +51,26 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
 
 
 def write_npz(path: str | os.PathLike, **arrays: np.ndarray) -> Path:
-    """Atomically write arrays to an uncompressed ``.npz`` file."""
+    """Atomically write arrays to an uncompressed ``.npz`` file with reproducible bytes.
+
+    ``numpy.savez`` stamps each member with the current time, so two runs that compute the
+    same arrays would write different files. We write the same format (a zip of ``.npy``
+    members, readable by ``numpy.load``) with a fixed timestamp and sorted member order.
+    """
     with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+            for name in sorted(arrays):
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.external_attr = 0o644 << 16
+                with zf.open(info, "w", force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, np.asanyarray(arrays[name]), allow_pickle=False)
     return Path(path)
+
+
+def sha256(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while block := fh.read(chunk):
+            h.update(block)
+    return h.hexdigest()

@@ -1,0 +1,40 @@
+"""Progress display that suits both a reader in JupyterLab and a batch run under make.
+
+Interactively a tqdm bar with an ETA; in batch runs (``SFALOC_BATCH=1``, set by
+:mod:`sfaloc.runbook`, or ``TQDM_DISABLE=1``) a plain line every 10 % so that logs stay readable.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Iterable, Iterator, TypeVar
+
+T = TypeVar("T")
+
+
+def batch_mode() -> bool:
+    """True when running under make/papermill (coarse progress lines instead of bars)."""
+    return os.environ.get("SFALOC_BATCH") == "1" or os.environ.get("TQDM_DISABLE") == "1"
+
+
+def progress(iterable: Iterable[T], total: int | None = None, desc: str = "") -> Iterator[T]:
+    """Iterate ``iterable`` while showing progress (bar with ETA, or a line per 10 %)."""
+    if total is None:
+        total = len(iterable)  # type: ignore[arg-type]
+    if not batch_mode():
+        from tqdm.auto import tqdm
+
+        yield from tqdm(iterable, total=total, desc=desc)
+        return
+    t0 = time.perf_counter()
+    next_mark = 0.1
+    for i, item in enumerate(iterable, 1):
+        yield item
+        if total and (i / total >= next_mark or i == total):
+            el = time.perf_counter() - t0
+            eta = el / i * (total - i)
+            print(f"  {desc}: {i}/{total} ({100 * i / total:.0f} %), {el:.0f} s elapsed, ETA {eta:.0f} s",
+                  file=sys.stdout, flush=True)
+            while next_mark <= i / total:
+                next_mark += 0.1
