@@ -1,0 +1,13 @@
+# Paper profile (make reproduce): the sizes the paper states (Sec. IV-A) where it states them,
+# our documented defaults where it is silent (../shared/paper/notes.md).
+common:
+  profile: paper
+  dataset: paper
+01-dataset:
+  seed: 0
+  n_conditions: 10     # paper: 10 recordings with random lighting
+  n_poses: 279         # paper: 279 images per recording
+  resolution: 300      # paper: 300 x 300 omnidirectional images
+  spp: 8               # our choice: see notebook 01 (quality vs time)
+  shape: loop
+  odometry_noise: 0.0  # simulation: exact odometry

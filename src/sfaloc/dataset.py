@@ -1,0 +1,496 @@
+"""The simulated dataset of the paper's Sec. IV-A: render, unwrap, store, verify, resume.
+
+    python -m sfaloc.dataset --profile paper          # 10 recordings x 279 views, 300 x 300
+    python -m sfaloc.dataset --profile quick --conditions 2 --poses 20
+
+Layout of ``data/<name>/`` (one folder per dataset):
+
+- ``spec.json``       what this folder is being filled with (parameters + generator code hash);
+                      written first, so that a different dataset is never mixed in.
+- ``omni/cNN/fFFF.png`` the omnidirectional renders (RGB, kept for figures) and
+  ``omni/cNN/frames.json``, the SHA-256 of every finished frame (the resume journal).
+- ``recording-NN.npz`` one file per recording: ``panoramas`` (N, 60, 600) uint8 grey,
+                      ``panoramas_rgb`` (N, 60, 600, 3) uint8, ``poses`` (N, 3) true (x, y, yaw),
+                      ``odometry`` (N, 3), ``condition`` (JSON text of the condition).
+- ``top_view.png``    an orthographic top view of the scene for figures (+ its extent).
+- ``manifest.json``   written last: every parameter, the seed, the scene, the conditions,
+                      package versions and the SHA-256 of every file. Its presence marks the
+                      dataset complete; :func:`load_dataset` verifies the checksums.
+
+Every file is written atomically (temporary file + rename). An interrupted run resumes at the
+first frame without a valid journal entry; since Cycles renders are deterministic for a fixed
+seed, the result is byte-identical to an uninterrupted run. A damaged or truncated file is
+detected by its checksum and redone.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import shutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import atomic
+from .paths import ROOT, dataset_dir
+from .progress import progress
+
+FORMAT_VERSION = 1
+PANO_SHAPE = (60, 600)  # rows x columns of the paper's panoramas
+# The files whose code decides the dataset's bytes: a change in any of them makes an existing
+# dataset stale (the manifest records their hash).
+GENERATOR_MODULES = ("scene.py", "conditions.py", "render.py", "unwrap.py", "trajectory.py")
+CONDITION_SETS = ("lighting",)
+
+
+class DatasetError(RuntimeError):
+    """A dataset folder is missing, incomplete, damaged or holds a different dataset."""
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """Everything that decides a dataset's content (the thread count does not: renders are
+    bit-identical across thread counts).
+
+    Attributes:
+        seed: seeds the scene layout, the lighting draws and the odometry noise.
+        n_conditions: number of recordings (the paper: 10), each under its own condition.
+        n_poses: images per recording (the paper: 279).
+        resolution: side of the square omnidirectional image in px (the paper: 300).
+        spp: Cycles samples per pixel (with OpenImageDenoise).
+        shape: trajectory shape, see :mod:`sfaloc.trajectory`.
+        odometry_noise: odometry error (0 = exact, as in the paper's simulation).
+        camera_height: camera height above ground in metres (robot height).
+        conditions: which condition set to draw: ``"lighting"`` = the paper's ranges.
+    """
+
+    seed: int = 0
+    n_conditions: int = 3
+    n_poses: int = 40
+    resolution: int = 150
+    spp: int = 2
+    shape: str = "loop"
+    odometry_noise: float = 0.0
+    camera_height: float = 0.4
+    conditions: str = "lighting"
+
+    def validate(self) -> "DatasetSpec":
+        """Return self, or raise ValueError saying which value is wrong and what is allowed."""
+        from .trajectory import SHAPES
+        from .unwrap import validate_omni_size
+
+        for name in ("n_conditions", "n_poses", "spp"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or v <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if self.n_poses < 3:
+            raise ValueError(f"n_poses must be >= 3 for a closed loop, got {self.n_poses}")
+        validate_omni_size(int(self.resolution))
+        if self.shape not in SHAPES:
+            raise ValueError(f"unknown trajectory shape {self.shape!r}; choose one of {', '.join(SHAPES)}")
+        if self.odometry_noise < 0:
+            raise ValueError(f"odometry_noise must be >= 0, got {self.odometry_noise}")
+        if not 0.05 <= self.camera_height <= 3.0:
+            raise ValueError(f"camera_height must be in [0.05, 3] m, got {self.camera_height}")
+        if self.conditions not in CONDITION_SETS:
+            raise ValueError(f"unknown condition set {self.conditions!r}; choose one of {', '.join(CONDITION_SETS)}")
+        return self
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "DatasetSpec":
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"unknown dataset parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}")
+        return cls(**d)
+
+
+def code_hash() -> str:
+    """SHA-256 over the source of the generator modules (see ``GENERATOR_MODULES``)."""
+    h = hashlib.sha256()
+    here = Path(__file__).parent
+    for name in GENERATOR_MODULES:
+        h.update(name.encode() + b"\0" + (here / name).read_bytes())
+    return h.hexdigest()
+
+
+def _identity(spec: DatasetSpec) -> dict:
+    return {"format_version": FORMAT_VERSION, "spec": spec.to_dict(), "code_hash": code_hash()}
+
+
+def _package_versions() -> dict:
+    import cv2
+    import scipy
+
+    from . import __version__
+
+    versions = {"python": sys.version.split()[0], "numpy": np.__version__, "scipy": scipy.__version__,
+                "opencv": cv2.__version__, "sfaloc": __version__}
+    try:
+        from importlib.metadata import version
+
+        versions["bpy"] = version("bpy")
+    except Exception:  # bpy absent: the dataset was loaded, not rendered, here
+        versions["bpy"] = None
+    return versions
+
+
+@dataclass
+class Recording:
+    """One traversal of the route under one condition.
+
+    Attributes:
+        index: recording number (0-based).
+        condition: the :class:`sfaloc.conditions.Condition` it was rendered under.
+        panoramas: (N, 60, 600) uint8 grey panoramas.
+        panoramas_rgb: (N, 60, 600, 3) uint8 RGB panoramas.
+        poses: (N, 3) true (x [m], y [m], yaw [rad]).
+        odometry: (N, 3) odometry (x, y, yaw); equals ``poses`` when the noise is 0.
+        omni_dir: folder of the omnidirectional PNGs of this recording.
+    """
+
+    index: int
+    condition: object
+    panoramas: np.ndarray
+    panoramas_rgb: np.ndarray
+    poses: np.ndarray
+    odometry: np.ndarray
+    omni_dir: Path
+
+    def omni(self, frame: int) -> np.ndarray:
+        """The omnidirectional view of ``frame`` as (R, R, 3) uint8 RGB."""
+        return _read_png(self.omni_dir / f"f{frame:03d}.png")
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+
+@dataclass
+class Dataset:
+    """A complete, verified dataset as loaded by :func:`load_dataset`."""
+
+    name: str
+    path: Path
+    spec: DatasetSpec
+    manifest: dict
+    recordings: list[Recording] = field(default_factory=list)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) true positions of the route (the same in every recording)."""
+        return self.recordings[0].poses[:, :2]
+
+    def top_view(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """(image (H, W, 3) uint8, extent (xmin, xmax, ymin, ymax) in metres) of the scene."""
+        info = self.manifest["top_view"]
+        return _read_png(self.path / "top_view.png"), tuple(info["extent"])
+
+
+# --- small file helpers ----------------------------------------------------------------------
+def _write_png(path: Path, rgb: np.ndarray) -> str:
+    import cv2
+
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]))
+    if not ok:
+        raise DatasetError(f"could not encode {path}")
+    data = buf.tobytes()
+    with atomic.atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def _read_png(path: Path) -> np.ndarray:
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise DatasetError(f"cannot read image {path}: missing or damaged; regenerate the dataset")
+    return img[..., ::-1].copy()
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+# --- generation ------------------------------------------------------------------------------
+def _plan(spec: DatasetSpec):
+    """Scene, trajectory, conditions and odometry of a spec (cheap, no rendering)."""
+    from .conditions import draw_lighting_conditions
+    from .scene import make_scene
+    from .trajectory import make_trajectory, simulate_odometry
+
+    scene = make_scene(seed=spec.seed)
+    traj = make_trajectory(spec.n_poses, shape=spec.shape)
+    conditions = draw_lighting_conditions(spec.n_conditions, seed=spec.seed)
+    odometry = [simulate_odometry(traj, spec.odometry_noise, seed=spec.seed * 1000 + c)
+                for c in range(spec.n_conditions)]
+    return scene, traj, conditions, odometry
+
+
+def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
+    """Make ``path`` hold (part of) exactly this dataset, or refuse."""
+    ident = _identity(spec)
+    spec_file = path / "spec.json"
+    if path.exists() and any(path.iterdir()):
+        old = _read_json(spec_file)
+        if old != ident:
+            if not overwrite:
+                what = "an unreadable or foreign folder" if old is None else _describe_difference(old, ident)
+                raise DatasetError(
+                    f"{path} already holds a different dataset ({what}). Pass --overwrite "
+                    f"(overwrite=True) to replace it, or choose another --name.")
+            shutil.rmtree(path)
+    path.mkdir(parents=True, exist_ok=True)
+    if _read_json(spec_file) != ident:
+        atomic.write_json(spec_file, ident)
+
+
+def _describe_difference(old: dict, new: dict) -> str:
+    diffs = [f"{k}: {old.get('spec', {}).get(k)!r} there, {v!r} asked"
+             for k, v in new["spec"].items() if old.get("spec", {}).get(k) != v]
+    if old.get("code_hash") != new["code_hash"]:
+        diffs.append("made by a different version of the generator code")
+    if old.get("format_version") != new["format_version"]:
+        diffs.append("another storage format")
+    return "; ".join(diffs) or "different identity"
+
+
+def _valid_frames(folder: Path) -> dict:
+    """The journal of finished frames whose PNG still matches its checksum."""
+    journal = _read_json(folder / "frames.json") or {}
+    valid = {}
+    for name, digest in journal.items():
+        f = folder / name
+        if f.exists() and atomic.sha256(f) == digest:
+            valid[name] = digest
+    return valid
+
+
+def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, threads: int = 2,
+                     max_new_frames: int | None = None, show_progress: bool = True) -> Path:
+    """Render (or finish rendering) dataset ``name`` under ``data/`` and return its folder.
+
+    A complete dataset with this spec and code is left as it is (returns at once). An
+    incomplete one resumes where it stopped. ``max_new_frames`` stops after that many new
+    renders (the dataset stays incomplete: used to test resumption). Raises ValueError for a
+    bad spec and DatasetError when the folder holds a different dataset.
+    """
+    spec.validate()
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"dataset name must be a plain folder name, got {name!r}")
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    path = dataset_dir(name)
+    if not _is_complete(path) or _read_json(path / "spec.json") != _identity(spec):
+        import importlib.util
+
+        if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
+            from .render import BpyMissingError
+
+            raise BpyMissingError("bpy (Blender as a Python module) is not installed, so the dataset cannot be "
+                                  "rendered. Run `make venv` (installs bpy==5.0.1 from requirements.lock; needs "
+                                  "Python 3.11) and use .venv/bin/python.")
+    _claim_folder(path, spec, overwrite)
+    if _is_complete(path):
+        return path
+    scene, traj, conditions, odometry = _plan(spec)
+
+    todo = []
+    for c in range(spec.n_conditions):
+        folder = path / "omni" / f"c{c:02d}"
+        folder.mkdir(parents=True, exist_ok=True)
+        valid = _valid_frames(folder)
+        todo += [(c, f) for f in range(spec.n_poses) if f"f{f:03d}.png" not in valid]
+    need_top = not (path / "top_view.png").exists() or _read_json(path / "top_view.json") is None
+    renderer = None
+    try:
+        if todo or need_top:
+            from .render import Renderer
+
+            renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
+                                seed=spec.seed, camera_height=spec.camera_height)
+        if need_top:
+            renderer.apply_condition(conditions[0])
+            img, extent = renderer.render_top_view()
+            _write_png(path / "top_view.png", img)
+            atomic.write_json(path / "top_view.json", {"extent": [float(e) for e in extent],
+                                                       "sha256": atomic.sha256(path / "top_view.png")})
+        current = None
+        rendered = 0
+        iterator = progress(todo, total=len(todo), desc=f"rendering {name}") if show_progress else todo
+        for c, f in iterator:
+            if max_new_frames is not None and rendered >= max_new_frames:
+                return path
+            if current != c:
+                renderer.apply_condition(conditions[c])
+                current = c
+            x, y, yaw = traj.poses[f]
+            img = renderer.render_view(float(x), float(y), float(yaw))
+            folder = path / "omni" / f"c{c:02d}"
+            digest = _write_png(folder / f"f{f:03d}.png", img)
+            journal = _read_json(folder / "frames.json") or {}
+            journal[f"f{f:03d}.png"] = digest
+            atomic.write_json(folder / "frames.json", journal)
+            rendered += 1
+    finally:
+        if renderer is not None:
+            renderer.close()
+    _assemble(path, spec, scene, traj, conditions, odometry)
+    return path
+
+
+def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) -> None:
+    """Unwrap every recording into its npz file and write the manifest (last)."""
+    from .unwrap import make_unwrap_maps, to_grey, unwrap
+
+    maps = make_unwrap_maps(spec.resolution)
+    files = {}
+    for c, cond in enumerate(conditions):
+        folder = path / "omni" / f"c{c:02d}"
+        valid = _valid_frames(folder)
+        if len(valid) != spec.n_poses:
+            raise DatasetError(f"{folder}: {spec.n_poses - len(valid)} frames missing or damaged; rerun to redo them")
+        rgb = np.stack([unwrap(_read_png(folder / f"f{f:03d}.png"), maps) for f in range(spec.n_poses)])
+        grey = np.stack([to_grey(p) for p in rgb])
+        assert grey.shape[1:] == PANO_SHAPE, grey.shape
+        rec = path / f"recording-{c:02d}.npz"
+        atomic.write_npz(rec, panoramas=grey, panoramas_rgb=rgb, poses=traj.poses, odometry=odometry[c],
+                         condition=np.array(json.dumps(cond.to_dict(), sort_keys=True)))
+        files[rec.name] = atomic.sha256(rec)
+        files[f"omni/c{c:02d}/frames.json"] = atomic.sha256(folder / "frames.json")
+    top = _read_json(path / "top_view.json")
+    files["top_view.png"] = atomic.sha256(path / "top_view.png")
+    manifest = {
+        **_identity(spec),
+        "name": path.name,
+        "n_recordings": spec.n_conditions,
+        "panorama_shape": list(PANO_SHAPE),
+        "scene": scene.to_dict(),
+        "conditions": [c.to_dict() for c in conditions],
+        "trajectory": {"shape": traj.shape, "poses": np.round(traj.poses, 6).tolist()},
+        "unwrap": maps.describe() if hasattr(maps, "describe") else None,
+        "top_view": {"extent": top["extent"]},
+        "packages": _package_versions(),
+        "checksums": files,
+    }
+    atomic.write_json(path / "manifest.json", manifest)
+
+
+def _is_complete(path: Path) -> bool:
+    m = _read_json(path / "manifest.json")
+    return bool(m) and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
+
+
+def verify_dataset(name: str) -> list[str]:
+    """The list of problems with dataset ``name`` (empty when complete and intact)."""
+    path = dataset_dir(name)
+    m = _read_json(path / "manifest.json")
+    if m is None:
+        return [f"{path}/manifest.json missing or unreadable: the dataset is incomplete"]
+    problems = []
+    if m.get("code_hash") != code_hash():
+        problems.append("made by a different version of the generator code (stale)")
+    for f, d in m["checksums"].items():
+        p = path / f
+        if not p.exists():
+            problems.append(f"{f} missing")
+        elif atomic.sha256(p) != d:
+            problems.append(f"{f} damaged (checksum mismatch)")
+    return problems
+
+
+def load_dataset(name: str, check: bool = True) -> Dataset:
+    """Load the complete dataset ``name`` from ``data/<name>/``, verifying every checksum.
+
+    Raises DatasetError with the reason and the command that fixes it.
+    """
+    from .conditions import Condition
+
+    path = dataset_dir(name)
+    if check:
+        problems = verify_dataset(name)
+        if problems:
+            raise DatasetError(f"dataset {name!r} in {path} is not usable: " + "; ".join(problems)
+                               + f". Regenerate it: python -m sfaloc.dataset --name {name} ... (or run notebook 01)")
+    m = _read_json(path / "manifest.json")
+    if m is None:
+        raise DatasetError(f"dataset {name!r} in {path} has no manifest; generate it first")
+    recs = []
+    for c in range(m["n_recordings"]):
+        with np.load(path / f"recording-{c:02d}.npz", allow_pickle=False) as z:
+            recs.append(Recording(
+                index=c, condition=Condition.from_dict(json.loads(str(z["condition"]))),
+                panoramas=z["panoramas"], panoramas_rgb=z["panoramas_rgb"], poses=z["poses"],
+                odometry=z["odometry"], omni_dir=path / "omni" / f"c{c:02d}"))
+    return Dataset(name=name, path=path, spec=DatasetSpec.from_dict(m["spec"]), manifest=m, recordings=recs)
+
+
+# --- command line ----------------------------------------------------------------------------
+def profile_spec(profile: str) -> tuple[str, DatasetSpec]:
+    """(dataset name, spec) of a parameter profile: ``common.dataset`` and section ``01-dataset``."""
+    from .runbook import load_profile
+
+    data = load_profile(profile)
+    name = data.get("common", {}).get("dataset", profile)
+    section = dict(data.get("01-dataset", {}))
+    section.pop("dataset", None)
+    section.pop("threads", None)
+    return name, DatasetSpec.from_dict(section)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m sfaloc.dataset",
+        description="Render the simulated dataset (paper Sec. IV-A): a garden scene in Blender, a closed "
+                    "route of omnidirectional views under randomly drawn lighting, unwrapped to 600 x 60 "
+                    "panoramas. Resumes an interrupted run; a complete dataset is left untouched.")
+    ap.add_argument("--profile", default="quick",
+                    help="parameter profile to start from: quick (a few conditions, ~40 poses, 150 px) or "
+                         "paper (10 x 279 at 300 px); read from params/<profile>.yaml (default: quick)")
+    ap.add_argument("--name", help="dataset folder name under data/ (default: the profile's dataset name)")
+    ap.add_argument("--seed", type=int, help="seed of scene layout, lighting draws and odometry noise")
+    ap.add_argument("--conditions", type=int, dest="n_conditions", help="number of recordings (conditions)")
+    ap.add_argument("--poses", type=int, dest="n_poses", help="images per recording")
+    ap.add_argument("--resolution", type=int, help="side of the omnidirectional image in px")
+    ap.add_argument("--spp", type=int, help="Cycles samples per pixel")
+    ap.add_argument("--shape", help="trajectory shape: loop or meander")
+    ap.add_argument("--odometry-noise", type=float, dest="odometry_noise", help="odometry noise (0 = exact)")
+    ap.add_argument("--threads", type=int, default=2, help="render threads (does not change the images)")
+    ap.add_argument("--overwrite", action="store_true", help="replace a different dataset already in the folder")
+    ap.add_argument("--verify", action="store_true", help="only check an existing dataset's checksums")
+    args = ap.parse_args(argv)
+    try:
+        name, spec = profile_spec(args.profile)
+        name = args.name or name
+        if args.verify:
+            problems = verify_dataset(name)
+            for p in problems:
+                print(f"problem: {p}", file=sys.stderr)
+            print(f"{dataset_dir(name)}: {'OK' if not problems else 'NOT OK'}")
+            return 1 if problems else 0
+        overrides = {k: getattr(args, k) for k in ("seed", "n_conditions", "n_poses", "resolution", "spp",
+                                                   "shape", "odometry_noise") if getattr(args, k) is not None}
+        spec = dataclasses.replace(spec, **overrides).validate()
+        path = generate_dataset(name, spec, overwrite=args.overwrite, threads=args.threads)
+    except (ValueError, DatasetError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except ImportError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 3
+    print(f"dataset complete: {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
