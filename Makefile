@@ -57,6 +57,48 @@ lock:  ## re-pin from requirements.in (needs the registry)
 	mv requirements.lock.tmp requirements.lock
 	$(PYTHON) tools/write_environment_yml.py
 
+# --- the chain: dataset -> notebooks -> figures/tables -> report -----------------------------
+# One set of rules per profile: data/<profile>/ holds the dataset, build/<profile>/ the executed
+# notebooks and the report; the paper profile's figures go to figures/, the quick one's to
+# build/quick/figures/.
+GEN_SRC := $(addprefix src/sfaloc/,scene.py conditions.py render.py unwrap.py trajectory.py dataset.py)
+
+define PROFILE_RULES
+# The dataset: rendered (or resumed) by the CLI; it leaves a complete, current dataset alone.
+data/$(1)/manifest.json: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
+	@echo "[step] dataset ($(1))"
+	$(VPY) -m sfaloc.dataset --profile $(1) --overwrite
+	@touch $$@
+
+# Every numbered notebook, executed with the profile's parameters (temp file + rename).
+build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) data/$(1)/manifest.json
+	$(VPY) -m sfaloc.runbook $$< --profile $(1) --out $$@
+
+# The overview reads the results of every other notebook.
+build/$(1)/00-overview.ipynb: $(filter-out build/$(1)/00-overview.ipynb,$(addprefix build/$(1)/,$(NB_NAMES)))
+
+build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
+	@echo "[step] report ($(1))"
+	$(VPY) -m sfaloc.report --profile $(1)
+endef
+$(foreach p,quick paper,$(eval $(call PROFILE_RULES,$(p))))
+
+reproduce: build/paper/report/index.html  ## the whole paper, paper profile
+	@echo "done: figures/ (figures and tables), build/paper/report/index.html (report)"
+
+quick: build/quick/report/index.html  ## the whole chain on the quick profile
+	@echo "done: build/quick/figures/, build/quick/report/index.html"
+
+lab: $(VENV_STAMP)  ## JupyterLab on the notebooks
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+
+student: $(VENV_STAMP)  ## student copies with solution cells blanked
+	$(VPY) -m sfaloc.student --out build/student
+
+bench: $(VENV_STAMP)  ## benchmarks (print figures and ratios)
+	$(VPY) benchmarks/bench_render.py
+	$(VPY) benchmarks/bench_sfa.py
+
 # --- tests ---------------------------------------------------------------------------------
 test: $(VENV_STAMP)  ## unit tests, then the notebooks on their quick defaults
 	$(VPY) -m pytest tests/ -p no:cacheprovider

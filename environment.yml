@@ -1,5 +1,6 @@
 # Conda description of the same environment. The pins are those of requirements.lock
-# (kept in sync by `make lock`; a test checks they agree). `make` itself uses a plain venv.
+# (written by tools/write_environment_yml.py via `make lock`; a test checks they agree).
+# `make` itself builds a plain venv from requirements.lock.
 name: sfaloc
 channels:
   - conda-forge

@@ -1,0 +1,76 @@
+"""Project hygiene a reviewer relies on: clean notebooks, profiles that match the notebooks'
+defaults, pins that agree, and a Makefile plan that covers every notebook."""
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import nbformat
+import papermill
+import pytest
+import yaml
+
+from sfaloc.paths import NOTEBOOKS, PARAMS, ROOT
+
+NOTEBOOK_FILES = sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb"))
+
+
+def test_there_are_notebooks():
+    assert NOTEBOOK_FILES, "no numbered notebooks found"
+
+
+@pytest.mark.parametrize("nb", NOTEBOOK_FILES, ids=lambda p: p.name)
+def test_notebook_committed_clean_with_one_parameters_cell(nb):
+    data = nbformat.read(nb, as_version=4)
+    for cell in data.cells:
+        if cell.cell_type == "code":
+            assert not cell.outputs and cell.execution_count is None, f"{nb.name} has outputs: run tools/strip_notebooks.py"
+        assert "papermill" not in cell.metadata
+    tagged = [c for c in data.cells if "parameters" in c.metadata.get("tags", [])]
+    assert len(tagged) == 1, f"{nb.name}: exactly one cell must be tagged 'parameters'"
+    assert data.metadata["kernelspec"]["name"] == "python3"
+    # Every parameter is documented `name: type = default  # help`.
+    for line in tagged[0].source.splitlines():
+        if line.strip() and not line.lstrip().startswith("#"):
+            assert re.match(r"^\w+: \w+ = .+  # .+$", line), f"{nb.name}: parameter line without type/help: {line!r}"
+
+
+@pytest.mark.parametrize("nb", NOTEBOOK_FILES, ids=lambda p: p.name)
+def test_quick_profile_equals_notebook_defaults(nb):
+    """A reader opening a notebook and `make quick` must run the same thing."""
+    quick = yaml.safe_load((PARAMS / "quick.yaml").read_text())
+    declared = papermill.inspect_notebook(str(nb))
+    defaults = {k: eval(v["default"]) for k, v in declared.items()}
+    wanted = {k: v for k, v in quick.get("common", {}).items() if k in declared}
+    wanted.update(quick.get(nb.stem, {}))
+    for k, v in wanted.items():
+        assert defaults[k] == v, f"{nb.name}: default {k}={defaults[k]!r} but params/quick.yaml says {v!r}"
+
+
+@pytest.mark.parametrize("profile", ["quick", "paper"])
+def test_profile_sections_are_declared(profile):
+    from sfaloc.runbook import notebook_parameters
+
+    data = yaml.safe_load((PARAMS / f"{profile}.yaml").read_text())
+    stems = {p.stem for p in NOTEBOOK_FILES}
+    assert set(data) - {"common"} <= stems, "a section names no notebook"
+    for nb in NOTEBOOK_FILES:
+        notebook_parameters(nb, profile)  # raises on an undeclared key
+
+
+def test_environment_yml_matches_lock():
+    lock = {l.strip() for l in (ROOT / "requirements.lock").read_text().splitlines() if l.strip() and not l.startswith("#")}
+    env = {l.strip()[2:] for l in (ROOT / "environment.yml").read_text().splitlines() if l.strip().startswith("- ") and "==" in l}
+    assert lock == env
+    assert "python=3.11" in (ROOT / "environment.yml").read_text()
+
+
+def test_ci_runs_make_test():
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_reproduce_plan_covers_every_notebook():
+    plan = subprocess.run(["make", "-n", "-W", "params/paper.yaml", "reproduce"], cwd=ROOT, capture_output=True, text=True)
+    assert plan.returncode == 0, plan.stderr
+    for nb in NOTEBOOK_FILES:
+        assert f"notebooks/{nb.name}" in plan.stdout, f"make reproduce does not run {nb.name}"
