@@ -173,6 +173,9 @@ class TrainingSequence:
         Per recording, frame indices that appear in no chunk (in the position ordering a frame
         of another recording that is nobody's nearest match is not used).
     tolerance : float
+        Match radius (metres) used.
+    lengths : tuple of int
+        Number of frames of each recording.
     """
 
     chunks: list
