@@ -435,6 +435,22 @@ def load_dataset(name: str, check: bool = True) -> Dataset:
     return Dataset(name=name, path=path, spec=DatasetSpec.from_dict(m["spec"]), manifest=m, recordings=recs)
 
 
+def ensure_dataset(name: str, profile: str = "quick", threads: int = 2) -> Dataset:
+    """Load dataset ``name``; if it is missing or incomplete, generate it with ``profile``'s spec.
+
+    Notebooks after 01 call this, so that each can be opened on its own; under ``make`` the
+    dataset already exists and this only loads it.
+    """
+    path = dataset_dir(name)
+    m = _read_json(path / "manifest.json")
+    if m is None or verify_dataset(name):
+        _, spec = profile_spec(profile)
+        if m is not None:
+            spec = DatasetSpec.from_dict(m["spec"])
+        generate_dataset(name, spec, threads=threads, overwrite=m is not None and bool(verify_dataset(name)))
+    return load_dataset(name)
+
+
 # --- command line ----------------------------------------------------------------------------
 def profile_spec(profile: str) -> tuple[str, DatasetSpec]:
     """(dataset name, spec) of a parameter profile: ``common.dataset`` and section ``01-dataset``."""
