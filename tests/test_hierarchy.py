@@ -63,9 +63,8 @@ def test_tiny_network_learns_slow_latent(rng, tmp_path):
     h = HierarchicalSFA(TINY, seed=0).fit(pan)
     y = h.transform(pan)
     assert y.shape == (len(pan), 3)
-    # slowest output is a function of the slow position: |corr| with s (or with |s|)
-    c = max(abs(np.corrcoef(y[:, 0], s)[0, 1]), abs(np.corrcoef(y[:, 0], np.abs(s))[0, 1]))
-    assert c > 0.8
+    # slowest output follows the slow position (measured 0.97-0.99 over seeds), not the flicker
+    assert abs(np.corrcoef(y[:, 0], s)[0, 1]) > 0.9
     assert abs(np.corrcoef(y[:, 0], pan.mean(axis=(1, 2)))[0, 1]) < 0.5
     p = tmp_path / "h.npz"
     h.save(p)
