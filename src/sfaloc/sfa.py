@@ -437,11 +437,14 @@ class LinearSFA(_Model):
         return self._project(x)
 
     def _project(self, x: np.ndarray) -> np.ndarray:
+        # (x - mean) @ W computed as x @ W - mean @ W: no centred copy of x
         out = np.empty((x.shape[0], self.weights_.shape[1]))
+        bias = self.mean_ @ self.weights_
         bs = self.batch_size
         for s in range(0, x.shape[0], bs):
-            b = np.asarray(x[s : s + bs], dtype=np.float64) - self.mean_
+            b = np.asarray(x[s : s + bs], dtype=np.float64)
             np.matmul(b, self.weights_, out=out[s : s + bs])
+        out -= bias
         return out
 
     # -- persistence -----------------------------------------------------------------------
