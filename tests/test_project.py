@@ -30,9 +30,11 @@ def test_notebook_committed_clean_with_one_parameters_cell(nb):
     assert len(tagged) == 1, f"{nb.name}: exactly one cell must be tagged 'parameters'"
     assert data.metadata["kernelspec"]["name"] == "python3"
     # Every parameter is documented `name: type = default  # help`.
-    for line in tagged[0].source.splitlines():
-        if line.strip() and not line.lstrip().startswith("#"):
-            assert re.match(r"^\w+: \w+ = .+  # .+$", line), f"{nb.name}: parameter line without type/help: {line!r}"
+    lines = [l for l in tagged[0].source.splitlines() if l.strip() and not l.lstrip().startswith("#")]
+    for line in lines:
+        assert re.match(r"^\w+: \w+ = .+  # .+$", line), f"{nb.name}: parameter line without type/help: {line!r}"
+    # papermill must parse every line (an '=' inside the help comment defeats its parser).
+    assert len(papermill.inspect_notebook(str(nb))) == len(lines), f"{nb.name}: papermill cannot parse a parameter line"
 
 
 @pytest.mark.parametrize("nb", NOTEBOOK_FILES, ids=lambda p: p.name)

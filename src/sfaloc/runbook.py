@@ -15,6 +15,7 @@ every cell succeeded. On failure the partly executed notebook is kept under
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
@@ -67,6 +68,9 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     params = notebook_parameters(notebook, profile)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.stem}.running.ipynb")
+    # papermill forwards the notebook's printed output through the `papermill` logger.
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    logging.getLogger("papermill").setLevel(logging.INFO)
     os.environ["SFALOC_BATCH"] = "1"  # notebooks print coarse progress lines instead of bars
     os.environ.setdefault("TQDM_DISABLE", "1")
     rel = notebook.relative_to(ROOT) if notebook.is_relative_to(ROOT) else notebook
