@@ -162,6 +162,13 @@ def test_save_load_round_trip(rng, tmp_path):
         np.testing.assert_array_equal(m2.delta_, m.delta_)
 
 
+def test_single_input_column():
+    t = np.linspace(0, 2 * np.pi, 1000, endpoint=False)
+    m = LinearSFA(1).fit(3 * np.cos(t)[:, None] + 1)
+    np.testing.assert_allclose(m.transform(np.cos(t)[:, None] * 3 + 1)[:, 0], np.sqrt(2) * np.cos(t),
+                               atol=1e-9)
+
+
 def test_quadratic_expansion_columns():
     x = np.array([[1.0, 2.0, 3.0]])
     np.testing.assert_array_equal(quadratic_expansion(x), [[1, 2, 3, 1, 2, 3, 4, 6, 9]])

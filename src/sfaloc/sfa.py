@@ -355,7 +355,8 @@ class LinearSFA(_Model):
             delta, v = scipy.linalg.eigh(dw, subset_by_index=(0, k - 1), check_finite=False,
                                          overwrite_a=True, driver="evx")
         else:
-            delta, v = scipy.linalg.eigh(dw, check_finite=False, overwrite_a=True, driver="evd")
+            delta, v = scipy.linalg.eigh(dw, check_finite=False, overwrite_a=True,
+                                         driver="evd" if rank > 1 else None)
         self.rank_ = rank
         w = white @ v
         # sign convention: largest-magnitude weight of every output positive
@@ -397,7 +398,8 @@ class LinearSFA(_Model):
     def _eigh_whitening(self, cov: np.ndarray, k: int | None) -> np.ndarray:
         """Whitening by eigendecomposition, dropping directions with variance
         <= rank_threshold * largest variance; raises if fewer than ``k`` remain."""
-        s, u = scipy.linalg.eigh(cov, check_finite=False, driver="evd")
+        s, u = scipy.linalg.eigh(cov, check_finite=False,
+                                 driver="evd" if cov.shape[0] > 1 else None)  # evd fails for 1x1
         smax = s[-1] if s.size else 0.0
         if not smax > 0:
             raise ValueError(
