@@ -371,7 +371,7 @@ class LinearSFA(_Model):
         """Fast path for well-conditioned C: W = D^-1/2 L^-T with D^-1/2 C D^-1/2 = L L^T.
 
         Used only when LAPACK's condition estimate shows that no eigenvalue of C is anywhere
-        near the rank threshold (margin 10 * D for the 1-norm estimate), so the result equals
+        near the rank threshold (margin 10 over the bound below), so the result equals
         the eigen-whitening's up to the (irrelevant) choice of whitening basis; otherwise
         returns None and :meth:`_eigh_whitening` applies the eigenvalue threshold.
         """
@@ -387,10 +387,10 @@ class LinearSFA(_Model):
             return None
         # dpocon reads the upper triangle in Fortran order; pass L^T (upper) for uplo='U'
         rcond, info = scipy.linalg.lapack.dpocon(lo.T, anorm, uplo="U")
-        # lambda_min(C) / lambda_max(C) >= rcond(A) * min(dg) / max(dg) (up to the 1-norm
-        # estimate's factor n): require a wide margin above the threshold
+        # lambda_min(C) / lambda_max(C) >= rcond_2(A) min(dg) / max(dg) >= rcond_1(A) min(dg) / max(dg)
+        # (symmetric A: ||A||_2 <= ||A||_1); margin 10 covers the estimate of rcond_1
         thr = max(self.rank_threshold, 1e3 * np.finfo(float).eps)
-        if info != 0 or not rcond * dg.min() / dg.max() > 10 * n * thr:
+        if info != 0 or not rcond * dg.min() / dg.max() > 10 * thr:
             return None
         linv_t = scipy.linalg.blas.dtrsm(1.0, lo, np.eye(n), lower=1, trans_a=1)  # L^-T
         return linv_t * sc[:, None]
