@@ -1,5 +1,5 @@
-# Paper profile (make reproduce): the sizes the paper states (Sec. IV-A) where it states them,
-# our documented defaults where it is silent (../shared/paper/notes.md).
+# Paper profile (make reproduce): the sizes the paper states (Sec. IV-A, III-C) where it states
+# them, our documented defaults where it is silent (../shared/paper/notes.md).
 common:
   profile: paper
   dataset: paper
@@ -11,3 +11,11 @@ common:
   spp: 8               # our choice: see notebook 01 (quality vs time)
   shape: loop
   odometry_noise: 0.0  # simulation: exact odometry
+03-reordering:
+  linear_dim: 20       # paper: linear SFA 450 -> 20
+06-incremental:
+  linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
+  n_repeats: 3         # ours: natural condition order + 2 seeded permutations
+07-timing:
+  n_train: 3
+  frames: 50

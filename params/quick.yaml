@@ -7,9 +7,17 @@ common:
   dataset: quick
 01-dataset:
   seed: 0
-  n_conditions: 3
-  n_poses: 40
-  resolution: 150
+  n_conditions: 4
+  n_poses: 60
+  resolution: 128
   spp: 2
   shape: loop
   odometry_noise: 0.0
+03-reordering:
+  linear_dim: 10
+06-incremental:
+  linear_dim: 10
+  n_repeats: 2
+07-timing:
+  n_train: 2
+  frames: 20

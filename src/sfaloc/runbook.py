@@ -70,7 +70,10 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     tmp = out.with_name(f".{out.stem}.running.ipynb")
     # papermill forwards the notebook's printed output through the `papermill` logger.
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
-    logging.getLogger("papermill").setLevel(logging.INFO)
+    pm_log = logging.getLogger("papermill")
+    pm_log.setLevel(logging.INFO)
+    # Keep the notebook's own output, drop papermill's per-cell "Executing Cell n" banners.
+    pm_log.addFilter(lambda rec: not str(rec.getMessage()).startswith(("Executing Cell", "Ending Cell", "Executing notebook", "Input Notebook", "Output Notebook", "Black is not installed", "Executing:")))
     os.environ["SFALOC_BATCH"] = "1"  # notebooks print coarse progress lines instead of bars
     os.environ.setdefault("TQDM_DISABLE", "1")
     rel = notebook.relative_to(ROOT) if notebook.is_relative_to(ROOT) else notebook
