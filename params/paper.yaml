@@ -13,6 +13,12 @@ common:
   odometry_noise: 0.0  # simulation: exact odometry
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
+04-fourier:
+  linear_dim: 20
+  place: 20
+05-hierarchical:
+  n_train: 3          # ours: 3 conditions keep the 4x rotated training set ~3350 images
+  n_rotations: 4
 06-incremental:
   linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
   n_repeats: 3         # ours: natural condition order + 2 seeded permutations

@@ -15,6 +15,8 @@ common:
   odometry_noise: 0.0
 03-reordering:
   linear_dim: 10
+04-fourier:
+  linear_dim: 10
 06-incremental:
   linear_dim: 10
   n_repeats: 2

@@ -435,6 +435,35 @@ def load_dataset(name: str, check: bool = True) -> Dataset:
     return Dataset(name=name, path=path, spec=DatasetSpec.from_dict(m["spec"]), manifest=m, recordings=recs)
 
 
+def render_extra_views(ds: Dataset, poses: np.ndarray, condition: int = 0, threads: int = 2) -> np.ndarray:
+    """Omnidirectional views of ``ds``'s scene at arbitrary ``poses`` (K, 3) under one condition.
+
+    For measurements the route does not contain (e.g. one place seen at several headings). The
+    renders use the dataset's own scene, resolution, samples and seed, and are cached in
+    ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity.
+    Returns (K, R, R, 3) uint8 RGB.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    key = hashlib.sha256(json.dumps({"poses": np.round(poses, 6).tolist(), "condition": int(condition),
+                                     "identity": _identity(ds.spec)}, sort_keys=True).encode()).hexdigest()[:20]
+    path = ds.path / "extra" / f"views-{key}.npz"
+    if path.exists():
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return z["views"]
+        except (OSError, ValueError, KeyError):
+            path.unlink(missing_ok=True)  # damaged: render again
+    from .render import Renderer
+
+    scene, _, conditions, _ = _plan(ds.spec)
+    with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
+                  camera_height=ds.spec.camera_height) as r:
+        r.apply_condition(conditions[condition])
+        views = np.stack([r.render_view(float(x), float(y), float(yaw)) for x, y, yaw in poses])
+    atomic.write_npz(path, views=views)
+    return views
+
+
 def ensure_dataset(name: str, profile: str = "quick", threads: int = 2) -> Dataset:
     """Load dataset ``name``; if it is missing or incomplete, generate it with ``profile``'s spec.
 

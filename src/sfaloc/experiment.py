@@ -82,6 +82,8 @@ class RunResult:
         train_positions: (N_train, 2) true positions of the training images.
         delta: (k,) Delta values of the training outputs in training order (SFA only).
         seconds: training time (fresh computation; from the cache it is the stored value).
+        model_path: where the trained SFA model is cached (``None`` for the baselines or
+            without the cache); :meth:`load_model` reads it.
     """
 
     method: str
@@ -96,6 +98,18 @@ class RunResult:
     delta: np.ndarray
     seconds: float
     extra: dict = field(default_factory=dict)
+    model: object = None
+    model_path: str | None = None
+
+    def load_model(self):
+        """The trained SFA model (from memory, or from the cache file)."""
+        if self.model is None and self.model_path is not None:
+            from .sfa import load_model
+
+            self.model = load_model(self.model_path)
+        if self.model is None:
+            raise ValueError(f"{self.method} has no SFA model to load")
+        return self.model
 
     @property
     def mean(self) -> float:
@@ -158,7 +172,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     elif kind == "hierarchical":
         from .hierarchy import HierarchicalSFA, HierarchyConfig
 
-        cfg = HierarchyConfig(output_dim=params.output_dim, noise=params.hier_noise)
+        cfg = HierarchyConfig(output_dim=params.output_dim, noise_std=params.hier_noise)
         model = HierarchicalSFA(cfg, seed=seed).fit(chunks, n_rotations=params.n_rotations)
         delta = np.asarray(getattr(model, "delta_", np.zeros(0)))
     elif kind == "pca":
@@ -186,7 +200,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds),
-                     extra={"sequence": seq.summary()})
+                     extra={"sequence": seq.summary()}, model=model if kind in ("fourier", "hierarchical") else None)
 
 
 def run_method(method: str, ds, train, test: int, params: ModelParams = ModelParams(), seed: int = 0,
@@ -226,6 +240,11 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
                                                "train_positions", "delta")}
         meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
                 "key": key}
+        if res.model is not None:
+            model_path = path.with_name(path.stem + ".model.npz")
+            res.model.save(model_path)
+            res.model_path = str(model_path)
+            meta["model_path"] = model_path.name
         atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
     return res
 
@@ -234,8 +253,11 @@ def _load_result(path: Path) -> RunResult:
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
         arrays = {k: z[k] for k in ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta")}
+    model_path = str(path.with_name(meta["model_path"])) if meta.get("model_path") else None
+    if model_path is not None and not Path(model_path).exists():
+        raise ValueError(f"cached model {model_path} is missing")
     return RunResult(method=meta["method"], train=tuple(meta["train"]), test=meta["test"], seconds=meta["seconds"],
-                     extra=meta["extra"], **arrays)
+                     extra=meta["extra"], model_path=model_path, **arrays)
 
 
 # --- the incremental protocol -------------------------------------------------------------------

@@ -65,7 +65,7 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
 
         raw = gather(seq, [r.panoramas for r in train])
         t0 = time.perf_counter()
-        hmodel = HierarchicalSFA(HierarchyConfig(output_dim=p.output_dim, noise=p.hier_noise), seed=seed).fit(raw)
+        hmodel = HierarchicalSFA(HierarchyConfig(output_dim=p.output_dim, noise_std=p.hier_noise), seed=seed).fit(raw)
         t_fit = time.perf_counter() - t0
         hreg = fit_regression(np.concatenate([hmodel.transform(c) for c in raw]), pos)
         hloc = make_localizer("hierarchical", hmodel, hreg, out["omni_size"])
