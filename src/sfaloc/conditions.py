@@ -23,7 +23,8 @@ neutral defaults (a default ``Condition()`` is a paper-style lighting condition)
   from ``light_y`` (azimuth counter-clockwise from +x, degrees; the light comes *from* there);
 * ``overcast`` 0..1: moves light from the sun to the sky (sun strength x (1 - 0.85 overcast),
   sky brighter and greyer, softer shadows);
-* ``fog`` 0..1: distance fade towards a grey-white haze (fog density 0.12 / m at fog = 1);
+* ``fog`` 0..1: distance fade towards a grey-white haze (density 0.06 / m at fog = 1: half of
+  an object's contrast is lost at 11.5 m);
 * ``season_colour`` 0..1: grass and foliage from summer green (0) to autumn brown (1);
 * ``snow`` 0..1: whitening of the ground and upward-facing surfaces;
 * ``objects_seed``: if not None, every ``movable`` object of the scene is displaced by a small
