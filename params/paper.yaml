@@ -13,14 +13,17 @@ common:
   odometry_noise: 0.0  # simulation: exact odometry
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
+  n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes
 04-fourier:
   linear_dim: 20
+  n_rows: 30
   place: 20
 05-hierarchical:
   n_train: 3          # ours: 3 conditions keep the 4x rotated training set ~3350 images
   n_rotations: 4
 06-incremental:
   linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
+  n_rows: 30           # 30 rows x 15 magnitudes = 450
   n_repeats: 3         # ours: natural condition order + 2 seeded permutations
 07-timing:
   n_train: 3

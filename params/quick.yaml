@@ -2,23 +2,29 @@
 # test checks that every value here equals the default in the notebook's parameters cell).
 # Sections: `common` is offered to every notebook that declares the name; the others are
 # per notebook (named after its file stem) and every key must be declared there.
+# Why the quick model is smaller (10 rows x 15 = 150 Fourier dims, linear SFA to 10): with fewer
+# training samples than input dimensions SFA is degenerate (any order looks equally slow); the
+# quick dataset has 100 images per condition, so the paper's 450 dims would be degenerate up to n=4.
 common:
   profile: quick
   dataset: quick
 01-dataset:
   seed: 0
   n_conditions: 4
-  n_poses: 60
+  n_poses: 100
   resolution: 128
   spp: 2
   shape: loop
   odometry_noise: 0.0
 03-reordering:
   linear_dim: 10
+  n_rows: 10
 04-fourier:
   linear_dim: 10
+  n_rows: 10
 06-incremental:
   linear_dim: 10
+  n_rows: 10
   n_repeats: 2
 07-timing:
   n_train: 2

@@ -70,7 +70,7 @@ class DatasetSpec:
 
     seed: int = 0
     n_conditions: int = 4
-    n_poses: int = 60
+    n_poses: int = 100
     resolution: int = 128
     spp: int = 2
     shape: str = "loop"
@@ -500,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
                     "route of omnidirectional views under randomly drawn lighting, unwrapped to 600 x 60 "
                     "panoramas. Resumes an interrupted run; a complete dataset is left untouched.")
     ap.add_argument("--profile", default="quick",
-                    help="parameter profile to start from: quick (4 conditions x 60 poses, 128 px) or "
+                    help="parameter profile to start from: quick (4 conditions x 100 poses, 128 px) or "
                          "paper (10 x 279 at 300 px); read from params/<profile>.yaml (default: quick)")
     ap.add_argument("--name", help="dataset folder name under data/ (default: the profile's dataset name)")
     ap.add_argument("--seed", type=int, help="seed of scene layout, lighting draws and odometry noise")
