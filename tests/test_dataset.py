@@ -1,0 +1,162 @@
+"""The dataset store: real tiny Blender renders, manifest and checksums, resume, damage, bad input."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sfaloc import dataset as dsmod
+from sfaloc.dataset import DatasetError, DatasetSpec, generate_dataset, load_dataset, verify_dataset
+
+TINY = DatasetSpec(seed=3, n_conditions=2, n_poses=3, resolution=96, spp=1)
+
+
+@pytest.fixture
+def data_root(tmp_path, monkeypatch):
+    """Point every dataset folder at a temporary data/ root."""
+    monkeypatch.setattr(dsmod, "dataset_dir", lambda name: tmp_path / name)
+    return tmp_path
+
+
+def _files(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """One uninterrupted tiny dataset, rendered once for the module."""
+    root = tmp_path_factory.mktemp("ref")
+    mp = pytest.MonkeyPatch()
+    mp.setattr(dsmod, "dataset_dir", lambda name: root / name)
+    generate_dataset("tiny", TINY, show_progress=False)
+    files = _files(root / "tiny")
+    ds = load_dataset("tiny")
+    mp.undo()
+    return root / "tiny", files, ds
+
+
+@pytest.mark.slow
+def test_complete_dataset_layout_and_manifest(reference):
+    folder, files, ds = reference
+    m = json.loads(files["manifest.json"])
+    assert m["spec"] == TINY.to_dict() and m["n_recordings"] == 2
+    assert set(m["checksums"]) >= {"recording-00.npz", "recording-01.npz", "top_view.png"}
+    assert m["packages"]["bpy"] and m["packages"]["numpy"] == np.__version__
+    assert len(ds.recordings) == 2
+    r = ds.recordings[0]
+    assert r.panoramas.shape == (3, 60, 600) and r.panoramas.dtype == np.uint8
+    assert r.panoramas_rgb.shape == (3, 60, 600, 3)
+    assert r.poses.shape == (3, 3) and np.array_equal(r.odometry, r.poses)
+    assert r.omni(0).shape == (96, 96, 3)
+    # Different conditions give different images of the same place.
+    assert np.abs(ds.recordings[0].panoramas.astype(int) - ds.recordings[1].panoramas).mean() > 1.0
+    assert ds.recordings[0].condition != ds.recordings[1].condition
+
+
+@pytest.mark.slow
+def test_deterministic_and_resume_is_bit_identical(reference, data_root):
+    _, ref_files, _ = reference
+    generate_dataset("tiny", TINY, max_new_frames=2, show_progress=False)  # "interrupted" after 2 frames
+    assert not (data_root / "tiny" / "manifest.json").exists()
+    assert verify_dataset("tiny")  # incomplete is reported, not silently usable
+    with pytest.raises(DatasetError):
+        load_dataset("tiny")
+    generate_dataset("tiny", TINY, show_progress=False)  # resume
+    assert _files(data_root / "tiny") == ref_files
+
+
+@pytest.mark.slow
+def test_damaged_file_is_detected_and_redone(reference, data_root):
+    _, ref_files, _ = reference
+    generate_dataset("tiny", TINY, show_progress=False)
+    png = data_root / "tiny" / "omni" / "c01" / "f001.png"
+    png.write_bytes(png.read_bytes()[:100])  # truncated
+    npz = data_root / "tiny" / "recording-00.npz"
+    npz.write_bytes(npz.read_bytes()[:-10] + b"0123456789")  # damaged
+    problems = verify_dataset("tiny")
+    assert any("recording-00.npz" in p for p in problems)
+    with pytest.raises(DatasetError, match="not usable"):
+        load_dataset("tiny")
+    generate_dataset("tiny", TINY, show_progress=False)
+    assert _files(data_root / "tiny") == ref_files
+
+
+@pytest.mark.slow
+def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
+    generate_dataset("tiny", TINY, show_progress=False)
+    before = _files(data_root / "tiny")
+    other = DatasetSpec(**{**TINY.to_dict(), "n_poses": 4})
+    with pytest.raises(DatasetError, match="different dataset.*n_poses"):
+        generate_dataset("tiny", other, show_progress=False)
+    assert _files(data_root / "tiny") == before
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"n_conditions": 0}, "n_conditions"), ({"n_poses": -1}, "n_poses"), ({"spp": 0}, "spp"),
+    ({"resolution": 40}, "too small"), ({"shape": "spiral"}, "shape"), ({"odometry_noise": -1.0}, "odometry_noise"),
+])
+def test_bad_spec_rejected_writing_nothing(data_root, change, match):
+    spec = DatasetSpec(**{**TINY.to_dict(), **change})
+    with pytest.raises(ValueError, match=match):
+        generate_dataset("bad", spec, show_progress=False)
+    assert not (data_root / "bad").exists()
+
+
+def _cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "sfaloc.dataset", *args], capture_output=True, text=True, env=env)
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--profile", "huge"], "unknown profile"),
+    (["--profile", "quick", "--name", "x-cli-bad", "--conditions", "0"], "n_conditions"),
+    (["--profile", "quick", "--name", "x-cli-bad", "--resolution", "50"], "too small"),
+])
+def test_cli_bad_input_clear_error_nonzero_exit(args, match):
+    from sfaloc.paths import DATA
+
+    proc = _cli(*args)
+    assert proc.returncode != 0 and match in proc.stderr
+    assert not (DATA / "x-cli-bad").exists()
+
+
+def test_cli_help_explains_options():
+    proc = _cli("--help")
+    assert proc.returncode == 0
+    for opt in ("--profile", "--conditions", "--poses", "--resolution", "--spp", "--overwrite", "--verify"):
+        assert opt in proc.stdout
+
+
+@pytest.mark.slow
+def test_killed_render_leaves_nothing_that_looks_complete(tmp_path):
+    """A real SIGKILL in the middle of rendering: no manifest, every journalled frame intact."""
+    from sfaloc.paths import DATA
+
+    name = "x-killed-test"
+    folder = DATA / name
+    import shutil
+    shutil.rmtree(folder, ignore_errors=True)
+    proc = subprocess.Popen([sys.executable, "-m", "sfaloc.dataset", "--profile", "quick", "--name", name,
+                             "--conditions", "2", "--poses", "40", "--resolution", "96", "--spp", "1"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        journal = folder / "omni" / "c00" / "frames.json"
+        while time.time() < deadline and not (journal.exists() and len(json.loads(journal.read_text() or "{}")) >= 3):
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        assert not (folder / "manifest.json").exists()
+        assert verify_dataset(name)
+        valid = dsmod._valid_frames(folder / "omni" / "c00")
+        assert len(valid) >= 3
+        # No temporary file is mistaken for a frame: only journalled frames count.
+        assert all(not p.name.startswith(".") or ".tmp" in p.name for p in (folder / "omni" / "c00").iterdir())
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        shutil.rmtree(folder, ignore_errors=True)
