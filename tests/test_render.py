@@ -5,7 +5,9 @@ creates a second Renderer comes last, because it invalidates the module's render
 """
 from __future__ import annotations
 
+import hashlib
 import math
+import subprocess
 import sys
 
 import numpy as np
@@ -58,6 +60,23 @@ def test_deterministic_for_a_seed(renderer, views):
     renderer.apply_condition(CONDS[0])  # back and forth: the state is fully set by the condition
     again = renderer.render_view(*POSES[1])
     assert again.tobytes() == views[0, 1].tobytes()
+
+
+def test_identical_across_processes_and_threads(views):
+    """A fresh process with 1 thread renders the same bytes (what dataset resume relies on)."""
+    code = (
+        "import sys, hashlib\n"
+        "from sfaloc.scene import make_scene\n"
+        "from sfaloc.render import Renderer\n"
+        "from sfaloc.conditions import Condition\n"
+        f"r = Renderer(make_scene(0), resolution={RES}, spp={SPP}, threads=1, seed=0)\n"
+        f"r.apply_condition(Condition(**{CONDS[1].to_dict()!r}))\n"
+        f"img = r.render_view(*{POSES[1]!r})\n"
+        "print('SHA', hashlib.sha256(img.tobytes()).hexdigest())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    sha = [ln.split()[1] for ln in out.stdout.splitlines() if ln.startswith("SHA ")][0]
+    assert sha == hashlib.sha256(views[1, 1].tobytes()).hexdigest()
 
 
 def test_conditions_and_places_differ(views):
