@@ -16,7 +16,6 @@ Prints, side by side in one run:
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 
