@@ -8,7 +8,7 @@ common:
   n_conditions: 10     # paper: 10 recordings with random lighting
   n_poses: 279         # paper: 279 images per recording
   resolution: 300      # paper: 300 x 300 omnidirectional images
-  spp: 8               # our choice: see notebook 01 (quality vs time)
+  spp: 6               # our choice: <= 1 s/frame here, heading-vs-place Fourier distance ratio 6x (benchmarks/bench_render.py)
   shape: loop
   odometry_noise: 0.0  # simulation: exact odometry
 03-reordering:

@@ -160,3 +160,21 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path):
         if proc.poll() is None:
             proc.kill()
         shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.mark.slow
+def test_assembly_change_reassembles_without_rendering(reference, data_root, monkeypatch):
+    generate_dataset("tiny", TINY, show_progress=False)
+    frames = sorted((data_root / "tiny" / "omni").rglob("f*.png"))
+    stamps = [p.stat().st_mtime_ns for p in frames]
+    monkeypatch.setattr(dsmod, "assembly_hash", lambda: "changed")
+    assert any("assembled by a different version" in p for p in verify_dataset("tiny"))
+
+    def no_render(*a, **k):
+        raise AssertionError("frames were rendered again")
+
+    import sfaloc.render
+    monkeypatch.setattr(sfaloc.render, "Renderer", no_render)
+    generate_dataset("tiny", TINY, show_progress=False)
+    assert verify_dataset("tiny") == []
+    assert [p.stat().st_mtime_ns for p in frames] == stamps

@@ -41,9 +41,13 @@ from .progress import progress
 
 FORMAT_VERSION = 1
 PANO_SHAPE = (60, 600)  # rows x columns of the paper's panoramas
-# The files whose code decides the dataset's bytes: a change in any of them makes an existing
-# dataset stale (the manifest records their hash).
-GENERATOR_MODULES = ("scene.py", "conditions.py", "render.py", "unwrap.py", "trajectory.py")
+# The files whose code decides the rendered frames: a change in any of them makes the frames of
+# an existing dataset stale (spec.json and the manifest record their hash). The values the
+# plan draws (conditions, poses) are hashed too, so a change of how they are drawn counts.
+GENERATOR_MODULES = ("scene.py", "conditions.py", "render.py", "trajectory.py")
+# The files whose code turns frames into the recording files (unwrap, grey, storage): a change
+# re-assembles the recordings from the kept frames, without rendering again.
+ASSEMBLY_MODULES = ("unwrap.py", "dataset.py")
 CONDITION_SETS = ("lighting",)
 
 
@@ -112,17 +116,35 @@ class DatasetSpec:
         return cls(**d)
 
 
-def code_hash() -> str:
-    """SHA-256 over the source of the generator modules (see ``GENERATOR_MODULES``)."""
+def _hash_files(names) -> str:
     h = hashlib.sha256()
     here = Path(__file__).parent
-    for name in GENERATOR_MODULES:
+    for name in names:
         h.update(name.encode() + b"\0" + (here / name).read_bytes())
     return h.hexdigest()
 
 
+def code_hash() -> str:
+    """SHA-256 over the source of the frame-generating modules (``GENERATOR_MODULES``)."""
+    return _hash_files(GENERATOR_MODULES)
+
+
+def assembly_hash() -> str:
+    """SHA-256 over the source of the assembling modules (``ASSEMBLY_MODULES``)."""
+    return _hash_files(ASSEMBLY_MODULES)
+
+
+def _plan_hash(spec: DatasetSpec) -> str:
+    scene, traj, conditions, odometry = _plan(spec)
+    blob = json.dumps({"scene": scene.to_dict(), "poses": np.round(traj.poses, 9).tolist(),
+                       "conditions": [c.to_dict() for c in conditions],
+                       "odometry": [np.round(o, 9).tolist() for o in odometry]}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
 def _identity(spec: DatasetSpec) -> dict:
-    return {"format_version": FORMAT_VERSION, "spec": spec.to_dict(), "code_hash": code_hash()}
+    return {"format_version": FORMAT_VERSION, "spec": spec.to_dict(), "code_hash": code_hash(),
+            "plan_hash": _plan_hash(spec)}
 
 
 def _package_versions() -> dict:
@@ -258,7 +280,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
 def _describe_difference(old: dict, new: dict) -> str:
     diffs = [f"{k}: {old.get('spec', {}).get(k)!r} there, {v!r} asked"
              for k, v in new["spec"].items() if old.get("spec", {}).get(k) != v]
-    if old.get("code_hash") != new["code_hash"]:
+    if old.get("code_hash") != new["code_hash"] or old.get("plan_hash") != new["plan_hash"]:
         diffs.append("made by a different version of the generator code")
     if old.get("format_version") != new["format_version"]:
         diffs.append("another storage format")
@@ -360,8 +382,11 @@ def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) 
         valid = _valid_frames(folder)
         if len(valid) != spec.n_poses:
             raise DatasetError(f"{folder}: {spec.n_poses - len(valid)} frames missing or damaged; rerun to redo them")
-        rgb = np.stack([unwrap(_read_png(folder / f"f{f:03d}.png"), maps) for f in range(spec.n_poses)])
-        grey = np.stack([to_grey(p) for p in rgb])
+        omni = [_read_png(folder / f"f{f:03d}.png") for f in range(spec.n_poses)]
+        rgb = np.stack([unwrap(o, maps) for o in omni])
+        # Grey panoramas: grey first, then unwrap — the order the robot's localizer uses
+        # (sfaloc.pipeline), since converting 60 x 600 after the remap would cost 3x the remap.
+        grey = np.stack([unwrap(to_grey(o), maps) for o in omni])
         assert grey.shape[1:] == PANO_SHAPE, grey.shape
         rec = path / f"recording-{c:02d}.npz"
         atomic.write_npz(rec, panoramas=grey, panoramas_rgb=rgb, poses=traj.poses, odometry=odometry[c],
@@ -372,13 +397,15 @@ def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) 
     files["top_view.png"] = atomic.sha256(path / "top_view.png")
     manifest = {
         **_identity(spec),
+        "assembly_hash": assembly_hash(),
         "name": path.name,
         "n_recordings": spec.n_conditions,
         "panorama_shape": list(PANO_SHAPE),
         "scene": scene.to_dict(),
         "conditions": [c.to_dict() for c in conditions],
         "trajectory": {"shape": traj.shape, "poses": np.round(traj.poses, 6).tolist()},
-        "unwrap": maps.describe() if hasattr(maps, "describe") else None,
+        "unwrap": {"omni_size": maps.omni_size, "pano_width": maps.pano_width, "pano_height": maps.pano_height,
+                   "elev_top_deg": maps.elev_top_deg, "elev_bottom_deg": maps.elev_bottom_deg, "fov_deg": maps.fov_deg},
         "top_view": {"extent": top["extent"]},
         "packages": _package_versions(),
         "checksums": files,
@@ -388,7 +415,7 @@ def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) 
 
 def _is_complete(path: Path) -> bool:
     m = _read_json(path / "manifest.json")
-    return bool(m) and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
+    return bool(m) and m.get("assembly_hash") == assembly_hash() and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
 
 
 def verify_dataset(name: str) -> list[str]:
@@ -400,6 +427,9 @@ def verify_dataset(name: str) -> list[str]:
     problems = []
     if m.get("code_hash") != code_hash():
         problems.append("made by a different version of the generator code (stale)")
+    elif m.get("assembly_hash") != assembly_hash():
+        problems.append("assembled by a different version of the unwrap/storage code (stale; "
+                        "regenerating re-assembles it from the kept frames)")
     for f, d in m["checksums"].items():
         p = path / f
         if not p.exists():
