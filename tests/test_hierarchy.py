@@ -29,7 +29,7 @@ def _tiny_panoramas(rng, n=400):
 def test_default_config_tiles_600x60():
     c = HierarchyConfig()
     assert c.grids() == [(11, 60), (5, 20), (2, 5), (1, 1)]
-    assert c.input_dims() == [200, 576, 768, 320]
+    assert c.input_dims() == [200, 288, 384, 160]
     assert TINY.grids() == [(5, 12), (2, 6), (1, 1)]
 
 

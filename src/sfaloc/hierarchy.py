@@ -8,19 +8,20 @@ Wiskott lab's RatLab ``train.py``), scaled to a 600 x 60 panorama:
 * ONE node per layer (weights shared): it is trained on the patches of all positions, each
   position's patch sequence a separate chunk (no derivative across positions), which is what
   MDP's ``CloneLayer`` does;
-* every node = linear SFA to ``hidden_dim`` (32) -> quadratic expansion -> additive Gaussian
-  noise (training only, seeded) -> linear SFA to ``node_dim`` (32) -> clipping to +-``clip``;
+* every node = linear SFA to ``hidden_dim`` (16) -> quadratic expansion -> additive Gaussian
+  noise (training only, seeded) -> linear SFA to ``node_dim`` (16) -> clipping to +-``clip``;
 * layers are trained bottom-up; the top node's ``output_dim`` (8) slowest outputs are returned.
 
-Default geometry (:class:`HierarchyConfig`, grids are rows x columns, fields height x width):
+Default geometry (:class:`HierarchyConfig`, grids are rows x columns, fields height x width;
+node dims 16, not the group's ~32: see the comment at ``HierarchyConfig.hidden_dim``):
 
 =====  =================  ===============  ===========  =============  ==============
 layer  input grid         field            stride       output grid    node input dim
 =====  =================  ===============  ===========  =============  ==============
 1      60 x 600 px x 1    10 x 20 px       5 x 10 px    11 x 60        200
-2      11 x 60 x 32       3 x 6 nodes      2 x 3        5 x 20         576
-3      5 x 20 x 32        3 x 8 nodes      2 x 4        2 x 5          768
-4      2 x 5 x 32         2 x 5 (all)      2 x 5        1 x 1          320 -> 8 outputs
+2      11 x 60 x 16       3 x 6 nodes      2 x 3        5 x 20         288
+3      5 x 20 x 16        3 x 8 nodes      2 x 4        2 x 5          384
+4      2 x 5 x 16         2 x 5 (all)      2 x 5        1 x 1          160 -> 8 outputs
 =====  =================  ===============  ===========  =============  ==============
 
 Horizontally the panorama is a full 360 degree view, so with ``wrap=True`` (default) the fields
@@ -63,8 +64,8 @@ class HierarchyConfig:
     strides             field spacing (rows, cols) per layer         ((5, 10), (2, 3),
                                                                      (2, 4), (2, 5))
     wrap                circular wrap of columns (360 deg panorama)  True
-    hidden_dim          linear SFA dims before the expansion         32
-    node_dim            outputs of every node below the top          32
+    hidden_dim          linear SFA dims before the expansion         16 (see below)
+    node_dim            outputs of every node below the top          16
     output_dim          slowest outputs of the top node (returned)   8
     noise_std           std of the additive Gaussian noise on the    0.05
                         expanded signal (training only; its
@@ -82,8 +83,13 @@ class HierarchyConfig:
     fields: tuple[tuple[int, int], ...] = ((10, 20), (3, 6), (3, 8), (2, 5))
     strides: tuple[tuple[int, int], ...] = ((5, 10), (2, 3), (2, 4), (2, 5))
     wrap: bool = True
-    hidden_dim: int = 32
-    node_dim: int = 32
+    # Our choice, measured: the group's networks use ~32 dims per node (notes.md), but then the
+    # top node expands 32 -> 560 quadratic monomials, more than the 279 images of one recording
+    # (or the 300 of the quick set's 3 conditions): SFA overfits, the training outputs are
+    # perfectly slow and the test error explodes (quick data, train 3 conditions / test 1:
+    # 24.3 m with 32 dims, 1.9 m with 16, at a third of the training time).
+    hidden_dim: int = 16
+    node_dim: int = 16
     output_dim: int = 8
     noise_std: float = 0.05
     clip: float | None = 64.0
