@@ -20,6 +20,8 @@ Every choice (rows, coefficients, DC, reduced width) is a parameter.
 """
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
@@ -59,9 +61,17 @@ def to_grey(panoramas: np.ndarray) -> np.ndarray:
         )
     if grey.shape[0] == 0:
         raise ValueError("panoramas is an empty stack (N = 0); pass at least one panorama")
-    if not np.all(np.isfinite(grey)):
+    if a.dtype.kind == "f" and not np.all(np.isfinite(grey)):  # integers are always finite
         raise ValueError("panoramas contain NaN or inf; check the rendering/unwrapping step")
     return grey
+
+
+@functools.lru_cache(maxsize=16)
+def _dft_basis(n: int, first: int, count: int) -> np.ndarray:
+    """(n, 2 count): cos then sin columns of frequencies first..first+count-1, length-n rows."""
+    k = np.arange(first, first + count)
+    ang = 2 * np.pi * np.outer(np.arange(n), k) / n
+    return np.hstack([np.cos(ang), np.sin(ang)])
 
 
 def fourier_features(
@@ -117,14 +127,19 @@ def fourier_features(
             "lower n_coeffs or raise n_cols"
         )
     out = np.empty((n, n_rows * n_coeffs), dtype=np.float64)
+    basis = _dft_basis(n_cols, first, n_coeffs)
     for start in range(0, n, _CHUNK):
         block = grey[start : start + _CHUNK]
+        k = len(block)
         # (k, H, W) -> (H, W, k): cv2 resizes all channels (= panoramas) in one call.
         chans = np.ascontiguousarray(block.transpose(1, 2, 0))
         small = cv2.resize(chans, (n_cols, n_rows), interpolation=cv2.INTER_AREA)
-        small = small.reshape(n_rows, n_cols, -1).transpose(2, 0, 1)  # (k, n_rows, n_cols)
-        mags = np.abs(np.fft.rfft(small, axis=-1))[..., first : first + n_coeffs]
-        out[start : start + len(block)] = mags.reshape(len(block), -1)
+        rows = np.ascontiguousarray(small.reshape(n_rows, n_cols, k).transpose(2, 0, 1), dtype=np.float64)
+        # Only n_coeffs of the n_cols/2+1 frequencies are kept, so one product with the cos and
+        # sin rows of those frequencies is cheaper than a full rfft (equal to ~1e-12 relative).
+        re_im = rows.reshape(k * n_rows, n_cols) @ basis
+        mags = np.hypot(re_im[:, :n_coeffs], re_im[:, n_coeffs:])
+        out[start : start + k] = mags.reshape(k, -1)
     return out
 
 

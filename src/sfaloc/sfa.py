@@ -36,6 +36,7 @@ Conventions (rows are time, columns are signals), chosen to agree with MDP's ``S
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -113,12 +114,23 @@ def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndar
     if out is None:
         out = np.empty((t, n_out), dtype=dt)
     out[:, :d] = x
+    if t <= 64:
+        # Few rows (e.g. one image on the robot): one fancy-indexed product beats d small ones.
+        i, j = _triu_pairs(d)
+        np.multiply(x[:, i], x[:, j], out=out[:, d:])
+        return out
     k = d
     for i in range(d):
         m = d - i
         np.multiply(x[:, i : i + 1], x[:, i:], out=out[:, k : k + m])
         k += m
     return out
+
+
+@functools.lru_cache(maxsize=32)
+def _triu_pairs(d: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), i <= j, in row-major upper-triangle order (MDP's monomial order)."""
+    return np.triu_indices(d)
 
 
 def expanded_dim(d: int) -> int:
@@ -366,6 +378,7 @@ class LinearSFA(_Model):
         self.weights_ = w * sign
         self.delta_ = delta
         self.mean_ = mean
+        self._bias = None
 
     def _cholesky_whitening(self, cov: np.ndarray) -> np.ndarray | None:
         """Fast path for well-conditioned C: W = D^-1/2 L^-T with D^-1/2 C D^-1/2 = L L^T.
@@ -441,7 +454,9 @@ class LinearSFA(_Model):
     def _project(self, x: np.ndarray) -> np.ndarray:
         # (x - mean) @ W computed as x @ W - mean @ W: no centred copy of x
         out = np.empty((x.shape[0], self.weights_.shape[1]))
-        bias = self.mean_ @ self.weights_
+        bias = self.__dict__.get("_bias")
+        if bias is None:  # cached: constant once fitted (fitting resets it)
+            bias = self._bias = self.mean_ @ self.weights_
         bs = self.batch_size
         for s in range(0, x.shape[0], bs):
             b = np.asarray(x[s : s + bs], dtype=np.float64)

@@ -50,7 +50,12 @@ MAX_UPSAMPLE = 5.0  # the band may be stretched radially by at most this factor
 
 @dataclass(frozen=True)
 class UnwrapMaps:
-    """Precomputed ``cv2.remap`` maps (float32) and the geometry they encode."""
+    """Precomputed ``cv2.remap`` maps and the geometry they encode.
+
+    ``map_x``/``map_y`` are the exact float32 source coordinates; ``fixed1``/``fixed2`` are the
+    same maps in OpenCV's fixed-point form (1/32 px), which :func:`unwrap` uses because remap
+    runs about twice as fast with them (the robot's per-frame budget, notebook 07).
+    """
 
     map_x: np.ndarray
     map_y: np.ndarray
@@ -60,6 +65,14 @@ class UnwrapMaps:
     elev_top_deg: float
     elev_bottom_deg: float
     fov_deg: float
+    fixed1: np.ndarray | None = None
+    fixed2: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.fixed1 is None:
+            f1, f2 = cv2.convertMaps(self.map_x, self.map_y, cv2.CV_16SC2)
+            object.__setattr__(self, "fixed1", f1)
+            object.__setattr__(self, "fixed2", f2)
 
     def elevations_deg(self) -> np.ndarray:
         """Elevation of each panorama row (pixel centre), degrees."""
@@ -133,7 +146,7 @@ def unwrap(img: np.ndarray, maps: UnwrapMaps) -> np.ndarray:
     if img.ndim not in (2, 3) or img.shape[:2] != (maps.omni_size, maps.omni_size):
         raise ValueError(f"expected a {maps.omni_size} x {maps.omni_size} (grey or colour) image, "
                          f"got shape {img.shape}")
-    return cv2.remap(img, maps.map_x, maps.map_y, interpolation=cv2.INTER_LINEAR,
+    return cv2.remap(img, maps.fixed1, maps.fixed2, interpolation=cv2.INTER_LINEAR,
                      borderMode=cv2.BORDER_REPLICATE)
 
 
