@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import hashlib
 import json
 import shutil
@@ -116,7 +117,10 @@ class DatasetSpec:
         return cls(**d)
 
 
-def _hash_files(names) -> str:
+@functools.lru_cache(maxsize=None)
+def _hash_files(names: tuple) -> str:
+    # Cached at the first call: a long run must record the code it is running, not an edit
+    # made to the files while it runs.
     h = hashlib.sha256()
     here = Path(__file__).parent
     for name in names:
