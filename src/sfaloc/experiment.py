@@ -286,8 +286,12 @@ def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max
 
 
 def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
-                    params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True):
+                    params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True,
+                    slow_methods=(), slow_ns=(), slow_repeats: int = 0):
     """Run every method on every incremental split; returns ``(rows, results)``.
+
+    ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
+    all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
 
     ``rows``: one dict per (method, repeat, n) with the mean and median error in metres and the
     training time; ``results``: the matching :class:`RunResult` objects, keyed
@@ -296,7 +300,12 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
     from .progress import progress
 
     splits = incremental_splits(len(ds.recordings), n_repeats, seed, max_n)
-    jobs = [(m, s) for s in splits for m in methods]
+    def wanted(m, s):
+        if m not in slow_methods:
+            return True
+        return (not slow_ns or s["n"] in slow_ns) and (slow_repeats <= 0 or s["repeat"] < slow_repeats)
+
+    jobs = [(m, s) for s in splits for m in methods if wanted(m, s)]
     rows, results = [], {}
     it = progress(jobs, total=len(jobs), desc="incremental runs") if show_progress else jobs
     for method, s in it:
