@@ -18,7 +18,7 @@ export MPLBACKEND := agg
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
 
-.PHONY: help reproduce quick test unit nbtest bench lab student lock clean distclean
+.PHONY: help reproduce quick test bench lab student lock readme clean distclean
 
 help:  ## list the verbs
 	@echo "make reproduce  the whole paper (paper profile): dataset, notebooks, figures, tables, report"
@@ -27,6 +27,7 @@ help:  ## list the verbs
 	@echo "make bench      benchmarks: rendering, unwrap, SFA vs MDP, model timings"
 	@echo "make lab        open JupyterLab on the notebooks in the project's environment"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
+	@echo "make readme     fill the README's results section from figures/ (after make reproduce)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
 	@echo "make clean      remove build/ (executed notebooks, report); keeps data/ and figures/"
 	@echo "make distclean  remove build/, data/, figures/ outputs and .venv/"
@@ -95,9 +96,18 @@ lab: $(VENV_STAMP)  ## JupyterLab on the notebooks
 student: $(VENV_STAMP)  ## student copies with solution cells blanked
 	$(VPY) -m sfaloc.student --out build/student
 
-bench: $(VENV_STAMP)  ## benchmarks (print figures and ratios)
+# The benchmark extras (sklearn-sfa, scikit-learn) go into the same venv, constrained by the
+# lock so that numpy/scipy stay pinned.
+$(VENV)/.bench-installed: $(VENV_STAMP) benchmarks/requirements-bench.txt
+	$(VPY) -m pip install --quiet --disable-pip-version-check -c requirements.lock -r benchmarks/requirements-bench.txt
+	touch $@
+
+bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios)
 	$(VPY) benchmarks/bench_render.py
 	$(VPY) benchmarks/bench_sfa.py
+
+readme: $(VENV_STAMP)  ## fill the README's results section from figures/ (after make reproduce)
+	$(VPY) tools/update_readme.py
 
 # --- tests ---------------------------------------------------------------------------------
 test: $(VENV_STAMP)  ## unit tests, then the notebooks on their quick defaults
