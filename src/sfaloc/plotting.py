@@ -19,6 +19,56 @@ _PDF_META = {"Creator": None, "Producer": None, "CreationDate": None}
 
 plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 9})
 
+# Provenance of the files a notebook writes: set once per notebook by :func:`set_context`.
+_CONTEXT: dict = {}
+
+
+def _versions() -> dict:
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in ("numpy", "scipy", "opencv-python-headless", "MDP", "matplotlib", "bpy", "sfaloc"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def set_context(notebook: str, namespace: dict, dataset=None) -> dict:
+    """Record which notebook, parameters and dataset the following saved files come from.
+
+    ``namespace``: the notebook's ``globals()``; the values of the names declared in its
+    ``parameters`` cell are taken from it. ``dataset``: the loaded dataset, if any (its
+    manifest checksum is recorded). Every :func:`save_figure`/:func:`save_table` then updates
+    ``provenance-<notebook>.json`` next to the files: parameters, seeds, dataset checksum and
+    package versions for each file written.
+    """
+    import papermill
+
+    from .paths import NOTEBOOKS
+
+    declared = papermill.inspect_notebook(str(NOTEBOOKS / f"{notebook}.ipynb"))
+    params = {k: namespace[k] for k in declared if k in namespace}
+    ds_info = None
+    if dataset is not None:
+        from .experiment import dataset_checksum
+
+        ds_info = {"name": dataset.name, "checksum": dataset_checksum(dataset), "spec": dataset.spec.to_dict()}
+    _CONTEXT.clear()
+    _CONTEXT.update(notebook=notebook, parameters=params, dataset=ds_info, packages=_versions(), files=[])
+    return dict(_CONTEXT)
+
+
+def _record(paths: list[Path], profile: str) -> None:
+    if not _CONTEXT:
+        return
+    for p in paths:
+        if p.name not in _CONTEXT["files"]:
+            _CONTEXT["files"].append(p.name)
+    _CONTEXT["files"].sort()
+    atomic.write_json(figures_dir(profile) / f"provenance-{_CONTEXT['notebook']}.json", _CONTEXT)
+
 
 def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
     """Save ``fig`` as ``<name>.png`` and ``<name>.pdf`` in the profile's figures folder.
@@ -34,7 +84,15 @@ def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
         with atomic.atomic_path(path) as tmp:
             fig.savefig(tmp, metadata=meta, bbox_inches="tight")
         paths.append(path)
+    _record(paths, profile)
     return paths
+
+
+def save_json(obj: dict, name: str, profile: str) -> Path:
+    """Save a machine-readable result ``<name>.json`` (key-sorted) in the figures folder."""
+    path = atomic.write_json(figures_dir(profile) / f"{name}.json", obj)
+    _record([path], profile)
+    return path
 
 
 def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{:.3f}") -> list[Path]:
@@ -54,4 +112,6 @@ def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{
     md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
     md += "".join("| " + " | ".join(fmt(r[c]) for c in cols) + " |\n" for r in rows)
     out = figures_dir(profile)
-    return [atomic.write_text(out / f"{name}.csv", csv), atomic.write_text(out / f"{name}.md", md)]
+    paths = [atomic.write_text(out / f"{name}.csv", csv), atomic.write_text(out / f"{name}.md", md)]
+    _record(paths, profile)
+    return paths
