@@ -76,3 +76,26 @@ def test_reproduce_plan_covers_every_notebook():
     assert plan.returncode == 0, plan.stderr
     for nb in NOTEBOOK_FILES:
         assert f"notebooks/{nb.name}" in plan.stdout, f"make reproduce does not run {nb.name}"
+
+
+def _named_outputs(text: str) -> set[str]:
+    return set(re.findall(r"\b((?:fig|table|results)-\d\d-[a-z0-9-]+)", text))
+
+
+def test_every_output_named_in_readme_and_overview_is_written_by_a_notebook():
+    sources = {nb.stem: "\n".join(c.source for c in nbformat.read(nb, as_version=4).cells) for nb in NOTEBOOK_FILES}
+    written = set()
+    for text in sources.values():
+        # Output names appear in notebook code only as the name argument of a save_* call.
+        written |= set(re.findall(r"\"((?:fig|table|results)-\d\d-[a-z0-9-]+)\"", text))
+    named = _named_outputs((ROOT / "README.md").read_text()) | _named_outputs(sources["00-overview"])
+    named |= _named_outputs((ROOT / "tools" / "update_readme.py").read_text())
+    # README patterns such as `fig-01-*` name a family, not a file.
+    named = {n for n in named if not n.endswith("-")}
+    assert named, "README/overview name no output"
+    missing = sorted(n for n in named if n not in written)
+    assert not missing, f"named in README/overview but written by no notebook: {missing}"
+    # Each output's number is the notebook that writes it.
+    for stem, text in sources.items():
+        for n in re.findall(r"\"((?:fig|table|results)-(\d\d)-[a-z0-9-]+)\"", text):
+            assert n[1] == stem[:2], f"{stem} writes {n[0]}, whose number says another notebook"
