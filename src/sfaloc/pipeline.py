@@ -4,9 +4,10 @@ A trained model + its regression become a :class:`Localizer`: ``localize(omni) -
 runs unwrap -> features -> SFA -> regression on one image in memory. It is what the paper's
 ARM argument (Sec. V) is about, and what notebook 07 times stage by stage.
 
-The stages are exactly those of the dataset and the experiment (``unwrap.unwrap`` then
-``unwrap.to_grey``, ``fourier.fourier_features``, the model's ``transform``, the
-regression's ``predict``), so a localizer gives the same positions as the experiment.
+The stages are exactly those of the dataset and the experiment (``unwrap.to_grey`` then
+``unwrap.unwrap``, ``fourier.fourier_features``, the model's ``transform``, the
+regression's ``predict``), so a localizer gives the same positions as the experiment
+(tests/test_pipeline.py checks it on the quick dataset).
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ class Localizer:
     def _stages(self, omni: np.ndarray):
         from .fourier import fourier_features
 
-        pano = to_grey(unwrap(omni, self.maps))
+        pano = unwrap(to_grey(omni), self.maps)
         yield "unwrap", pano
         feat = fourier_features(pano, self.n_rows, self.n_coeffs) if self.kind == "fourier" else pano[None]
         yield "features", feat
