@@ -1,0 +1,44 @@
+"""The notebook runner: a failure names the cell, keeps the failed notebook, leaves no output."""
+import nbformat
+from nbformat.v4 import new_code_cell, new_notebook
+
+from sfaloc import runbook
+
+
+def _notebook(path, body):
+    nb = new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    p = new_code_cell('profile: str = "quick"  # profile')
+    p.metadata["tags"] = ["parameters"]
+    nb.cells = [p, new_code_cell(body)]
+    nbformat.write(nb, path)
+    return path
+
+
+def test_failure_names_cell_and_keeps_notebook(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runbook, "BUILD", tmp_path / "build")
+    nb = _notebook(tmp_path / "99-fails.ipynb", "raise ValueError('boom from cell 2')")
+    out = tmp_path / "out" / "99-fails.ipynb"
+    assert runbook.run(nb, "quick", out) == 1
+    err = capsys.readouterr().err
+    assert "99-fails" in err and "ValueError" in err and "boom from cell 2" in err
+    assert not out.exists() and not list(out.parent.glob(".*"))
+    assert (tmp_path / "build" / "quick" / "failed" / "99-fails.ipynb").exists()
+
+
+def test_success_writes_output_and_parameters_injected(tmp_path):
+    nb = _notebook(tmp_path / "98-ok.ipynb", "assert profile == 'paper'")
+    out = tmp_path / "out" / "98-ok.ipynb"
+    assert runbook.run(nb, "paper", out) == 0
+    assert out.exists()
+
+
+def test_unknown_profile_and_undeclared_section_key(tmp_path, monkeypatch):
+    import pytest
+
+    nb = _notebook(tmp_path / "97-x.ipynb", "pass")
+    with pytest.raises(ValueError, match="unknown profile"):
+        runbook.notebook_parameters(nb, "huge")
+    monkeypatch.setattr(runbook, "load_profile", lambda p: {"common": {}, "97-x": {"nonsense": 1}})
+    with pytest.raises(ValueError, match="does not declare"):
+        runbook.notebook_parameters(nb, "quick")
