@@ -195,6 +195,22 @@ class _Model:
         meta, arrays = self._state()
         _save_npz(path, meta, arrays)
 
+    def _check_input(self, x, what: str = "x") -> np.ndarray:
+        """``x`` as an array after checking it fits the fitted model (shared by the models)."""
+        self._check_fitted("transform")
+        x = np.asarray(x)
+        if x.ndim != 2:
+            raise ValueError(
+                f"{what} has shape {x.shape}; transform needs a 2-D (T, {self.input_dim_}) array"
+            )
+        if x.shape[1] != self.input_dim_:
+            raise ValueError(
+                f"{what} has {x.shape[1]} columns but the model was trained on "
+                f"{self.input_dim_}; pass data with the training data's columns"
+            )
+        _check_finite(x, what)
+        return x
+
     def _check_fitted(self, what: str) -> None:
         if not getattr(self, "fitted_", False):
             raise RuntimeError(
@@ -431,21 +447,6 @@ class LinearSFA(_Model):
         return u[:, keep] / np.sqrt(s[keep])
 
     # -- use -------------------------------------------------------------------------------
-    def _check_input(self, x, what: str = "x") -> np.ndarray:
-        self._check_fitted("transform")
-        x = np.asarray(x)
-        if x.ndim != 2:
-            raise ValueError(
-                f"{what} has shape {x.shape}; transform needs a 2-D (T, {self.input_dim_}) array"
-            )
-        if x.shape[1] != self.input_dim_:
-            raise ValueError(
-                f"{what} has {x.shape[1]} columns but the model was trained on "
-                f"{self.input_dim_}; pass data with the training data's columns"
-            )
-        _check_finite(x, what)
-        return x
-
     def transform(self, x) -> np.ndarray:
         """Slow features of ``x`` (T, D) -> (T, output_dim), float64."""
         x = self._check_input(x)
@@ -554,21 +555,6 @@ class QuadraticSFA(_Model):
         self.input_dim_ = int(d)
         self.fitted_ = True
         return self
-
-    def _check_input(self, x, what="x") -> np.ndarray:
-        self._check_fitted("transform")
-        x = np.asarray(x)
-        if x.ndim != 2:
-            raise ValueError(
-                f"{what} has shape {x.shape}; transform needs a 2-D (T, {self.input_dim_}) array"
-            )
-        if x.shape[1] != self.input_dim_:
-            raise ValueError(
-                f"{what} has {x.shape[1]} columns but the model was trained on "
-                f"{self.input_dim_}; pass data with the training data's columns"
-            )
-        _check_finite(x, what)
-        return x
 
     def transform(self, x) -> np.ndarray:
         x = self._check_input(x)
