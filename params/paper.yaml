@@ -24,9 +24,8 @@ common:
 06-incremental:
   linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
   n_rows: 30           # 30 rows x 15 magnitudes = 450
-  n_repeats: 3         # ours: natural condition order + 2 seeded permutations
-  hier_ns: "1,3,5,9"   # ours: the hierarchical network (minutes per training) at these n only,
-  hier_repeats: 1      # and on the natural condition order only
+  n_repeats: 10        # ours: natural condition order + 9 seeded permutations
+  hier_repeats: 3      # ours: the hierarchical network on the first 3 orders (time)
 07-timing:
   n_train: 3
   frames: 50

@@ -25,7 +25,7 @@ common:
 06-incremental:
   linear_dim: 10
   n_rows: 10
-  n_repeats: 2
+  n_repeats: 3
 07-timing:
   n_train: 2
   frames: 20

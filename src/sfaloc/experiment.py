@@ -53,6 +53,10 @@ class ModelParams:
         n_rotations: circularly shifted copies of each panorama for the hierarchical model's
             "simulated rotation" (1 = none).
         hier_noise: additive noise std inside hierarchical nodes.
+        interleave: train on the even frames of the training recordings and test on the odd
+            frames of the test recording, so that no test image was taken at a training pose
+            (the paper's protocol, ``False``, tests at exactly the training poses, which the
+            simulation repeats in every recording; ours, to see which methods interpolate).
     """
 
     linear_dim: int = 20
@@ -62,6 +66,7 @@ class ModelParams:
     tolerance: float = 0.25
     n_rotations: int = 1
     hier_noise: float = 0.05
+    interleave: bool = False
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -153,15 +158,19 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
 
     kind = method.split("-")[0]
     feats = _features(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
-    odo = [ds.recordings[r].odometry[:, :2] for r in train]
-    seq = build_sequence(odo, ordering=_ordering(method), tolerance=params.tolerance, seed=seed)
-    local = [feats[r] for r in train]
+    tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
+    te = slice(1, None, 2) if params.interleave else slice(None)
+    odo = [ds.recordings[r].odometry[tr, :2] for r in train]
+    # With every other pose missing the matching radius must still reach the neighbours.
+    tol = params.tolerance * (2 if params.interleave else 1)
+    seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)
+    local = [feats[r][tr] for r in train]
     chunks = gather(seq, local)
-    true_xy = [ds.recordings[r].poses[:, :2] for r in train]
+    true_xy = [ds.recordings[r].poses[tr, :2] for r in train]
     pos_chunks = gather(seq, true_xy)
     train_pos = np.concatenate(pos_chunks)
-    test_x = feats[test]
-    true = ds.recordings[test].poses[:, :2]
+    test_x = feats[test][te]
+    true = ds.recordings[test].poses[te, :2]
     t0 = time.perf_counter()
     delta = np.zeros(0)
     if kind == "fourier":

@@ -35,7 +35,7 @@ def _versions() -> dict:
     return out
 
 
-def set_context(notebook: str, namespace: dict, dataset=None) -> dict:
+def set_context(notebook: str, namespace: dict, dataset=None) -> None:
     """Record which notebook, parameters and dataset the following saved files come from.
 
     ``namespace``: the notebook's ``globals()``; the values of the names declared in its
@@ -57,7 +57,6 @@ def set_context(notebook: str, namespace: dict, dataset=None) -> dict:
         ds_info = {"name": dataset.name, "checksum": dataset_checksum(dataset), "spec": dataset.spec.to_dict()}
     _CONTEXT.clear()
     _CONTEXT.update(notebook=notebook, parameters=params, dataset=ds_info, packages=_versions(), files=[])
-    return dict(_CONTEXT)
 
 
 def _record(paths: list[Path], profile: str) -> None:
