@@ -16,7 +16,7 @@ DOCS = ROOT / "docs"
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 TABLES = [
     ("table-06-error-per-n.md", "Mean localization error on the unseen condition (m), by number of training conditions n; std over condition orders"),
-    ("table-06-comparisons.md", "Paired differences at the largest n (clear: same sign in every order and above twice the spread)"),
+    ("table-06-comparisons.md", "Paired differences at the largest n over condition orders (clear: the same sign in every order and more than twice its standard error)"),
     ("table-07-timing-ratios.md", "Computation time, hierarchical vs Fourier model"),
 ]
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png"]
