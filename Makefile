@@ -4,7 +4,6 @@
 
 SHELL := /bin/bash
 .DELETE_ON_ERROR:
-.SECONDARY:
 .SUFFIXES:
 
 PYTHON ?= python3.11
@@ -66,19 +65,16 @@ lock:  ## re-pin from requirements.in (needs the registry)
 GEN_SRC := $(addprefix src/sfaloc/,scene.py conditions.py render.py unwrap.py trajectory.py dataset.py)
 
 define PROFILE_RULES
-# Parameter stamps: the values one notebook gets from params/$(1).yaml, rewritten only when they
-# change, so editing one section reruns only that notebook (and what reads its results).
-build/$(1)/params/%.json: params/$(1).yaml src/sfaloc/runbook.py | $(VENV_STAMP)
-	@$(VPY) -m sfaloc.runbook notebooks/$$*.ipynb --profile $(1) --out $$@ --stamp
-
 # The dataset: rendered (or resumed) by the CLI; it leaves a complete, current dataset alone.
-data/$(1)/manifest.json: build/$(1)/params/01-dataset.json $(GEN_SRC) $(VENV_STAMP)
+# An edit to params/$(1).yaml reruns every notebook of the profile (cheaply: the expensive
+# results are cached by their inputs under data/, so only what the edit changes is recomputed).
+data/$(1)/manifest.json: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
 	$(VPY) -m sfaloc.dataset --profile $(1) --overwrite
 	@touch $$@
 
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).
-build/$(1)/%.ipynb: notebooks/%.ipynb build/$(1)/params/%.json $(SRC) $(VENV_STAMP) data/$(1)/manifest.json
+build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) data/$(1)/manifest.json
 	$(VPY) -m sfaloc.runbook $$< --profile $(1) --out $$@
 
 # The overview reads the results of every other notebook.

@@ -15,7 +15,6 @@ every cell succeeded. On failure the partly executed notebook is kept under
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import sys
@@ -63,24 +62,6 @@ def notebook_parameters(notebook: Path, profile: str) -> dict:
         )
     params.update(section)
     return params
-
-
-def write_section_stamp(stem: str, profile: str, out: Path) -> bool:
-    """Write the profile values a notebook gets (common + its section) to ``out`` as JSON, only
-    if they differ from what is there. Returns True when written.
-
-    ``make`` makes each executed notebook depend on its own stamp instead of the whole
-    ``params/<profile>.yaml``, so editing one notebook's section reruns only that notebook.
-    """
-    from . import atomic
-
-    data = load_profile(profile)
-    text = json.dumps({"common": data.get("common", {}), "section": data.get(stem, {})}, indent=2, sort_keys=True) + "\n"
-    out = Path(out)
-    if out.exists() and out.read_text() == text:
-        return False
-    atomic.write_text(out, text)
-    return True
 
 
 def run(notebook: Path, profile: str, out: Path) -> int:
@@ -133,13 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("notebook", type=Path, help="notebook to execute, e.g. notebooks/01-dataset.ipynb")
     ap.add_argument("--profile", required=True, help="parameter profile: quick or paper (params/<profile>.yaml)")
     ap.add_argument("--out", type=Path, required=True, help="where the executed notebook goes (under build/)")
-    ap.add_argument("--stamp", action="store_true",
-                    help="instead of running, write the notebook's parameter stamp (JSON) to --out if it changed")
     args = ap.parse_args(argv)
     try:
-        if args.stamp:
-            write_section_stamp(Path(args.notebook).stem, args.profile, args.out)
-            return 0
         return run(args.notebook, args.profile, args.out)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
