@@ -1,6 +1,6 @@
 """Rendering and unwrapping throughput, and whether the paper-profile spp is good enough.
 
-    .venv/bin/python benchmarks/bench_render.py [--frames 4] [--spp 4 8] [--threads 2]
+    .venv/bin/python benchmarks/bench_render.py [--frames 4] [--spp 4 6 8] [--threads 2]
 
 Prints, side by side in one run:
 
@@ -61,7 +61,7 @@ def distance_check(r: Renderer, maps) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=4, help="timed frames per setting")
-    ap.add_argument("--spp", type=int, nargs="+", default=[4, 8], help="paper-setting spp to compare")
+    ap.add_argument("--spp", type=int, nargs="+", default=[4, 6, 8], help="paper-setting spp to compare (params/paper.yaml uses 6)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-check", action="store_true", help="skip the Fourier distance check")
     a = ap.parse_args()
