@@ -151,6 +151,21 @@ def _ordering(method: str) -> str:
     return method.split("-", 1)[1] if method.split("-")[0] in ("fourier", "hierarchical") else "concatenated"
 
 
+def make_model(kind: str, params: ModelParams, seed: int = 0):
+    """An unfitted SFA model of ``kind`` (``"fourier"``: the two-step model on Fourier features,
+    ``"hierarchical"``: the network on raw panoramas) with ``params``."""
+    if kind == "fourier":
+        from .sfa import TwoStepSFA
+
+        return TwoStepSFA(linear_dim=params.linear_dim, output_dim=params.output_dim)
+    if kind == "hierarchical":
+        from .hierarchy import HierarchicalSFA, HierarchyConfig
+
+        cfg = HierarchyConfig(output_dim=params.output_dim, noise_std=params.hier_noise, n_rotations=params.n_rotations)
+        return HierarchicalSFA(cfg, seed=seed)
+    raise ValueError(f"no SFA model of kind {kind!r}; kinds: fourier, hierarchical")
+
+
 def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int) -> RunResult:
     from .baselines import NearestNeighbourLocalizer, PCARegressor
     from .regression import fit_regression, localization_errors
@@ -172,44 +187,30 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     test_x = feats[test][te]
     true = ds.recordings[test].poses[te, :2]
     t0 = time.perf_counter()
-    delta = np.zeros(0)
-    if kind == "fourier":
-        from .sfa import TwoStepSFA
-
-        model = TwoStepSFA(linear_dim=params.linear_dim, output_dim=params.output_dim).fit(chunks)
-        delta = np.asarray(model.delta_)
-    elif kind == "hierarchical":
-        from .hierarchy import HierarchicalSFA, HierarchyConfig
-
-        cfg = HierarchyConfig(output_dim=params.output_dim, noise_std=params.hier_noise)
-        model = HierarchicalSFA(cfg, seed=seed).fit(chunks, n_rotations=params.n_rotations)
-        delta = np.asarray(getattr(model, "delta_", np.zeros(0)))
-    elif kind == "pca":
-        model = PCARegressor(n_components=params.output_dim)
-    seconds = time.perf_counter() - t0
+    model, delta = None, np.zeros(0)
     if kind == "nn":
-        t0 = time.perf_counter()
         nn = NearestNeighbourLocalizer().fit(np.concatenate(chunks), train_pos)
         seconds = time.perf_counter() - t0
         pred = nn.predict(test_x)
         train_out = test_out = np.zeros((0, 0))
     elif kind == "pca":
-        t0 = time.perf_counter()
-        model.fit(np.concatenate(chunks), train_pos)
+        train_x = np.concatenate(chunks)
+        pca = PCARegressor(n_components=params.output_dim).fit(train_x, train_pos)
         seconds = time.perf_counter() - t0
-        pred = model.predict(test_x)
-        train_out = model.transform(np.concatenate(chunks)) if hasattr(model, "transform") else np.zeros((0, 0))
-        test_out = model.transform(test_x) if hasattr(model, "transform") else np.zeros((0, 0))
+        pred = pca.predict(test_x)
+        train_out, test_out = pca.transform(train_x), pca.transform(test_x)
     else:
+        model = make_model(kind, params, seed).fit(chunks)
+        seconds = time.perf_counter() - t0
+        delta = np.asarray(model.delta_)
         train_out = np.concatenate([model.transform(c) for c in chunks])
         test_out = model.transform(test_x)
-        reg = fit_regression(train_out, train_pos)
-        pred = reg.predict(test_out)
+        pred = fit_regression(train_out, train_pos).predict(test_out)
     errors = localization_errors(pred, true)
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds),
-                     extra={"sequence": seq.summary()}, model=model if kind in ("fourier", "hierarchical") else None)
+                     extra={"sequence": seq.summary()}, model=model)
 
 
 def run_method(method: str, ds, train, test: int, params: ModelParams = ModelParams(), seed: int = 0,

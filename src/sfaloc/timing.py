@@ -15,7 +15,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 
@@ -28,12 +27,9 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
     import cv2
 
     from .dataset import load_dataset
-    from .experiment import ModelParams
-    from .fourier import fourier_features
+    from .experiment import ModelParams, run_method
     from .pipeline import make_localizer
     from .regression import fit_regression
-    from .reorder import build_sequence, gather
-    from .sfa import TwoStepSFA
 
     threads = int(os.environ.get("OPENBLAS_NUM_THREADS", "0") or 0)
     if threads:
@@ -42,34 +38,19 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
     if not 1 <= n_train < len(ds.recordings):
         raise ValueError(f"n_train must be in 1..{len(ds.recordings) - 1} for dataset {dataset}, got {n_train}")
     p = ModelParams()
-    train = ds.recordings[:n_train]
-    test = ds.recordings[n_train]
-    seq = build_sequence([r.odometry[:, :2] for r in train], "position", tolerance=p.tolerance)
-    pos = np.concatenate(gather(seq, [r.poses[:, :2] for r in train]))
+    train, test = tuple(range(n_train)), ds.recordings[n_train]
     omni = [test.omni(f) for f in np.linspace(0, len(test) - 1, min(frames, len(test))).astype(int)]
-    out = {"threads": threads or None, "n_train": n_train, "n_train_images": int(len(pos)), "frames": len(omni),
-           "omni_size": int(omni[0].shape[0])}
-
-    t0 = time.perf_counter()
-    feats = gather(seq, [fourier_features(r.panoramas) for r in train])
-    t_feat = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    model = TwoStepSFA(p.linear_dim, p.output_dim).fit(feats)
-    t_fit = time.perf_counter() - t0
-    reg = fit_regression(np.concatenate([model.transform(c) for c in feats]), pos)
-    loc = make_localizer("fourier", model, reg, out["omni_size"])
-    out["fourier"] = {"train_s": t_fit, "train_features_s": t_feat, "stages": loc.time_stages(omni, repeats)}
-
-    if hierarchical:
-        from .hierarchy import HierarchicalSFA, HierarchyConfig
-
-        raw = gather(seq, [r.panoramas for r in train])
-        t0 = time.perf_counter()
-        hmodel = HierarchicalSFA(HierarchyConfig(output_dim=p.output_dim, noise_std=p.hier_noise), seed=seed).fit(raw)
-        t_fit = time.perf_counter() - t0
-        hreg = fit_regression(np.concatenate([hmodel.transform(c) for c in raw]), pos)
-        hloc = make_localizer("hierarchical", hmodel, hreg, out["omni_size"])
-        out["hierarchical"] = {"train_s": t_fit, "stages": hloc.time_stages(omni[: max(3, len(omni) // 4)], 1)}
+    out = {"threads": threads or None, "n_train": n_train, "frames": len(omni), "omni_size": int(omni[0].shape[0])}
+    kinds = ("fourier", "hierarchical") if hierarchical else ("fourier",)
+    for kind in kinds:
+        # The experiment's own training path (no cache: the training time is what is measured).
+        res = run_method(f"{kind}-position", ds, train, test.index, params=p, seed=seed, use_cache=False)
+        reg = fit_regression(res.train_outputs, res.train_positions)
+        loc = make_localizer(kind, res.model, reg, out["omni_size"], p.n_rows, p.n_coeffs)
+        # The hierarchical model is ~100x slower per image: time it on a quarter of the images once.
+        imgs, reps = (omni, repeats) if kind == "fourier" else (omni[: max(3, len(omni) // 4)], 1)
+        out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(imgs, reps)}
+        out["n_train_images"] = int(len(res.train_positions))
     return out
 
 
