@@ -49,6 +49,29 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
     return Path(path)
 
 
+def read_json(path: str | os.PathLike):
+    """The parsed JSON of ``path``, or ``None`` if it is missing, truncated or not JSON."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def package_versions() -> dict:
+    """Versions of Python and of the packages that decide this project's results (for manifests
+    and provenance files); ``None`` for a package that is not installed."""
+    import importlib.metadata as md
+    import sys
+
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("numpy", "scipy", "opencv-python-headless", "MDP", "matplotlib", "bpy", "sfaloc"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Atomically write ``obj`` as indented, key-sorted JSON (stable bytes for equal content)."""
     return write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")

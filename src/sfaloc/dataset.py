@@ -151,23 +151,6 @@ def _identity(spec: DatasetSpec) -> dict:
             "plan_hash": _plan_hash(spec)}
 
 
-def _package_versions() -> dict:
-    import cv2
-    import scipy
-
-    from . import __version__
-
-    versions = {"python": sys.version.split()[0], "numpy": np.__version__, "scipy": scipy.__version__,
-                "opencv": cv2.__version__, "sfaloc": __version__}
-    try:
-        from importlib.metadata import version
-
-        versions["bpy"] = version("bpy")
-    except Exception:  # bpy absent: the dataset was loaded, not rendered, here
-        versions["bpy"] = None
-    return versions
-
-
 @dataclass
 class Recording:
     """One traversal of the route under one condition.
@@ -241,13 +224,6 @@ def _read_png(path: Path) -> np.ndarray:
     return img[..., ::-1].copy()
 
 
-def _read_json(path: Path):
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-
-
 # --- generation ------------------------------------------------------------------------------
 def _plan(spec: DatasetSpec):
     """Scene, trajectory, conditions and odometry of a spec (cheap, no rendering)."""
@@ -268,7 +244,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
     ident = _identity(spec)
     spec_file = path / "spec.json"
     if path.exists() and any(path.iterdir()):
-        old = _read_json(spec_file)
+        old = atomic.read_json(spec_file)
         if old != ident:
             if not overwrite:
                 what = "an unreadable or foreign folder" if old is None else _describe_difference(old, ident)
@@ -277,7 +253,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
                     f"(overwrite=True) to replace it, or choose another --name.")
             shutil.rmtree(path)
     path.mkdir(parents=True, exist_ok=True)
-    if _read_json(spec_file) != ident:
+    if atomic.read_json(spec_file) != ident:
         atomic.write_json(spec_file, ident)
 
 
@@ -293,7 +269,7 @@ def _describe_difference(old: dict, new: dict) -> str:
 
 def _valid_frames(folder: Path) -> dict:
     """The journal of finished frames whose PNG still matches its checksum."""
-    journal = _read_json(folder / "frames.json") or {}
+    journal = atomic.read_json(folder / "frames.json") or {}
     valid = {}
     for name, digest in journal.items():
         f = folder / name
@@ -317,7 +293,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
     path = dataset_dir(name)
-    if not _is_complete(path) or _read_json(path / "spec.json") != _identity(spec):
+    if not _is_complete(path) or atomic.read_json(path / "spec.json") != _identity(spec):
         import importlib.util
 
         if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
@@ -337,7 +313,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
         folder.mkdir(parents=True, exist_ok=True)
         valid = _valid_frames(folder)
         todo += [(c, f) for f in range(spec.n_poses) if f"f{f:03d}.png" not in valid]
-    need_top = not (path / "top_view.png").exists() or _read_json(path / "top_view.json") is None
+    need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json") is None
     renderer = None
     try:
         if todo or need_top:
@@ -364,7 +340,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
             img = renderer.render_view(float(x), float(y), float(yaw))
             folder = path / "omni" / f"c{c:02d}"
             digest = _write_png(folder / f"f{f:03d}.png", img)
-            journal = _read_json(folder / "frames.json") or {}
+            journal = atomic.read_json(folder / "frames.json") or {}
             journal[f"f{f:03d}.png"] = digest
             atomic.write_json(folder / "frames.json", journal)
             rendered += 1
@@ -397,7 +373,7 @@ def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) 
                          condition=np.array(json.dumps(cond.to_dict(), sort_keys=True)))
         files[rec.name] = atomic.sha256(rec)
         files[f"omni/c{c:02d}/frames.json"] = atomic.sha256(folder / "frames.json")
-    top = _read_json(path / "top_view.json")
+    top = atomic.read_json(path / "top_view.json")
     files["top_view.png"] = atomic.sha256(path / "top_view.png")
     manifest = {
         **_identity(spec),
@@ -411,21 +387,21 @@ def _assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) 
         "unwrap": {"omni_size": maps.omni_size, "pano_width": maps.pano_width, "pano_height": maps.pano_height,
                    "elev_top_deg": maps.elev_top_deg, "elev_bottom_deg": maps.elev_bottom_deg, "fov_deg": maps.fov_deg},
         "top_view": {"extent": top["extent"]},
-        "packages": _package_versions(),
+        "packages": atomic.package_versions(),
         "checksums": files,
     }
     atomic.write_json(path / "manifest.json", manifest)
 
 
 def _is_complete(path: Path) -> bool:
-    m = _read_json(path / "manifest.json")
+    m = atomic.read_json(path / "manifest.json")
     return bool(m) and m.get("assembly_hash") == assembly_hash() and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
 
 
 def verify_dataset(name: str) -> list[str]:
     """The list of problems with dataset ``name`` (empty when complete and intact)."""
     path = dataset_dir(name)
-    m = _read_json(path / "manifest.json")
+    m = atomic.read_json(path / "manifest.json")
     if m is None:
         return [f"{path}/manifest.json missing or unreadable: the dataset is incomplete"]
     problems = []
@@ -456,7 +432,7 @@ def load_dataset(name: str, check: bool = True) -> Dataset:
         if problems:
             raise DatasetError(f"dataset {name!r} in {path} is not usable: " + "; ".join(problems)
                                + f". Regenerate it: python -m sfaloc.dataset --name {name} ... (or run notebook 01)")
-    m = _read_json(path / "manifest.json")
+    m = atomic.read_json(path / "manifest.json")
     if m is None:
         raise DatasetError(f"dataset {name!r} in {path} has no manifest; generate it first")
     recs = []
@@ -505,7 +481,7 @@ def ensure_dataset(name: str, profile: str = "quick", threads: int = 2) -> Datas
     dataset already exists and this only loads it.
     """
     path = dataset_dir(name)
-    m = _read_json(path / "manifest.json")
+    m = atomic.read_json(path / "manifest.json")
     if m is None or verify_dataset(name):
         _, spec = profile_spec(profile)
         if m is not None:

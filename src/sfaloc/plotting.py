@@ -23,18 +23,6 @@ plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 9})
 _CONTEXT: dict = {}
 
 
-def _versions() -> dict:
-    import importlib.metadata as md
-
-    out = {}
-    for pkg in ("numpy", "scipy", "opencv-python-headless", "MDP", "matplotlib", "bpy", "sfaloc"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
 def set_context(notebook: str, namespace: dict, dataset=None) -> None:
     """Record which notebook, parameters and dataset the following saved files come from.
 
@@ -56,7 +44,7 @@ def set_context(notebook: str, namespace: dict, dataset=None) -> None:
 
         ds_info = {"name": dataset.name, "checksum": dataset_checksum(dataset), "spec": dataset.spec.to_dict()}
     _CONTEXT.clear()
-    _CONTEXT.update(notebook=notebook, parameters=params, dataset=ds_info, packages=_versions(), files=[])
+    _CONTEXT.update(notebook=notebook, parameters=params, dataset=ds_info, packages=atomic.package_versions(), files=[])
 
 
 def _record(paths: list[Path], profile: str) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import html
-import json
 import sys
 from pathlib import Path
 
@@ -29,13 +28,6 @@ CLAIMS = [
     ("C5", "Fourier features + two-step SFA cut training and execution time enough for an ARM "
            "embedded system (the hierarchical model is too slow for it)."),
 ]
-
-
-def _load(path: Path):
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
 
 
 def _mean(summary: dict, method: str, n) -> float | None:
@@ -116,8 +108,8 @@ def timing_claim(t: dict | None) -> tuple[str, str, str]:
 def claims_markdown(profile: str) -> str:
     """The claims table of ``profile`` as Markdown, from its result files."""
     out = figures_dir(profile)
-    inc = _load(out / "results-06-incremental.json")
-    tim = _load(out / "results-07-timing.json")
+    inc = atomic.read_json(out / "results-06-incremental.json")
+    tim = atomic.read_json(out / "results-07-timing.json")
     verdicts = {c: (v, e) for c, v, e in (_incremental_claims(inc) if inc else
                                           [(c, "not testable here", "results-06-incremental.json missing")
                                            for c in ("C1", "C2", "C3", "C4")])}
