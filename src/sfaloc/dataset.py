@@ -483,8 +483,8 @@ def ensure_dataset(name: str, profile: str = "quick", threads: int = 2) -> Datas
     path = dataset_dir(name)
     m = atomic.read_json(path / "manifest.json")
     if m is None or verify_dataset(name):
-        # A stale or damaged dataset is redone with its own spec (only what is wrong: frames that
-        # still match are kept); a missing one is made with the profile's.
+        # An existing dataset is redone with its own spec (damaged: only the damaged files; made
+        # by other generator code: replaced whole); a missing one is made with the profile's.
         spec = DatasetSpec.from_dict(m["spec"]) if m is not None else profile_spec(profile)[1]
         generate_dataset(name, spec, threads=threads, overwrite=m is not None)
     return load_dataset(name)
