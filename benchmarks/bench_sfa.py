@@ -122,6 +122,22 @@ def print_models(rows):
               f"{r['min_corr']:13.6f} {r['corr_sk']:7.4f}")
 
 
+def gram_floor(x, rows, repeats):
+    """What exact float64 SFA cannot avoid: the two Gram matrices (centred input and its time
+    derivative), and the fastest a method paying only for them could be relative to MDP."""
+    xc = x - x.mean(axis=0)
+    dx = np.diff(xc, axis=0)
+    t_gram, _ = best_time(lambda: (xc.T @ xc, dx.T @ dx), repeats)
+    x32, dx32 = xc.astype(np.float32), dx.astype(np.float32)
+    t_gram32, _ = best_time(lambda: (x32.T @ x32, dx32.T @ dx32), repeats)
+    lin = rows[0]
+    print(f"\nfloor of linear SFA 450->20 on {x.shape[0]} x {x.shape[1]}: the two float64 Gram products take "
+          f"{1e3 * t_gram:.1f} ms = {100 * t_gram / lin['train_mdp']:.0f} % of MDP's whole training "
+          f"({1e3 * lin['train_mdp']:.1f} ms), so an exact float64 method is at most "
+          f"{lin['train_mdp'] / t_gram:.2f}x faster than MDP here (goal 2x); in float32 they take "
+          f"{1e3 * t_gram32:.1f} ms (bound {lin['train_mdp'] / t_gram32:.2f}x, at float32 accuracy)")
+
+
 def synthetic_panoramas(rng, n_cond=9, n_img=279, h=60, w=600):
     """Smooth grey panoramas along a closed loop: a wrapped world texture seen from a moving
     camera (horizontal shift + vertical parallax), with per-condition lighting changes."""
@@ -178,7 +194,9 @@ def main(argv=None):
         import sksfa  # noqa: F401
         print("sklearn-sfa installed (0.1.6 pinned in benchmarks/requirements-bench.txt)")
     x = paper_data(rng)
-    print_models(bench_models(x, a.repeats))
+    rows = bench_models(x, a.repeats)
+    print_models(rows)
+    gram_floor(x, rows, a.repeats)
     if not a.no_hierarchy:
         bench_hierarchy(rng, 2 if a.quick else 9, 279, a.n_rotations)
 
