@@ -25,7 +25,7 @@ import functools
 import cv2
 import numpy as np
 
-__all__ = ["fourier_features", "feature_distance", "to_grey", "RGB_TO_GREY"]
+__all__ = ["fourier_features", "row_magnitudes", "dft_basis", "feature_distance", "to_grey", "RGB_TO_GREY"]
 
 #: ITU-R BT.601 luma weights for **RGB** channel order (our colour arrays are RGB, not
 #: OpenCV's BGR, so we do not use ``cv2.cvtColor(..., COLOR_BGR2GRAY)``).
@@ -67,11 +67,27 @@ def to_grey(panoramas: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=16)
-def _dft_basis(n: int, first: int, count: int) -> np.ndarray:
-    """(n, 2 count): cos then sin columns of frequencies first..first+count-1, length-n rows."""
+def dft_basis(n: int, first: int, count: int) -> np.ndarray:
+    """(n, 2 count) float64: cos then sin columns of frequencies first..first+count-1 for rows
+    of n samples (read-only; cached)."""
     k = np.arange(first, first + count)
     ang = 2 * np.pi * np.outer(np.arange(n), k) / n
-    return np.hstack([np.cos(ang), np.sin(ang)])
+    basis = np.hstack([np.cos(ang), np.sin(ang)])
+    basis.flags.writeable = False  # shared by every caller through the cache
+    return basis
+
+
+def row_magnitudes(rows: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """DFT magnitudes of each row at the frequencies of ``basis`` (from :func:`dft_basis`).
+
+    ``rows`` (M, n) and ``basis`` (n, 2 k) -> (M, k), in the dtype of their product. Only k of
+    the n/2 + 1 frequencies are needed, so one product with their cos and sin columns is
+    cheaper than a full ``rfft`` (equal to ~1e-12 relative in float64).
+    """
+    z = rows @ basis
+    k = basis.shape[1] // 2
+    z *= z
+    return np.sqrt(z[:, :k] + z[:, k:])
 
 
 def fourier_features(
@@ -127,7 +143,7 @@ def fourier_features(
             "lower n_coeffs or raise n_cols"
         )
     out = np.empty((n, n_rows * n_coeffs), dtype=np.float64)
-    basis = _dft_basis(n_cols, first, n_coeffs)
+    basis = dft_basis(n_cols, first, n_coeffs)
     for start in range(0, n, _CHUNK):
         block = grey[start : start + _CHUNK]
         k = len(block)
@@ -135,11 +151,7 @@ def fourier_features(
         chans = np.ascontiguousarray(block.transpose(1, 2, 0))
         small = cv2.resize(chans, (n_cols, n_rows), interpolation=cv2.INTER_AREA)
         rows = np.ascontiguousarray(small.reshape(n_rows, n_cols, k).transpose(2, 0, 1), dtype=np.float64)
-        # Only n_coeffs of the n_cols/2+1 frequencies are kept, so one product with the cos and
-        # sin rows of those frequencies is cheaper than a full rfft (equal to ~1e-12 relative).
-        re_im = rows.reshape(k * n_rows, n_cols) @ basis
-        mags = np.hypot(re_im[:, :n_coeffs], re_im[:, n_coeffs:])
-        out[start : start + k] = mags.reshape(k, -1)
+        out[start : start + k] = row_magnitudes(rows.reshape(k * n_rows, n_cols), basis).reshape(k, -1)
     return out
 
 

@@ -64,6 +64,12 @@ class LinearRegressor:
         x = _as_2d(features, "features", self.n_features)
         return x @ self.coef_ + self.intercept_
 
+    def predict_one(self, features: np.ndarray) -> np.ndarray:
+        """(2,) position in metres from one feature vector (k,): the per-frame path, no copies."""
+        if np.shape(features) != (self.n_features,):
+            raise ValueError(f"features has shape {np.shape(features)}; predict_one needs ({self.n_features},)")
+        return features @ self.coef_ + self.intercept_
+
 
 def fit_regression(features: np.ndarray, positions: np.ndarray) -> LinearRegressor:
     """Ordinary least squares with a bias, separately for x and y.

@@ -102,6 +102,11 @@ def timing_claim(t: dict | None) -> tuple[str, str, str]:
     ev = (f"hierarchical / Fourier: training x{ratio_train:.0f}, execution per frame x{ratio_exec:.0f}; "
           f"Fourier localization {per_frame:.3f} ms per frame on this x86 machine "
           "(no ARM board here: the ratio, not the absolute time, is what carries over)")
+    agree = t.get("fourier_agreement")
+    if agree:
+        ev += (f"; its robot path's positions lie within {agree['median_diff_m']:.2f} m (median) of the "
+               f"experiment's, mean error {agree['mean_error_robot_m']:.2f} m vs "
+               f"{agree['mean_error_experiment_m']:.2f} m")
     return ("C5", "supported" if ok else "not supported", ev)
 
 

@@ -465,6 +465,13 @@ class LinearSFA(_Model):
         out -= bias
         return out
 
+    def _project_one(self, x: np.ndarray) -> np.ndarray:
+        """(D,) -> (output_dim,): :meth:`_project` of one row, without batching."""
+        bias = self.__dict__.get("_bias")
+        if bias is None:
+            bias = self._bias = self.mean_ @ self.weights_
+        return x @ self.weights_ - bias
+
     # -- persistence -----------------------------------------------------------------------
     def _params(self) -> dict:
         return {"output_dim": self._output_dim, "rank_threshold": self.rank_threshold,
@@ -632,6 +639,24 @@ class TwoStepSFA(_Model):
     def transform(self, x) -> np.ndarray:
         self._check_fitted("transform")
         return self.step2.transform(self.step1.transform(x))
+
+    def transform_one(self, x) -> np.ndarray:
+        """Slow features of one input vector: (input_dim,) -> (output_dim,).
+
+        The same arithmetic as ``transform(x[None])[0]`` (equal to ~1e-12), without the
+        batching and per-step checks that cost more than the arithmetic for a single frame:
+        the robot's per-frame path (:mod:`sfaloc.pipeline`).
+        """
+        self._check_fitted("transform_one")
+        x = np.asarray(x)
+        if x.shape != (self.input_dim_,):
+            raise ValueError(f"x has shape {x.shape}; transform_one needs one vector of shape "
+                             f"({self.input_dim_},) (use transform for a (T, D) array)")
+        y = self.step1._project_one(x)
+        if not np.isfinite(y).all():  # NaN/inf in x reach y; checking 20 values beats 450
+            _check_finite(x, "x")
+        i, j = _triu_pairs(y.shape[0])
+        return self.step2.sfa._project_one(np.concatenate([y, y[i] * y[j]]))
 
     def _state(self):
         m1, a1 = self.step1._state()

@@ -5,8 +5,10 @@
 Runs in its own process because the BLAS thread count is fixed when numpy loads:
 :func:`measure_in_subprocess` starts this module with ``OPENBLAS_NUM_THREADS`` (and friends)
 set, so that single-threaded and 2-thread figures come from the same code side by side.
-Prints one JSON object: training seconds of each model and the median per-frame seconds of each
-localization stage (unwrap / features / SFA / regression) on omnidirectional images in memory.
+Prints one JSON object: training seconds of each model, the median per-frame seconds of each
+localization stage (unwrap / features / SFA / regression) on omnidirectional images in memory,
+and for the Fourier model how far its robot path's positions are from the experiment's on the
+whole test recording (:func:`sfaloc.pipeline.prediction_agreement`).
 """
 from __future__ import annotations
 
@@ -28,7 +30,7 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
 
     from .dataset import load_dataset
     from .experiment import ModelParams, run_method
-    from .pipeline import make_localizer
+    from .pipeline import make_localizer, prediction_agreement
     from .regression import fit_regression
 
     threads = int(os.environ.get("OPENBLAS_NUM_THREADS", "0") or 0)
@@ -50,6 +52,9 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
         # The hierarchical model is ~100x slower per image: time it on a quarter of the images once.
         imgs, reps = (omni, repeats) if kind == "fourier" else (omni[: max(3, len(omni) // 4)], 1)
         out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(imgs, reps)}
+        if kind == "fourier":  # its robot path samples the features' grid directly: how close is it?
+            out[kind]["agreement"] = prediction_agreement(
+                loc.localize_many(test.omni(f) for f in range(len(test))), res.pred, res.true)
         out["n_train_images"] = int(len(res.train_positions))
     return out
 
