@@ -29,3 +29,11 @@ common:
 07-timing:
   n_train: 3
   frames: 50
+08-dataset-seeds:      # ours: the spread over rendered worlds, at a size that fits make reproduce
+  seeds: "1,2,3"       # three more worlds (the main dataset is seed 0)
+  n_conditions: 10     # the paper's ten conditions...
+  n_poses: 100         # ...on the same route, 100 instead of 279 poses
+  resolution: 128      # 128 px and 2 spp: ~2.5 min per world instead of ~40
+  spp: 2
+  linear_dim: 10       # the quick profile's model (150 Fourier inputs), which 100 images per condition support
+  n_rows: 10

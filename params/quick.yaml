@@ -29,3 +29,11 @@ common:
 07-timing:
   n_train: 2
   frames: 20
+08-dataset-seeds:
+  seeds: "1,2"
+  n_conditions: 3
+  n_poses: 80
+  resolution: 96
+  spp: 2
+  linear_dim: 8
+  n_rows: 5

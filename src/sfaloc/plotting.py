@@ -22,13 +22,19 @@ plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 9})
 # Provenance of the files a notebook writes: set once per notebook by :func:`set_context`.
 _CONTEXT: dict = {}
 
+#: Colour and line style of each experiment method, the same in every figure.
+METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1", "--s"),
+                 "fourier-shuffled": ("C7", ":x"), "hierarchical-position": ("C2", "-^"),
+                 "hierarchical-concatenated": ("C8", "--^"), "nn-fourier": ("C3", "-.d"),
+                 "pca-fourier": ("C4", "-.v")}
+
 
 def set_context(notebook: str, namespace: dict, dataset=None) -> None:
     """Record which notebook, parameters and dataset the following saved files come from.
 
     ``namespace``: the notebook's ``globals()``; the values of the names declared in its
-    ``parameters`` cell are taken from it. ``dataset``: the loaded dataset, if any (its
-    manifest checksum is recorded). Every :func:`save_figure`/:func:`save_table` then updates
+    ``parameters`` cell are taken from it. ``dataset``: the loaded dataset, if any, or a list
+    of them (each one's manifest checksum is recorded). Every :func:`save_figure`/:func:`save_table` then updates
     ``provenance-<notebook>.json`` next to the files: parameters, seeds, dataset checksum and
     package versions for each file written.
     """
@@ -38,11 +44,17 @@ def set_context(notebook: str, namespace: dict, dataset=None) -> None:
 
     declared = papermill.inspect_notebook(str(NOTEBOOKS / f"{notebook}.ipynb"))
     params = {k: namespace[k] for k in declared if k in namespace}
-    ds_info = None
-    if dataset is not None:
-        from .experiment import dataset_checksum
+    from .experiment import dataset_checksum
 
-        ds_info = {"name": dataset.name, "checksum": dataset_checksum(dataset), "spec": dataset.spec.to_dict()}
+    def info(d):
+        return {"name": d.name, "checksum": dataset_checksum(d), "spec": d.spec.to_dict()}
+
+    if dataset is None:
+        ds_info = None
+    elif isinstance(dataset, (list, tuple)):  # a notebook working on several datasets
+        ds_info = [info(d) for d in dataset]
+    else:
+        ds_info = info(dataset)
     _CONTEXT.clear()
     _CONTEXT.update(notebook=notebook, parameters=params, dataset=ds_info, packages=atomic.package_versions(), files=[])
 
