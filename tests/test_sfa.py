@@ -198,6 +198,13 @@ def test_bad_inputs_give_clear_errors(rng):
     bad[3, 2] = np.inf
     with pytest.raises(ValueError, match="NaN or inf"):
         m.transform(bad)
+    q = QuadraticSFA(2).fit(x)
+    for val in (np.nan, -np.inf):  # the check runs on the outputs: every bad input must reach them
+        bad[3, 2] = val
+        with pytest.raises(ValueError, match="NaN or inf"):
+            q.transform(bad)
+    with pytest.raises(ValueError, match="overflowed.*rescale"):
+        q.transform(x * 1e200)
     with pytest.raises(ValueError, match="at least 2"):
         LinearSFA(1).fit(x[:1])
     with pytest.raises(ValueError, match="larger than the input dimension"):

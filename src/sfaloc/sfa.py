@@ -96,6 +96,15 @@ def _check_finite(b: np.ndarray, what: str) -> None:
         )
 
 
+def _check_output(y: np.ndarray, x: np.ndarray, what: str = "x") -> np.ndarray:
+    """``y`` if finite; else the error for non-finite ``x``, or an overflow error."""
+    if not np.isfinite(y).all():
+        _check_finite(x, what)
+        raise ValueError(f"the outputs overflowed although {what} is finite; {what} has values up to "
+                         f"{np.abs(x).max():.3g}, far outside the training data's range: rescale it")
+    return y
+
+
 def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """All monomials of degree 1 and 2 of the columns of ``x``, in MDP's order.
 
@@ -195,8 +204,12 @@ class _Model:
         meta, arrays = self._state()
         _save_npz(path, meta, arrays)
 
-    def _check_input(self, x, what: str = "x") -> np.ndarray:
-        """``x`` as an array after checking it fits the fitted model (shared by the models)."""
+    def _check_input(self, x, what: str = "x", finite: bool = True) -> np.ndarray:
+        """``x`` as an array after checking it fits the fitted model (shared by the models).
+
+        ``finite=False`` leaves the NaN/inf check to :func:`_check_output` (cheaper: the
+        outputs are far fewer than the inputs, and a non-finite input always reaches them).
+        """
         self._check_fitted("transform")
         x = np.asarray(x)
         if x.ndim != 2:
@@ -208,7 +221,8 @@ class _Model:
                 f"{what} has {x.shape[1]} columns but the model was trained on "
                 f"{self.input_dim_}; pass data with the training data's columns"
             )
-        _check_finite(x, what)
+        if finite:
+            _check_finite(x, what)
         return x
 
     def _check_fitted(self, what: str) -> None:
@@ -372,21 +386,33 @@ class LinearSFA(_Model):
         cov = (cov + cov.T) / 2
         dcov = (dcov + dcov.T) / 2
         k = self._output_dim
-        white = self._cholesky_whitening(cov)
-        if white is None:
+        chol = self._cholesky_factor(cov)
+        if chol is not None:
+            # Well conditioned: S C S = L L^T (S = diag(C)^-1/2). The whitened derivative
+            # covariance L^-1 (S Cd S) L^-T comes from one LAPACK call (dsygst, lower triangle),
+            # cheaper than forming the whitening matrix and two products with it.
+            lo, sc = chol
+            rank = cov.shape[0]
+            dw, info = scipy.linalg.lapack.dsygst(dcov * sc[:, None] * sc[None, :], lo, itype=1, lower=1)
+            if info != 0:
+                raise RuntimeError(f"LAPACK dsygst failed (info={info})")
+        else:
             white = self._eigh_whitening(cov, k)
-        rank = white.shape[1]
+            rank = white.shape[1]
+            dw = white.T @ dcov @ white
         k = rank if k is None else k
-        dw = white.T @ dcov @ white
-        dw = (dw + dw.T) / 2
+        # eigh reads the lower triangle only (all that dsygst writes)
         if k < rank:
-            delta, v = scipy.linalg.eigh(dw, subset_by_index=(0, k - 1), check_finite=False,
+            delta, v = scipy.linalg.eigh(dw, lower=True, subset_by_index=(0, k - 1), check_finite=False,
                                          overwrite_a=True, driver="evx")
         else:
-            delta, v = scipy.linalg.eigh(dw, check_finite=False, overwrite_a=True,
+            delta, v = scipy.linalg.eigh(dw, lower=True, check_finite=False, overwrite_a=True,
                                          driver="evd" if rank > 1 else None)
         self.rank_ = rank
-        w = white @ v
+        if chol is not None:  # weights S L^-T v: a triangular solve on the k kept columns
+            w = scipy.linalg.blas.dtrsm(1.0, lo, v, lower=1, trans_a=1) * sc[:, None]
+        else:
+            w = white @ v
         # sign convention: largest-magnitude weight of every output positive
         idx = np.argmax(np.abs(w), axis=0)
         sign = np.sign(w[idx, np.arange(k)])
@@ -396,15 +422,14 @@ class LinearSFA(_Model):
         self.mean_ = mean
         self._bias = None
 
-    def _cholesky_whitening(self, cov: np.ndarray) -> np.ndarray | None:
-        """Fast path for well-conditioned C: W = D^-1/2 L^-T with D^-1/2 C D^-1/2 = L L^T.
+    def _cholesky_factor(self, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Fast path for well-conditioned C: ``(L, s)`` with diag(s) C diag(s) = L L^T, s = diag(C)^-1/2.
 
         Used only when LAPACK's condition estimate shows that no eigenvalue of C is anywhere
         near the rank threshold (margin 10 over the bound below), so the result equals
         the eigen-whitening's up to the (irrelevant) choice of whitening basis; otherwise
         returns None and :meth:`_eigh_whitening` applies the eigenvalue threshold.
         """
-        n = cov.shape[0]
         dg = np.diag(cov).copy()
         if not (dg > 0).all():
             return None
@@ -421,8 +446,7 @@ class LinearSFA(_Model):
         thr = max(self.rank_threshold, 1e3 * np.finfo(float).eps)
         if info != 0 or not rcond * dg.min() / dg.max() > 10 * thr:
             return None
-        linv_t = scipy.linalg.blas.dtrsm(1.0, lo, np.eye(n), lower=1, trans_a=1)  # L^-T
-        return linv_t * sc[:, None]
+        return lo, sc
 
     def _eigh_whitening(self, cov: np.ndarray, k: int | None) -> np.ndarray:
         """Whitening by eigendecomposition, dropping directions with variance
@@ -449,8 +473,8 @@ class LinearSFA(_Model):
     # -- use -------------------------------------------------------------------------------
     def transform(self, x) -> np.ndarray:
         """Slow features of ``x`` (T, D) -> (T, output_dim), float64."""
-        x = self._check_input(x)
-        return self._project(x)
+        x = self._check_input(x, finite=False)
+        return _check_output(self._project(x), x)
 
     def _project(self, x: np.ndarray) -> np.ndarray:
         # (x - mean) @ W computed as x @ W - mean @ W: no centred copy of x
@@ -564,13 +588,13 @@ class QuadraticSFA(_Model):
         return self
 
     def transform(self, x) -> np.ndarray:
-        x = self._check_input(x)
+        x = self._check_input(x, finite=False)
         bs = self.sfa.batch_size
         out = np.empty((x.shape[0], self.sfa.weights_.shape[1]))
         for s in range(0, x.shape[0], bs):
             e = quadratic_expansion(np.asarray(x[s : s + bs], dtype=np.float64))
             out[s : s + bs] = self.sfa._project(e)
-        return out
+        return _check_output(out, x)
 
     def _params(self) -> dict:
         p = self.sfa._params()
@@ -653,10 +677,8 @@ class TwoStepSFA(_Model):
             raise ValueError(f"x has shape {x.shape}; transform_one needs one vector of shape "
                              f"({self.input_dim_},) (use transform for a (T, D) array)")
         y = self.step1._project_one(x)
-        if not np.isfinite(y).all():  # NaN/inf in x reach y; checking 20 values beats 450
-            _check_finite(x, "x")
         i, j = _triu_pairs(y.shape[0])
-        return self.step2.sfa._project_one(np.concatenate([y, y[i] * y[j]]))
+        return _check_output(self.step2.sfa._project_one(np.concatenate([y, y[i] * y[j]])), x)
 
     def _state(self):
         m1, a1 = self.step1._state()
