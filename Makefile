@@ -27,7 +27,7 @@ help:  ## list the verbs
 	@echo "make bench      benchmarks: rendering, unwrap, SFA vs MDP, model timings"
 	@echo "make lab        open JupyterLab on the notebooks in the project's environment"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
-	@echo "make readme     fill the README's results section from figures/ (after make reproduce)"
+	@echo "make readme     fill the README's results and performance sections (after make reproduce, make bench)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
 	@echo "make clean      remove build/ (executed notebooks, report); keeps data/ and figures/"
 	@echo "make distclean  remove build/, data/, figures/ outputs and .venv/"
@@ -104,11 +104,11 @@ $(VENV)/.bench-installed: $(VENV_STAMP) benchmarks/requirements-bench.txt
 	$(VPY) -m pip install --quiet --disable-pip-version-check -c requirements.lock -r benchmarks/requirements-bench.txt
 	touch $@
 
-bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios)
-	$(VPY) benchmarks/bench_render.py
-	$(VPY) benchmarks/bench_sfa.py
+bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios; also to build/bench/*.json for make readme)
+	$(VPY) benchmarks/bench_render.py --json build/bench/render.json
+	$(VPY) benchmarks/bench_sfa.py --json build/bench/sfa.json
 
-readme: $(VENV_STAMP)  ## fill the README's results section from figures/ (after make reproduce)
+readme: $(VENV_STAMP)  ## fill the README's results and performance sections (after make reproduce and make bench)
 	$(VPY) tools/update_readme.py
 
 # --- tests ---------------------------------------------------------------------------------

@@ -8,8 +8,8 @@ Prints, side by side in one run:
   processes on a shared machine) for the quick setting (150 px, 2 and 4 spp) and the paper
   setting (300 px, each ``--spp``), Cycles on the CPU with ``--threads`` threads;
 * unwrap time per frame (300 px -> 600 x 60);
-* the Fourier-magnitude distance check for each paper spp: per-row ``|rfft|`` of the grey
-  panorama resized to 300 x 30 (INTER_AREA), first 15 coefficients (450 features): the distance
+* the Fourier-magnitude distance check for each paper spp, on the Fourier model's 450 features
+  (:func:`sfaloc.fourier.fourier_features` of the grey panorama): the distance
   between one place seen at two headings (should be ~0: orientation invariance, only render noise
   and resampling) versus two places 0.5 m apart (should be several times larger).
 """
@@ -19,10 +19,11 @@ import argparse
 import os
 import time
 
-import cv2
 import numpy as np
 
+from sfaloc import atomic
 from sfaloc.conditions import Condition
+from sfaloc.fourier import fourier_features
 from sfaloc.render import Renderer
 from sfaloc.scene import make_scene
 from sfaloc.unwrap import make_unwrap_maps, to_grey, unwrap
@@ -32,10 +33,9 @@ HEADINGS = (0.3, 2.2)  # radians: the same place at two headings
 STEP = 0.5  # m between the two places
 
 
-def fourier_features(pano_rgb: np.ndarray) -> np.ndarray:
-    """The Fourier model's 450 features (notes.md): 30 rows x |rfft|[:15] of the 300 x 30 grey panorama."""
-    g = cv2.resize(to_grey(pano_rgb), (300, 30), interpolation=cv2.INTER_AREA).astype(np.float64)
-    return np.abs(np.fft.rfft(g, axis=1))[:, :15].ravel()
+def features(pano_rgb: np.ndarray) -> np.ndarray:
+    """The Fourier model's 450 features of a colour panorama, grey first as in the dataset."""
+    return fourier_features(to_grey(pano_rgb))[0]
 
 
 def time_renders(r: Renderer, frames: int, threads: int) -> tuple[float, float]:
@@ -51,8 +51,8 @@ def time_renders(r: Renderer, frames: int, threads: int) -> tuple[float, float]:
 def distance_check(r: Renderer, maps) -> tuple[float, float]:
     same, near = [], []
     for x, y in PLACES:
-        f = [fourier_features(unwrap(r.render_view(x, y, h), maps)) for h in HEADINGS]
-        g = fourier_features(unwrap(r.render_view(x + STEP, y, HEADINGS[0]), maps))
+        f = [features(unwrap(r.render_view(x, y, h), maps)) for h in HEADINGS]
+        g = features(unwrap(r.render_view(x + STEP, y, HEADINGS[0]), maps))
         same.append(np.linalg.norm(f[0] - f[1]))
         near.append(np.linalg.norm(f[0] - g))
     return float(np.mean(same)), float(np.mean(near))
@@ -64,6 +64,7 @@ def main() -> None:
     ap.add_argument("--spp", type=int, nargs="+", default=[4, 6, 8], help="paper-setting spp to compare (params/paper.yaml uses 6)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-check", action="store_true", help="skip the Fourier distance check")
+    ap.add_argument("--json", help="also write the figures to this JSON file (make bench: build/bench/render.json)")
     a = ap.parse_args()
 
     scene = make_scene(0)
@@ -72,12 +73,13 @@ def main() -> None:
           f"threads={a.threads}, frames={a.frames}")
     print(f"{'setting':<22}{'s/frame (wall)':>16}{'frames/s':>10}{'s/frame (cpu/threads)':>24}")
     settings = [("quick 150px", 150, 2), ("quick 150px", 150, 4)] + [("paper 300px", 300, s) for s in a.spp]
-    checks = {}
+    checks, renders = {}, []
     for name, res, spp in settings:
         with Renderer(scene, resolution=res, spp=spp, threads=a.threads, seed=0) as r:
             r.apply_condition(cond)
             wall, cpu = time_renders(r, a.frames, a.threads)
             print(f"{name + f' {spp} spp':<22}{wall:>16.3f}{1 / wall:>10.2f}{cpu:>24.3f}", flush=True)
+            renders.append({"resolution": res, "spp": spp, "wall_s_per_frame": wall, "cpu_s_per_frame": cpu})
             if res == 300 and not a.no_check:
                 checks[spp] = distance_check(r, make_unwrap_maps(300))
 
@@ -91,7 +93,7 @@ def main() -> None:
     t_unwrap = (time.perf_counter() - t0) / n
     t0 = time.perf_counter()
     for _ in range(n):
-        fourier_features(unwrap(img, maps))
+        features(unwrap(img, maps))
     t_feat = (time.perf_counter() - t0) / n
     print(f"unwrap 300px -> 600x60 RGB: {t_unwrap * 1e3:.3f} ms/frame; "
           f"+ grey, 300x30, |rfft|[:15]: {t_feat * 1e3:.3f} ms/frame")
@@ -102,6 +104,12 @@ def main() -> None:
         for spp, (same, near) in checks.items():
             print(f"  {spp:>3} spp: same place, two headings {same:8.1f} | two places {STEP} m apart "
                   f"{near:8.1f} | ratio {near / same:5.1f}")
+    if a.json:
+        atomic.write_json(a.json, {
+            "date": time.strftime("%Y-%m-%d"), "threads": a.threads, "frames": a.frames, "renders": renders,
+            "unwrap_ms": 1e3 * t_unwrap, "unwrap_features_ms": 1e3 * t_feat,
+            "distance_check": [{"spp": spp, "same_place": same, "neighbour": near} for spp, (same, near) in checks.items()]})
+        print(f"results -> {a.json}")
 
 
 if __name__ == "__main__":

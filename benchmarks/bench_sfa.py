@@ -14,6 +14,7 @@ Optional extra: ``.venv/bin/pip install -c requirements.lock -r benchmarks/requi
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import sys
 import time
@@ -22,6 +23,7 @@ import warnings
 import numpy as np
 
 warnings.filterwarnings("ignore")
+from sfaloc import atomic  # noqa: E402
 from sfaloc.mdp_compat import mdp  # noqa: E402
 from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA  # noqa: E402
 
@@ -131,11 +133,14 @@ def gram_floor(x, rows, repeats):
     x32, dx32 = xc.astype(np.float32), dx.astype(np.float32)
     t_gram32, _ = best_time(lambda: (x32.T @ x32, dx32.T @ dx32), repeats)
     lin = rows[0]
+    out = {"gram_float64_s": t_gram, "gram_float32_s": t_gram32, "mdp_linear_train_s": lin["train_mdp"],
+           "bound_float64": lin["train_mdp"] / t_gram, "bound_float32": lin["train_mdp"] / t_gram32}
     print(f"\nfloor of linear SFA 450->20 on {x.shape[0]} x {x.shape[1]}: the two float64 Gram products take "
           f"{1e3 * t_gram:.1f} ms = {100 * t_gram / lin['train_mdp']:.0f} % of MDP's whole training "
           f"({1e3 * lin['train_mdp']:.1f} ms), so an exact float64 method is at most "
           f"{lin['train_mdp'] / t_gram:.2f}x faster than MDP here (goal 2x); in float32 they take "
           f"{1e3 * t_gram32:.1f} ms (bound {lin['train_mdp'] / t_gram32:.2f}x, at float32 accuracy)")
+    return out
 
 
 def synthetic_panoramas(rng, n_cond=9, n_img=279, h=60, w=600):
@@ -176,6 +181,8 @@ def bench_hierarchy(rng, n_cond, n_img, n_rotations):
     print(f"training {t_train:.1f} s (goal < 600 s); execution {1e3 * t_exec / len(pan):.2f} ms "
           f"per frame ({len(pan)} frames in {t_exec:.1f} s); peak RSS {rss:.2f} GiB (goal < 4)")
     print(f"output shape {y.shape}, Delta of the 8 outputs: {np.round(h.delta_, 4)}")
+    return {"n_panoramas": len(pan), "n_rotations": n_rotations, "train_s": t_train,
+            "exec_ms_per_frame": 1e3 * t_exec / len(pan), "peak_rss_gib": rss}
 
 
 def main(argv=None):
@@ -184,6 +191,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="hierarchy on 2 x 279 frames only")
     ap.add_argument("--no-hierarchy", action="store_true")
     ap.add_argument("--n-rotations", type=int, default=1)
+    ap.add_argument("--json", help="also write the figures to this JSON file (make bench: build/bench/sfa.json)")
     a = ap.parse_args(argv)
     rng = np.random.default_rng(0)
     print(f"numpy {np.__version__}, MDP {mdp.__version__}, python {sys.version.split()[0]}")
@@ -196,9 +204,13 @@ def main(argv=None):
     x = paper_data(rng)
     rows = bench_models(x, a.repeats)
     print_models(rows)
-    gram_floor(x, rows, a.repeats)
+    result = {"date": time.strftime("%Y-%m-%d"), "shape": list(x.shape), "models": rows,
+              "floor": gram_floor(x, rows, a.repeats), "sklearn_sfa": SkSFA is not None}
     if not a.no_hierarchy:
-        bench_hierarchy(rng, 2 if a.quick else 9, 279, a.n_rotations)
+        result["hierarchy"] = bench_hierarchy(rng, 2 if a.quick else 9, 279, a.n_rotations)
+    if a.json:
+        atomic.write_json(a.json, json.loads(json.dumps(result, default=float)))
+        print(f"results -> {a.json}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,40 @@
+"""The README's performance table is computed from benchmark and timing results, goals included."""
+import importlib.util
+from pathlib import Path
+
+TOOL = Path(__file__).resolve().parents[1] / "tools" / "update_readme.py"
+spec = importlib.util.spec_from_file_location("update_readme", TOOL)
+update_readme = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(update_readme)
+
+
+def inputs(ours_s=0.05, fourier_total_s=1.9e-4):
+    render = {"threads": 2, "renders": [{"resolution": 300, "spp": 6, "wall_s_per_frame": 0.8},
+                                        {"resolution": 150, "spp": 2, "wall_s_per_frame": 0.1}],
+              "unwrap_ms": 0.25, "unwrap_features_ms": 0.4,
+              "distance_check": [{"spp": 6, "same_place": 1000.0, "neighbour": 6000.0}]}
+    models = [{"model": name, "train_ours": ours_s, "train_mdp": 0.06, "min_corr": 1.0, "train_sk": 0.4}
+              for name in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
+    sfa = {"shape": [2511, 450], "models": models, "sklearn_sfa": True,
+           "floor": {"gram_float64_s": 0.035, "gram_float32_s": 0.019, "mdp_linear_train_s": 0.06,
+                     "bound_float64": 1.7, "bound_float32": 3.2},
+           "hierarchy": {"n_panoramas": 2511, "train_s": 32.0, "peak_rss_gib": 0.5, "exec_ms_per_frame": 1.7}}
+    stages = {"unwrap": 1e-4, "features": 4e-5, "sfa": 3e-5, "regression": 6e-6}
+    stages["total"] = fourier_total_s
+    timing = {"threads": 1, "runs": {"1": {"fourier": {"stages": stages}, "hierarchical": {"stages": {"total": 0.04}}}}}
+    return render, sfa, timing
+
+
+def row(rows, start):
+    return next(r for r in rows if r.startswith(f"| {start}"))
+
+
+def test_goals_are_judged_from_the_numbers():
+    rows = update_readme.performance_rows(*inputs())
+    assert "<= 1 s/frame: met" in row(rows, "rendering, paper")
+    assert "1.20x / 1.20x / 1.20x" in row(rows, "our SFA vs MDP") and "2x faster: **not met**" in row(rows, "our SFA vs MDP")
+    assert "0.190 ms" in row(rows, "Fourier model") and "<= 0.2 ms median: met" in row(rows, "Fourier model")
+    assert "ratio 6.0" in row(rows, "Fourier features at 6 spp")
+    rows = update_readme.performance_rows(*inputs(ours_s=0.02, fourier_total_s=2.5e-4))
+    assert "2x faster: met" in row(rows, "our SFA vs MDP")
+    assert "<= 0.2 ms median: **not met**" in row(rows, "Fourier model")
