@@ -126,20 +126,29 @@ def print_models(rows):
 
 def gram_floor(x, rows, repeats):
     """What exact float64 SFA cannot avoid: the two Gram matrices (centred input and its time
-    derivative), and the fastest a method paying only for them could be relative to MDP."""
+    derivative) and one symmetric eigensolve for the 20 slowest directions; and the fastest a
+    method paying only for those could be relative to MDP."""
+    import scipy.linalg
+
     xc = x - x.mean(axis=0)
     dx = np.diff(xc, axis=0)
-    t_gram, _ = best_time(lambda: (xc.T @ xc, dx.T @ dx), repeats)
+    t_gram, (c, cd) = best_time(lambda: (xc.T @ xc / len(xc), dx.T @ dx / len(dx)), repeats)
+    w = np.linalg.inv(np.linalg.cholesky(c))  # any whitening: the eigensolve's cost does not depend on it
+    m = w @ cd @ w.T
+    t_eig, _ = best_time(lambda: scipy.linalg.eigh(m, subset_by_index=(0, 19), driver="evx"), repeats)
     x32, dx32 = xc.astype(np.float32), dx.astype(np.float32)
     t_gram32, _ = best_time(lambda: (x32.T @ x32, dx32.T @ dx32), repeats)
     lin = rows[0]
-    out = {"gram_float64_s": t_gram, "gram_float32_s": t_gram32, "mdp_linear_train_s": lin["train_mdp"],
-           "bound_float64": lin["train_mdp"] / t_gram, "bound_float32": lin["train_mdp"] / t_gram32}
-    print(f"\nfloor of linear SFA 450->20 on {x.shape[0]} x {x.shape[1]}: the two float64 Gram products take "
-          f"{1e3 * t_gram:.1f} ms = {100 * t_gram / lin['train_mdp']:.0f} % of MDP's whole training "
+    floor = t_gram + t_eig
+    out = {"gram_float64_s": t_gram, "eigensolve_s": t_eig, "gram_float32_s": t_gram32,
+           "mdp_linear_train_s": lin["train_mdp"], "bound_float64": lin["train_mdp"] / floor,
+           "bound_float32": lin["train_mdp"] / (t_gram32 + t_eig)}
+    print(f"\nfloor of linear SFA 450->20 on {x.shape[0]} x {x.shape[1]}: the two float64 Gram products "
+          f"({1e3 * t_gram:.1f} ms) and the eigensolve for 20 of 450 directions ({1e3 * t_eig:.1f} ms) take "
+          f"{1e3 * floor:.1f} ms = {100 * floor / lin['train_mdp']:.0f} % of MDP's whole training "
           f"({1e3 * lin['train_mdp']:.1f} ms), so an exact float64 method is at most "
-          f"{lin['train_mdp'] / t_gram:.2f}x faster than MDP here (goal 2x); in float32 they take "
-          f"{1e3 * t_gram32:.1f} ms (bound {lin['train_mdp'] / t_gram32:.2f}x, at float32 accuracy)")
+          f"{out['bound_float64']:.2f}x faster than MDP here (goal 2x); with float32 Grams "
+          f"({1e3 * t_gram32:.1f} ms) at most {out['bound_float32']:.2f}x, at float32 accuracy")
     return out
 
 
@@ -187,7 +196,7 @@ def bench_hierarchy(rng, n_cond, n_img, n_rotations):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--quick", action="store_true", help="hierarchy on 2 x 279 frames only")
     ap.add_argument("--no-hierarchy", action="store_true")
     ap.add_argument("--n-rotations", type=int, default=1)
