@@ -139,12 +139,31 @@ def dataset_checksum(ds) -> str:
     return hashlib.sha256(json.dumps(ds.manifest["checksums"], sort_keys=True).encode()).hexdigest()
 
 
+_FEATURES: dict = {}  # (dataset name, checksum, n_rows, n_coeffs) -> per-recording features
+_FEATURES_KEPT = 4
+
+
 def _features(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
-    if kind == "fourier":
+    """Per-recording model inputs: Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
+
+    The Fourier features of a dataset are computed once per process and shared (read-only) by
+    every run on it: notebook 06 makes hundreds of runs on the same ten recordings, and
+    computing their features was most of each fast run's time.
+    """
+    if kind != "fourier":
+        return [r.panoramas for r in ds.recordings]
+    key = (ds.name, dataset_checksum(ds), params.n_rows, params.n_coeffs)
+    feats = _FEATURES.get(key)
+    if feats is None:
         from .fourier import fourier_features
 
-        return [fourier_features(r.panoramas, n_rows=params.n_rows, n_coeffs=params.n_coeffs) for r in ds.recordings]
-    return [r.panoramas for r in ds.recordings]
+        feats = [fourier_features(r.panoramas, n_rows=params.n_rows, n_coeffs=params.n_coeffs) for r in ds.recordings]
+        for f in feats:
+            f.flags.writeable = False
+        while len(_FEATURES) >= _FEATURES_KEPT:
+            _FEATURES.pop(next(iter(_FEATURES)))
+        _FEATURES[key] = feats
+    return feats
 
 
 def _ordering(method: str) -> str:
