@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .fourier import dft_basis, row_magnitudes
 from .unwrap import PANO_HEIGHT, UnwrapMaps, make_unwrap_maps, to_grey, unwrap
 
 
@@ -40,8 +41,8 @@ class Localizer:
         model: a fitted :class:`sfaloc.sfa.TwoStepSFA` or :class:`sfaloc.hierarchy.HierarchicalSFA`.
         regressor: a fitted :class:`sfaloc.regression.LinearRegressor`.
         maps: unwrap maps for the omnidirectional image size: into the 600 x 60 panorama
-            (hierarchical) or straight into the ``n_cols`` x ``n_rows`` grid of the Fourier
-            features (fourier).
+            (hierarchical) or straight into the ``n_cols`` x 30 grid from which the Fourier
+            features' ``n_rows`` are taken (fourier).
         basis: fourier only: (n_cols, 2 n_coeffs) float32 DFT basis of the kept frequencies.
     """
 
@@ -55,8 +56,6 @@ class Localizer:
     STAGES = ("unwrap", "features", "sfa", "regression")
 
     def _stages(self, omni: np.ndarray):
-        from .fourier import row_magnitudes
-
         omni = np.asarray(omni)
         _prefetch(omni)
         if self.kind == "fourier":
@@ -123,8 +122,6 @@ def make_localizer(kind: str, model, regressor, omni_size: int, n_rows: int = 30
     ``n_rows``, ``n_coeffs``, ``n_cols``, ``include_dc``: the Fourier features the model was
     trained on (:func:`sfaloc.fourier.fourier_features`); ignored for the hierarchical model.
     """
-    from .fourier import dft_basis
-
     if kind == "fourier":
         if not 1 <= n_rows <= PANO_HEIGHT // 2:
             raise ValueError(f"n_rows must be in 1..{PANO_HEIGHT // 2} for the robot path, got {n_rows}")
