@@ -119,15 +119,19 @@ def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndar
     dt = np.float32 if x.dtype == np.float32 else np.float64
     x = x.astype(dt, copy=False)
     t, d = x.shape
-    n_out = d + d * (d + 1) // 2
-    if out is None:
-        out = np.empty((t, n_out), dtype=dt)
-    out[:, :d] = x
     if t <= 64:
-        # Few rows (e.g. one image on the robot): one fancy-indexed product beats d small ones.
+        # Few rows (e.g. one image on the robot): one gathered product beats d small ones
+        # (``take`` gathers faster than fancy indexing for these sizes).
         i, j = _triu_pairs(d)
-        np.multiply(x[:, i], x[:, j], out=out[:, d:])
+        pairs = x.take(i, axis=1) * x.take(j, axis=1)
+        if out is None:
+            return np.concatenate([x, pairs], axis=1)
+        out[:, :d] = x
+        out[:, d:] = pairs
         return out
+    if out is None:
+        out = np.empty((t, d + d * (d + 1) // 2), dtype=dt)
+    out[:, :d] = x
     k = d
     for i in range(d):
         m = d - i
@@ -677,8 +681,7 @@ class TwoStepSFA(_Model):
             raise ValueError(f"x has shape {x.shape}; transform_one needs one vector of shape "
                              f"({self.input_dim_},) (use transform for a (T, D) array)")
         y = self.step1._project_one(x)
-        i, j = _triu_pairs(y.shape[0])
-        return _check_output(self.step2.sfa._project_one(np.concatenate([y, y[i] * y[j]])), x)
+        return _check_output(self.step2.sfa._project_one(quadratic_expansion(y[None])[0]), x)
 
     def _state(self):
         m1, a1 = self.step1._state()
