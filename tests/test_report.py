@@ -1,5 +1,7 @@
 """The claims verdicts are computed from result files: each rule gives the verdict it promises."""
-from sfaloc.report import _incremental_claims, seeds_check, timing_claim
+import pytest
+
+from sfaloc.report import _incremental_claims, is_clear, paired_comparison, seeds_check, timing_claim
 
 CHANCE = 7.0
 
@@ -58,10 +60,19 @@ def test_seed_worlds_downgrade_c3_only_when_a_world_disagrees():
     def seeds(better_in, worlds=3):
         return {"ns": [1, 9], "comparisons": [
             {"n": 9, "a": "fourier-position", "b": "fourier-concatenated", "a_better_in": better_in,
-             "worlds": worlds, "a_minus_b_m": -0.5, "separated": better_in == worlds}]}
+             "worlds": worlds, "diff_m": -0.5, "clear": "yes" if better_in == worlds else "no"}]}
 
     v, ev = seeds_check("supported", "06 evidence", seeds(3))
     assert v == "supported" and "in 3 at n=9" in ev and "beyond the spread" in ev
     assert seeds_check("supported", "e", seeds(2))[0] == "partly supported"
     assert seeds_check("not supported", "e", seeds(3))[0] == "not supported"
     assert seeds_check("supported", "e", {"ns": [1], "comparisons": []}) == ("supported", "e")
+
+
+def test_clear_needs_one_sign_three_repeats_and_two_standard_errors():
+    assert is_clear([-1.0, -1.1, -0.9])
+    assert not is_clear([-1.0, -1.1])  # two repeats are too few
+    assert not is_clear([-1.0, 0.1, -0.9])  # one repeat disagrees
+    assert not is_clear([-0.1, -5.0, -0.1])  # one sign, but the mean is within 2 standard errors
+    row = paired_comparison("a", "b", [1.0, 1.0, 1.0], [2.0, 2.1, 1.9], 9)
+    assert row["diff_m"] == pytest.approx(-1.0) and row["clear"] == "yes" and row["n"] == 9

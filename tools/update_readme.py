@@ -23,7 +23,7 @@ TABLES = [
     ("table-06-comparisons.md", "Paired differences at the largest n over condition orders (clear: the same sign in every order and more than twice its standard error)"),
     ("table-07-timing-ratios.md", "Computation time, hierarchical vs Fourier model"),
     ("table-08-error-over-seeds.md", "The same experiment in other seeded worlds (notebook 08; smaller datasets, see there): mean, min and max over the worlds (m)"),
-    ("table-08-differences-largest-n.md", "Differences between methods at the largest n across the seeded worlds (a_minus_b_m < 0: a better; separated: the ranges over the worlds do not overlap)"),
+    ("table-08-differences-largest-n.md", "Differences between methods at the largest n across the seeded worlds (diff_m = a - b, negative: a better; clear: the same sign in every world and more than twice its standard error, notebook 06's rule)"),
 ]
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png"]
 

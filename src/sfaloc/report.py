@@ -17,6 +17,8 @@ import html
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from . import atomic
 from .paths import BUILD, ROOT, check_profile, figures_dir
 
@@ -29,6 +31,27 @@ CLAIMS = [
     ("C5", "Fourier features + two-step SFA cut training and execution time enough for an ARM "
            "embedded system (the hierarchical model is too slow for it)."),
 ]
+
+
+def is_clear(d) -> bool:
+    """The project's rule for a difference bigger than its spread: paired differences ``d`` (one
+    per repeat: condition order or world, at least 3) all of one sign, and their mean more than
+    twice its standard error."""
+    d = np.asarray(d, dtype=float)
+    return bool(len(d) > 2 and (np.all(d < 0) or np.all(d > 0))
+                and abs(d.mean()) > 2 * d.std(ddof=1) / np.sqrt(len(d)))
+
+
+def paired_comparison(a: str, b: str, va, vb, n: int) -> dict:
+    """Compare the mean errors ``va`` of ``a`` and ``vb`` of ``b`` (metres, paired by repeat).
+
+    Returns the row notebooks 06 and 08 tabulate: means, mean and std of the differences a - b
+    (negative: a better) and whether the difference is clear (:func:`is_clear`).
+    """
+    va, vb = np.asarray(va, dtype=float), np.asarray(vb, dtype=float)
+    d = va - vb
+    return {"a": a, "b": b, "n": n, "mean_a_m": float(va.mean()), "mean_b_m": float(vb.mean()),
+            "diff_m": float(d.mean()), "spread_m": float(d.std()), "clear": "yes" if is_clear(d) else "no"}
 
 
 def _mean(summary: dict, method: str, n) -> float | None:
@@ -120,8 +143,8 @@ def seeds_check(verdict: str, evidence: str, seeds: dict) -> tuple[str, str]:
     if c is None:
         return verdict, evidence
     evidence += (f"; in {c['worlds']} other seeded worlds (notebook 08, smaller datasets) reordered beat "
-                 f"concatenated in {c['a_better_in']} at n={last}, by {-c['a_minus_b_m']:.2f} m on average "
-                 f"({'beyond' if c['separated'] else 'within'} the spread over worlds)")
+                 f"concatenated in {c['a_better_in']} at n={last}, by {-c['diff_m']:.2f} m on average "
+                 f"({'beyond' if c['clear'] == 'yes' else 'within'} the spread over worlds)")
     if verdict == "supported" and c["a_better_in"] < c["worlds"]:
         verdict = "partly supported"
     return verdict, evidence
