@@ -35,6 +35,13 @@ def test_table_csv_and_markdown_agree(out):
         plotting.save_table([], "table-empty", "quick")
 
 
+def test_a_value_not_measured_is_blank_not_nan(out):
+    rows = [{"n": 1, "err": 1.0}, {"n": 2, "err": float("nan")}]
+    csv, md = plotting.save_table(rows, "table-gap", "quick", floatfmt="{:.2f}")
+    assert csv.read_text() == "n,err\n1,1.00\n2,\n"
+    assert "| 2 | — |" in md.read_text() and "nan" not in md.read_text()
+
+
 def test_provenance_records_parameters_and_files(out):
     ns = {"profile": "quick", "seed": 0, "n_samples": 2000, "unrelated": 5}
     plotting.set_context("02-sfa", ns)

@@ -1,5 +1,7 @@
 """The README's performance table is computed from benchmark and timing results, goals included."""
 import importlib.util
+
+import pytest
 from pathlib import Path
 
 TOOL = Path(__file__).resolve().parents[1] / "tools" / "update_readme.py"
@@ -9,10 +11,12 @@ spec.loader.exec_module(update_readme)
 
 
 def inputs(ours_s=0.05, fourier_total_s=1.9e-4):
-    render = {"threads": 2, "renders": [{"resolution": 300, "spp": 6, "wall_s_per_frame": 0.8},
+    render = {"threads": 2, "renders": [{"resolution": 300, "spp": 4, "wall_s_per_frame": 0.7},
+                                        {"resolution": 300, "spp": 6, "wall_s_per_frame": 1.2},
                                         {"resolution": 150, "spp": 2, "wall_s_per_frame": 0.1}],
               "unwrap_ms": 0.25, "unwrap_features_ms": 0.4,
-              "distance_check": [{"spp": 6, "same_place": 1000.0, "neighbour": 6000.0}]}
+              "distance_check": [{"spp": 4, "same_place": 1200.0, "neighbour": 6000.0},
+                                 {"spp": 6, "same_place": 1000.0, "neighbour": 6000.0}]}
     models = [{"model": name, "train_ours": ours_s, "train_mdp": 0.06, "min_corr": 1.0, "train_sk": 0.4}
               for name in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
     sfa = {"shape": [2511, 450], "models": models, "sklearn_sfa": True,
@@ -30,11 +34,18 @@ def row(rows, start):
 
 
 def test_goals_are_judged_from_the_numbers():
-    rows = update_readme.performance_rows(*inputs())
-    assert "<= 1 s/frame: met" in row(rows, "rendering, paper")
+    rows = update_readme.performance_rows(*inputs(), paper_spp=4)
+    assert "<= 1 s/frame: met" in row(rows, "rendering, paper profile (300 x 300, 4 spp")
     assert "1.20x / 1.20x / 1.20x" in row(rows, "our SFA vs MDP") and "2x faster: **not met**" in row(rows, "our SFA vs MDP")
     assert "0.190 ms" in row(rows, "Fourier model") and "<= 0.2 ms median: met" in row(rows, "Fourier model")
+    assert "ratio 5.0" in row(rows, "Fourier features at 4 spp")
+    rows = update_readme.performance_rows(*inputs(ours_s=0.02, fourier_total_s=2.5e-4), paper_spp=6)
+    assert "<= 1 s/frame: **not met**" in row(rows, "rendering, paper profile (300 x 300, 6 spp")
     assert "ratio 6.0" in row(rows, "Fourier features at 6 spp")
-    rows = update_readme.performance_rows(*inputs(ours_s=0.02, fourier_total_s=2.5e-4))
     assert "2x faster: met" in row(rows, "our SFA vs MDP")
     assert "<= 0.2 ms median: **not met**" in row(rows, "Fourier model")
+
+
+def test_a_paper_spp_the_benchmark_did_not_render_is_an_error():
+    with pytest.raises(ValueError, match="no 300 px render at 8 spp"):
+        update_readme.performance_rows(*inputs(), paper_spp=8)

@@ -36,23 +36,29 @@ def _met(ok: bool, goal: str) -> str:
     return f"{goal}: {'met' if ok else '**not met**'}"
 
 
-def performance_rows(render: dict, sfa: dict, timing: dict) -> list[str]:
-    """The performance table (Markdown lines) from bench_render/bench_sfa JSON and notebook 07's results."""
+def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int) -> list[str]:
+    """The performance table (Markdown lines) from bench_render/bench_sfa JSON and notebook 07's results.
+
+    ``paper_spp``: the samples per pixel of the paper profile (``params/paper.yaml``), whose
+    rendering time and Fourier distance check the table reports.
+    """
     rows = ["| what | measured | goal |", "|---|---|---|"]
     by = {(r["resolution"], r["spp"]): r["wall_s_per_frame"] for r in render["renders"]}
-    paper = by.get((300, 6))
-    if paper is not None:
-        rows.append(f"| rendering, paper profile (300 x 300, 6 spp, {render['threads']} threads) | "
-                    f"{paper:.2f} s/frame ({1 / paper:.2f} frames/s) | {_met(paper <= 1.0, '<= 1 s/frame')} |")
+    paper = by.get((300, paper_spp))
+    if paper is None:
+        raise ValueError(f"build/bench/render.json has no 300 px render at {paper_spp} spp "
+                         f"(params/paper.yaml); run `make bench` again")
+    rows.append(f"| rendering, paper profile (300 x 300, {paper_spp} spp, {render['threads']} threads) | "
+                f"{paper:.2f} s/frame ({1 / paper:.2f} frames/s) | {_met(paper <= 1.0, '<= 1 s/frame')} |")
     quick = by.get((150, 2))
     if quick is not None:
         rows.append(f"| rendering, quick setting (150 px, 2 spp) | {quick:.2f} s/frame | — |")
     rows.append(f"| unwrap 300 x 300 -> 600 x 60 (RGB, OpenCV remap) | {render['unwrap_ms']:.3f} ms/frame; "
                 f"+ grey + 450 Fourier features: {render['unwrap_features_ms']:.3f} ms | — |")
     for c in render.get("distance_check", []):
-        if c["spp"] == 6:
+        if c["spp"] == paper_spp:
             ratio = c["neighbour"] / c["same_place"]
-            rows.append(f"| Fourier features at 6 spp: same place at two headings vs two places 0.5 m apart | "
+            rows.append(f"| Fourier features at {paper_spp} spp: same place at two headings vs two places 0.5 m apart | "
                         f"{c['same_place']:.0f} vs {c['neighbour']:.0f} (ratio {ratio:.1f}) | "
                         f"{_met(ratio >= 3, 'several times (>= 3)')} |")
     m = {r["model"].split()[0]: r for r in sfa["models"]}
@@ -130,8 +136,14 @@ def main() -> int:
     if not render.exists() or not sfa.exists():
         print(f"error: run `make bench` first; missing {render if not render.exists() else sfa}", file=sys.stderr)
         return 2
-    rows = performance_rows(json.loads(render.read_text()), json.loads(sfa.read_text()),
-                            json.loads((FIG / "results-07-timing.json").read_text()))
+    from sfaloc.runbook import load_profile
+    paper_spp = int(load_profile("paper")["01-dataset"]["spp"])
+    try:
+        rows = performance_rows(json.loads(render.read_text()), json.loads(sfa.read_text()),
+                                json.loads((FIG / "results-07-timing.json").read_text()), paper_spp)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     dates = sorted({json.loads(render.read_text())["date"], json.loads(sfa.read_text())["date"]})
     note = (f"From `make bench` on {' and '.join(dates)} (`build/bench/*.json`) and notebook 07 of the last "
             "`make reproduce`; ratios are measured side by side in one run. Re-run both to measure your machine.")

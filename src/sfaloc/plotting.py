@@ -1,6 +1,7 @@
 """Figure and table output shared by all notebooks: one function each, deterministic bytes."""
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Sequence
@@ -98,18 +99,21 @@ def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{
     """Save a list of row dicts as ``<name>.csv`` and ``<name>.md`` (a Markdown table).
 
     Columns are taken from the first row in order. Floats are formatted with ``floatfmt``
-    in both files so that the two agree. Returns both paths.
+    in both files so that the two agree. A NaN float means "not measured" (e.g. a method run
+    only at some n): an empty CSV field and a dash in Markdown. Returns both paths.
     """
     if not rows:
         raise ValueError(f"table {name!r} has no rows")
     cols = list(rows[0])
 
-    def fmt(v):
-        return floatfmt.format(v) if isinstance(v, float) else str(v)
+    def fmt(v, missing):
+        if isinstance(v, float):
+            return missing if math.isnan(v) else floatfmt.format(v)
+        return str(v)
 
-    csv = ",".join(cols) + "\n" + "".join(",".join(fmt(r[c]) for c in cols) + "\n" for r in rows)
+    csv = ",".join(cols) + "\n" + "".join(",".join(fmt(r[c], "") for c in cols) + "\n" for r in rows)
     md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
-    md += "".join("| " + " | ".join(fmt(r[c]) for c in cols) + " |\n" for r in rows)
+    md += "".join("| " + " | ".join(fmt(r[c], "—") for c in cols) + " |\n" for r in rows)
     out = figures_dir(profile)
     paths = [atomic.write_text(out / f"{name}.csv", csv), atomic.write_text(out / f"{name}.md", md)]
     _record(paths, profile)

@@ -19,8 +19,9 @@ Cost (``benchmarks/bench_render.py``, the garden of ``make_scene(0)``, 2 threads
 thread on the shared 2-core development machine): OpenImageDenoise at FAST quality/prefilter
 ~0.17 s/frame at 300 px (HIGH, Blender's default, adds ~2 s), plus ~0.09 s per sample per
 pixel: 300 px at 4 spp ~0.7 s, 6 spp ~0.9 s, 8 spp ~1.0-1.1 s; 150 px at 2 spp ~0.12 s.
-Recommended for the paper profile: 6 spp (under 1 s/frame; the Fourier features of one place
-seen at two headings are 6x closer than those of two places 0.5 m apart; 5x at 4 spp, 8x at 8).
+The paper profile uses 4 spp: ~0.7 s/frame, so that ``make reproduce`` (2 790 views) fits in an
+hour; the Fourier features of one place seen at two headings are then 5x closer than those of
+two places 0.5 m apart (6x at 6 spp, 8x at 8).
 Light paths: at most 2 bounces (1 diffuse); world importance map 64 px (see ``_build_world``).
 
 bpy has ONE global scene per process: creating a second :class:`Renderer` resets it, and the
