@@ -1,7 +1,9 @@
 """Progress display that suits both a reader in JupyterLab and a batch run under make.
 
-Interactively a tqdm bar with an ETA; in batch runs (``SFALOC_BATCH=1``, set by
-:mod:`sfaloc.runbook`, or ``TQDM_DISABLE=1``) a plain line every 10 % so that logs stay readable.
+Interactively (a notebook in JupyterLab, or a terminal) a tqdm bar with an ETA; in batch runs
+(``SFALOC_BATCH=1``, set by :mod:`sfaloc.runbook`, or ``TQDM_DISABLE=1``) and whenever the
+output goes to a file or pipe (``make reproduce > log``) a plain line every 10 %, so that logs
+stay readable (a bar written to a file is one carriage-return frame per update).
 """
 from __future__ import annotations
 
@@ -14,8 +16,12 @@ T = TypeVar("T")
 
 
 def batch_mode() -> bool:
-    """True when running under make/papermill (coarse progress lines instead of bars)."""
-    return os.environ.get("SFALOC_BATCH") == "1" or os.environ.get("TQDM_DISABLE") == "1"
+    """True for coarse progress lines instead of bars: under make/papermill (``SFALOC_BATCH=1``),
+    with ``TQDM_DISABLE=1``, or outside a notebook kernel when stderr is not a terminal."""
+    if os.environ.get("SFALOC_BATCH") == "1" or os.environ.get("TQDM_DISABLE") == "1":
+        return True
+    in_kernel = "ipykernel" in sys.modules  # JupyterLab: tqdm.auto draws a widget
+    return not in_kernel and not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty())
 
 
 def progress(iterable: Iterable[T], total: int | None = None, desc: str = "") -> Iterator[T]:
