@@ -70,7 +70,9 @@ define PROFILE_RULES
 # results are cached by their inputs under data/, so only what the edit changes is recomputed).
 data/$(1)/manifest.json: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
-	$(VPY) -m sfaloc.dataset --profile $(1) --overwrite
+	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.dataset --profile $(1) --overwrite" && \
+	  $(VPY) -m sfaloc.dataset --profile $(1) --overwrite && \
+	  echo "[done] dataset ($(1)) in $$$$(( $$$$(date +%s) - t0 )) s -> data/$(1)/"
 	@touch $$@
 
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).
