@@ -61,7 +61,7 @@ def distance_check(r: Renderer, maps) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=4, help="timed frames per setting")
-    ap.add_argument("--spp", type=int, nargs="+", default=[4, 6, 8], help="paper-setting spp to compare (params/paper.yaml uses 6)")
+    ap.add_argument("--spp", type=int, nargs="+", default=[4, 6, 8], help="paper-setting spp to compare (include params/paper.yaml's spp: make readme reports it)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-check", action="store_true", help="skip the Fourier distance check")
     ap.add_argument("--json", help="also write the figures to this JSON file (make bench: build/bench/render.json)")

@@ -14,6 +14,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from sfaloc.runbook import load_profile
+
 ROOT = Path(__file__).resolve().parents[1]
 FIG = ROOT / "figures"
 DOCS = ROOT / "docs"
@@ -136,7 +138,6 @@ def main() -> int:
     if not render.exists() or not sfa.exists():
         print(f"error: run `make bench` first; missing {render if not render.exists() else sfa}", file=sys.stderr)
         return 2
-    from sfaloc.runbook import load_profile
     paper_spp = int(load_profile("paper")["01-dataset"]["spp"])
     try:
         rows = performance_rows(json.loads(render.read_text()), json.loads(sfa.read_text()),
