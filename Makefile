@@ -71,7 +71,7 @@ lock:  ## re-pin from requirements.in (needs the registry)
 # One set of rules per profile: data/<profile>/ holds the dataset, build/<profile>/ the executed
 # notebooks and the report; the paper profile's figures go to figures/, the quick one's to
 # build/quick/figures/.
-GEN_SRC := $(addprefix src/sfaloc/,scene.py conditions.py render.py unwrap.py trajectory.py dataset.py)
+GEN_SRC := $(addprefix src/sfaloc/world/,scene.py conditions.py render.py unwrap.py trajectory.py dataset.py)
 
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
@@ -81,21 +81,21 @@ define PROFILE_RULES
 build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
 	@mkdir -p $$(@D)
-	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.dataset --profile $(1) --overwrite" && \
-	  $(VPY) -m sfaloc.dataset --profile $(1) --overwrite && \
+	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1) --overwrite" && \
+	  $(VPY) -m sfaloc.world.dataset --profile $(1) --overwrite && \
 	  echo "[done] dataset ($(1)) in $$$$(( $$$$(date +%s) - t0 )) s"
 	@touch $$@
 
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).
 build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) build/$(1)/dataset.stamp
-	$(VPY) -m sfaloc.runbook $$< --profile $(1) --out $$@
+	$(VPY) -m sfaloc.artefact.runbook $$< --profile $(1) --out $$@
 
 # The overview reads the results of every other notebook.
 build/$(1)/00-overview.ipynb: $(filter-out build/$(1)/00-overview.ipynb,$(addprefix build/$(1)/,$(NB_NAMES)))
 
 build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
 	@echo "[step] report ($(1))"
-	$(VPY) -m sfaloc.report --profile $(1)
+	$(VPY) -m sfaloc.artefact.report --profile $(1)
 endef
 $(foreach p,$(PROFILES),$(eval $(call PROFILE_RULES,$(p))))
 
@@ -117,7 +117,7 @@ lab: $(VENV_STAMP)  ## JupyterLab on the repository, opening the overview
 	$(VENV)/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS) notebooks/00-overview.ipynb
 
 student: $(VENV_STAMP)  ## student copies with solution cells blanked
-	$(VPY) -m sfaloc.student --out build/student
+	$(VPY) -m sfaloc.artefact.student --out build/student
 
 # The benchmark extras (sklearn-sfa, scikit-learn) go into the same venv, constrained by the
 # lock so that numpy/scipy stay pinned.
@@ -147,7 +147,7 @@ test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies 
 test-notebooks: $(VENV_STAMP)
 	rm -rf $(NBTEST) && mkdir -p $(NBTEST)
 	cp $(NOTEBOOKS) $(NBTEST)/
-	$(VPY) -m sfaloc.student --out $(NBTEST)/student >/dev/null
+	$(VPY) -m sfaloc.artefact.student --out $(NBTEST)/student >/dev/null
 	$(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(NBTEST)/*.ipynb $(NBTEST)/student/*.ipynb
 	$(VPY) -m pytest tests/executed -p no:cacheprovider --executed=$(NBTEST)
 

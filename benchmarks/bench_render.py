@@ -9,7 +9,7 @@ Prints, side by side in one run:
   setting (300 px, each ``--spp``), Cycles on the CPU with ``--threads`` threads;
 * unwrap time per frame (300 px -> 600 x 60);
 * the Fourier-magnitude distance check for each paper spp, on the Fourier model's 450 features
-  (:func:`sfaloc.fourier.fourier_features` of the grey panorama): the distance
+  (:func:`sfaloc.localization.fourier.fourier_features` of the grey panorama): the distance
   between one place seen at two headings (should be ~0: orientation invariance, only render noise
   and resampling) versus two places 0.5 m apart (should be several times larger).
 """
@@ -22,11 +22,11 @@ import time
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.conditions import Condition
-from sfaloc.fourier import fourier_features
-from sfaloc.render import Renderer
-from sfaloc.scene import make_scene
-from sfaloc.unwrap import make_unwrap_maps, to_grey, unwrap
+from sfaloc.world.conditions import Condition
+from sfaloc.localization.fourier import fourier_features
+from sfaloc.world.render import Renderer
+from sfaloc.world.scene import make_scene
+from sfaloc.world.unwrap import make_unwrap_maps, to_grey, unwrap
 
 PLACES = [(0.0, 0.0), (3.0, -2.0), (-4.5, 4.0), (5.0, 5.5)]  # where the distance check looks
 HEADINGS = (0.3, 2.2)  # radians: the same place at two headings

@@ -24,7 +24,7 @@ import numpy as np
 
 warnings.filterwarnings("ignore")
 from sfaloc import atomic  # noqa: E402
-from sfaloc.mdp_compat import mdp  # noqa: E402
+from sfaloc.sfa.mdp_compat import mdp  # noqa: E402
 from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA  # noqa: E402
 
 try:
@@ -174,7 +174,7 @@ def synthetic_panoramas(rng, n_cond=9, n_img=279, h=60, w=600):
 
 
 def bench_hierarchy(rng, n_cond, n_img, n_rotations):
-    from sfaloc.hierarchy import HierarchicalSFA, HierarchyConfig
+    from sfaloc.sfa.hierarchy import HierarchicalSFA, HierarchyConfig
 
     pan = synthetic_panoramas(rng, n_cond, n_img)
     cfg = HierarchyConfig(n_rotations=n_rotations)

@@ -1,8 +1,7 @@
 # Paper profile (make reproduce): the sizes the paper states (Sec. IV-A, III-C) where it states
 # them, our documented defaults where it is silent (docs/paper-notes.md).
-common:                # `profile` is the file's name; the runner passes it to every notebook
-  dataset: paper
-01-dataset:
+dataset:               # the world every notebook uses: data/paper/
+  name: paper
   seed: 0
   n_conditions: 10     # paper: 10 recordings with random lighting
   n_poses: 279         # paper: 279 images per recording
@@ -10,6 +9,13 @@ common:                # `profile` is the file's name; the runner passes it to e
   spp: 4               # our choice: ~0.7 s/frame here (6 spp: ~0.9 s), so make reproduce fits in an hour; heading-vs-place Fourier distance ratio 5x (6x at 6 spp; make bench)
   shape: loop
   odometry_noise: 0.0  # simulation: exact odometry
+# Notebook 08 (ours): the spread over rendered worlds, at a size that fits make reproduce: three
+# more worlds (the main dataset is seed 0) with the paper's ten conditions on the same route, 100
+# instead of 279 poses, 128 px and 2 spp (a few minutes per world instead of ~40).
+datasets:
+  paper-seed1: {seed: 1, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
+  paper-seed2: {seed: 2, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
+  paper-seed3: {seed: 3, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
   n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes
@@ -29,11 +35,6 @@ common:                # `profile` is the file's name; the runner passes it to e
 07-timing:
   n_train: 3
   frames: 50
-08-dataset-seeds:      # ours: the spread over rendered worlds, at a size that fits make reproduce
-  seeds: [1, 2, 3]      # three more worlds (the main dataset is seed 0)
-  n_conditions: 10     # the paper's ten conditions...
-  n_poses: 100         # ...on the same route, 100 instead of 279 poses
-  resolution: 128      # 128 px and 2 spp: ~2.5 min per world instead of ~40
-  spp: 2
+08-dataset-seeds:
   linear_dim: 10       # the quick profile's model (150 Fourier inputs), which 100 images per condition support
   n_rows: 10

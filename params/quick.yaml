@@ -1,13 +1,13 @@
 # Quick profile: the whole chain in minutes (make quick, and the notebooks' own defaults: a
 # test checks that every value here equals the default in the notebook's parameters cell).
-# Sections: `common` is offered to every notebook that declares the name; the others are
+# Sections: `dataset` is the world every notebook uses (its name is the folder under data/; the
+# other keys are DatasetSpec fields), `datasets` more worlds by name (notebook 08); the others are
 # per notebook (named after its file stem) and every key must be declared there.
 # Why the quick model is smaller (10 rows x 15 = 150 Fourier dims, linear SFA to 10): with fewer
 # training samples than input dimensions SFA is degenerate (any order looks equally slow); the
 # quick dataset has 100 images per condition, so the paper's 450 dims would be degenerate up to n=4.
-common:                # `profile` is the file's name; the runner passes it to every notebook
-  dataset: quick
-01-dataset:
+dataset:               # `profile` is the file's name; the runner passes it and this name to every notebook
+  name: quick
   seed: 0
   n_conditions: 4
   n_poses: 100
@@ -15,6 +15,9 @@ common:                # `profile` is the file's name; the runner passes it to e
   spp: 2
   shape: loop
   odometry_noise: 0.0
+datasets:              # notebook 08: the same generator, other seeds
+  quick-seed1: {seed: 1, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
+  quick-seed2: {seed: 2, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
 03-reordering:
   linear_dim: 10
   n_rows: 10
@@ -29,10 +32,5 @@ common:                # `profile` is the file's name; the runner passes it to e
   n_train: 2
   frames: 20
 08-dataset-seeds:
-  seeds: [1, 2]
-  n_conditions: 3
-  n_poses: 80
-  resolution: 96
-  spp: 2
   linear_dim: 8
   n_rows: 5

@@ -27,5 +27,5 @@ def test_a_terminal_gets_a_bar(monkeypatch):
     monkeypatch.delitem(sys.modules, "ipykernel", raising=False)
     monkeypatch.setattr(sys, "stderr", Tty())
     assert not prog.batch_mode()
-    monkeypatch.setenv("SFALOC_BATCH", "1")  # what sfaloc.runbook sets for make
+    monkeypatch.setenv("SFALOC_BATCH", "1")  # what sfaloc.artefact.runbook sets for make
     assert prog.batch_mode()

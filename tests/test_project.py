@@ -40,22 +40,22 @@ def test_notebook_committed_clean_with_one_parameters_cell(nb):
 @pytest.mark.parametrize("nb", NOTEBOOK_FILES, ids=lambda p: p.name)
 def test_quick_profile_equals_notebook_defaults(nb):
     """A reader opening a notebook and `make quick` must run the same thing."""
-    quick = yaml.safe_load((PARAMS / "quick.yaml").read_text())
+    from sfaloc.artefact.runbook import notebook_parameters
+
     declared = papermill.inspect_notebook(str(nb))
     defaults = {k: eval(v["default"]) for k, v in declared.items()}
-    wanted = {k: v for k, v in quick.get("common", {}).items() if k in declared}
-    wanted.update(quick.get(nb.stem, {}))
+    wanted = notebook_parameters(nb, "quick")
     for k, v in wanted.items():
         assert defaults[k] == v, f"{nb.name}: default {k}={defaults[k]!r} but params/quick.yaml says {v!r}"
 
 
 @pytest.mark.parametrize("profile", ["quick", "paper"])
 def test_profile_sections_are_declared(profile):
-    from sfaloc.runbook import notebook_parameters
+    from sfaloc.artefact.runbook import notebook_parameters
 
     data = yaml.safe_load((PARAMS / f"{profile}.yaml").read_text())
     stems = {p.stem for p in NOTEBOOK_FILES}
-    assert set(data) - {"common"} <= stems, "a section names no notebook"
+    assert set(data) - {"dataset", "datasets"} <= stems, "a section names no notebook"
     for nb in NOTEBOOK_FILES:
         notebook_parameters(nb, profile)  # raises on an undeclared key
 

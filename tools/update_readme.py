@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from sfaloc import atomic
-from sfaloc.runbook import load_profile
+from sfaloc.profiles import dataset_fields
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG = ROOT / "figures"
@@ -138,7 +138,7 @@ def main() -> int:
     if not render.exists() or not sfa.exists():
         print(f"error: run `make bench` first; missing {render if not render.exists() else sfa}", file=sys.stderr)
         return 2
-    paper_spp = int(load_profile("paper")["01-dataset"]["spp"])
+    paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
         rows = performance_rows(json.loads(render.read_text()), json.loads(sfa.read_text()),
                                 json.loads((FIG / "results-07-timing.json").read_text()), paper_spp)

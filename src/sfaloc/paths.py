@@ -2,17 +2,23 @@
 
 nbmake runs a notebook in its own folder and papermill in the caller's; every path in the
 project is built from :data:`ROOT` instead of ``..``.
+
+Two folders can be moved with environment variables (read once, at import): ``SFALOC_DATA``
+for ``data/`` (the datasets and caches: a bigger disk) and ``SFALOC_PARAMS`` for ``params/``
+(another set of profiles). The tests use them to run the command-line tools on a temporary
+folder instead of the checkout's.
 """
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
 ROOT: Path = Path(__file__).resolve().parents[2]
-DATA: Path = ROOT / "data"
+DATA: Path = Path(os.environ.get("SFALOC_DATA") or ROOT / "data").resolve()
 FIGURES: Path = ROOT / "figures"
 BUILD: Path = ROOT / "build"
-PARAMS: Path = ROOT / "params"
+PARAMS: Path = Path(os.environ.get("SFALOC_PARAMS") or ROOT / "params").resolve()
 NOTEBOOKS: Path = ROOT / "notebooks"
 
 _PROFILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
@@ -56,7 +62,7 @@ def figures_dir(profile: str) -> Path:
     The paper profile writes the artefact's figures to ``figures/``; every other profile to
     ``build/<profile>/figures/``, so that a quick run never overwrites the real results. A
     notebook run with parameters other than its profile's writes elsewhere
-    (:func:`sfaloc.plotting.set_context`).
+    (:func:`sfaloc.artefact.plotting.set_context`).
     """
     check_profile(profile)
     out = FIGURES if profile == "paper" else BUILD / profile / "figures"

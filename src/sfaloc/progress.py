@@ -1,7 +1,7 @@
 """Progress display that suits both a reader in JupyterLab and a batch run under make.
 
 Interactively (a notebook in JupyterLab, or a terminal) a tqdm bar with an ETA; in batch runs
-(``SFALOC_BATCH=1``, set by :mod:`sfaloc.runbook`, or ``TQDM_DISABLE=1``) and whenever the
+(``SFALOC_BATCH=1``, set by :mod:`sfaloc.artefact.runbook`, or ``TQDM_DISABLE=1``) and whenever the
 output goes to a file or pipe (``make reproduce > log``) a plain line every 10 %, so that logs
 stay readable (a bar written to a file is one carriage-return frame per update).
 """

@@ -1,0 +1,578 @@
+"""Figure and table output shared by all notebooks: one function each, deterministic bytes."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+from typing import Mapping, Sequence
+
+# No backend is forced here: in a notebook kernel matplotlib's inline backend shows every figure
+# under its cell (JupyterLab, papermill's executed copies, the report); elsewhere (tests, scripts
+# without a display) matplotlib falls back to a non-interactive backend by itself.
+import matplotlib.pyplot as plt
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.paths import figures_dir
+
+# Fixed metadata so that re-running a notebook gives byte-identical PNG/PDF files.
+_PNG_META = {"Software": None}
+_PDF_META = {"Creator": None, "Producer": None, "CreationDate": None}
+
+plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 9})
+
+# Provenance of the files a notebook writes: set once per notebook by :func:`set_context`.
+_CONTEXT: dict = {}
+
+#: Colour and line style of each experiment method, the same in every figure.
+METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1", "--s"),
+                 "fourier-shuffled": ("C7", ":x"), "hierarchical-position": ("C2", "-^"),
+                 "hierarchical-concatenated": ("C8", "--^"), "nn-fourier": ("C3", "-.d"),
+                 "pca-fourier": ("C4", "-.v")}
+
+
+def output_dir() -> Path:
+    """The folder the current notebook writes its figures and tables to (see :func:`set_context`)."""
+    if not _CONTEXT:
+        raise RuntimeError("call set_context(...) first")
+    return _CONTEXT["_out"]
+
+
+def set_context(notebook: str, namespace: dict, dataset=None, reads: Sequence[Path] = ()) -> Path:
+    """Record which notebook, parameters and dataset the following saved files come from, and
+    decide where they go. Returns that folder.
+
+    ``namespace``: the notebook's ``globals()``; the values of the names declared in its
+    ``parameters`` cell are taken from it. ``dataset``: the loaded dataset, if any, or a list
+    of them (each one's manifest checksum is recorded). ``reads``: files the notebook only reads
+    (their checksums are recorded). ``provenance-<notebook>.json`` is written at once and updated by
+    every :func:`save_figure` / :func:`save_table` / :func:`save_json`: parameters, seeds, dataset
+    checksum, package versions, the files read and written.
+
+    Where the files go: a run with exactly the parameters its profile gives it (``make``, or a
+    reader running the notebook on its defaults) writes to the profile's folder
+    (:func:`sfaloc.paths.figures_dir`), which ``make`` keeps up to date. Any other run is *ad hoc*
+    and never touches it: its files go to the parameter ``out`` if the notebook declares one and it
+    is set, else to ``build/adhoc/<profile>/<notebook>/``.
+    """
+    from sfaloc.localization.experiment import dataset_checksum
+    from sfaloc.paths import BUILD, ROOT, check_profile, profiles, shown
+    from sfaloc.artefact.runbook import profile_parameters
+
+    profile = check_profile(namespace["profile"])
+    expected = profile_parameters(notebook, profile)
+    params = {k: namespace[k] for k in expected if k in namespace}
+    differs = sorted(k for k in params if k != "out" and params[k] != expected[k])
+    canonical = figures_dir(profile)
+    out = str(params.get("out") or "")
+    if out:
+        folder = Path(out) if Path(out).is_absolute() else ROOT / out
+        if not differs and folder.resolve() == canonical.resolve():
+            pass  # the profile's own run, named explicitly
+        elif folder.resolve() in {figures_dir(p).resolve() for p in profiles()}:
+            raise ValueError(f"out={out!r} is the figures folder of a profile, which only that profile's own "
+                             "parameters may write (make keeps it up to date); choose another folder, e.g. "
+                             f"build/adhoc/{notebook}")
+    elif differs:
+        folder = BUILD / "adhoc" / profile / notebook
+    else:
+        folder = canonical
+    folder.mkdir(parents=True, exist_ok=True)
+    if differs:
+        print(f"ad-hoc run: {', '.join(differs)} differ from params/{profile}.yaml, so this run's figures and "
+              f"tables go to {shown(folder)}/ (the profile's {shown(canonical)}/ is left untouched)")
+
+    def info(d):
+        return {"name": d.name, "checksum": dataset_checksum(d), "spec": d.spec.to_dict()}
+
+    if dataset is None:
+        ds_info = None
+    elif isinstance(dataset, (list, tuple)):  # a notebook working on several datasets
+        ds_info = [info(d) for d in dataset]
+    else:
+        ds_info = info(dataset)
+    read = {shown(p): atomic.sha256(p)
+            for p in reads if Path(p).exists()}
+    _CONTEXT.clear()
+    _CONTEXT.update(notebook=notebook, parameters=params, adhoc=bool(differs), dataset=ds_info, reads=read,
+                    packages=atomic.package_versions(), files=[], _out=folder, _profile=profile)
+    _record([], profile)
+    return folder
+
+
+def _folder(profile: str) -> Path:
+    """Where files of ``profile`` go now: the context's folder when one is set for it."""
+    if _CONTEXT and _CONTEXT.get("_profile") == profile:
+        return _CONTEXT["_out"]
+    return figures_dir(profile)
+
+
+def _record(paths: list[Path], profile: str) -> None:
+    if not _CONTEXT:
+        return
+    for p in paths:
+        if p.name not in _CONTEXT["files"]:
+            _CONTEXT["files"].append(p.name)
+    _CONTEXT["files"].sort()
+    public = {k: v for k, v in _CONTEXT.items() if not k.startswith("_")}
+    atomic.write_json(_folder(profile) / f"provenance-{_CONTEXT['notebook']}.json", public)
+
+
+def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
+    """Save ``fig`` as ``<name>.png`` and ``<name>.pdf`` in the profile's figures folder.
+
+    ``name`` should say what the figure shows and start with the notebook number, e.g.
+    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths.
+    """
+    os.environ.setdefault("SOURCE_DATE_EPOCH", "1572825600")
+    out = _folder(profile)
+    paths = []
+    for ext, meta in (("png", _PNG_META), ("pdf", _PDF_META)):
+        path = out / f"{name}.{ext}"
+        with atomic.atomic_path(path) as tmp:
+            fig.savefig(tmp, metadata=meta, bbox_inches="tight")
+        paths.append(path)
+    _record(paths, profile)
+    return paths
+
+
+def save_json(obj: dict, name: str, profile: str) -> Path:
+    """Save a machine-readable result ``<name>.json`` (key-sorted) in the figures folder."""
+    path = atomic.write_json(_folder(profile) / f"{name}.json", obj)
+    _record([path], profile)
+    return path
+
+
+def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{:.3f}", show: bool = True) -> list[Path]:
+    """Save a list of row dicts as ``<name>.csv`` and ``<name>.md`` (a Markdown table).
+
+    Columns are taken from the first row in order. Floats are formatted with ``floatfmt``
+    in both files so that the two agree. A NaN float means "not measured" (e.g. a method run
+    only at some n): an empty CSV field and a dash in Markdown. ``show``: in a notebook, also
+    display the table (rendered Markdown) under the cell. Returns both paths.
+    """
+    if not rows:
+        raise ValueError(f"table {name!r} has no rows")
+    cols = list(rows[0])
+
+    def fmt(v, missing):
+        if isinstance(v, float):
+            return missing if math.isnan(v) else floatfmt.format(v)
+        return str(v)
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")  # quotes a field holding a comma or quote
+    writer.writerow(cols)
+    writer.writerows([fmt(r[c], "") for c in cols] for r in rows)
+
+    def cell(text):  # a "|" inside a cell would end it
+        return text.replace("|", "\\|")
+
+    md = "| " + " | ".join(map(cell, cols)) + " |\n|" + "---|" * len(cols) + "\n"
+    md += "".join("| " + " | ".join(cell(fmt(r[c], "—")) for c in cols) + " |\n" for r in rows)
+    out = _folder(profile)
+    paths = [atomic.write_text(out / f"{name}.csv", buf.getvalue()), atomic.write_text(out / f"{name}.md", md)]
+    _record(paths, profile)
+    if show:
+        show_markdown(md)
+    return paths
+
+
+def show_markdown(text: str) -> None:
+    """Display ``text`` as rendered Markdown when running in a notebook kernel; print it elsewhere."""
+    try:
+        from IPython import get_ipython
+
+        kernel = getattr(get_ipython(), "kernel", None)
+    except ImportError:
+        kernel = None
+    if kernel is None:
+        print(text)
+        return
+    from IPython.display import Markdown, display
+
+    display(Markdown(text))
+
+
+# --- the notebooks' figures -------------------------------------------------------------------
+# One function per kind of figure: it takes data the notebook has computed (arrays, dicts, the
+# package's dataclasses), draws, and returns the Figure. Nothing is read, written or computed
+# beyond what drawing needs; the notebook saves the figure with save_figure(fig, "fig-NN-...").
+# Figures are created through pyplot and left open, so that a notebook cell shows them.
+
+
+def dataset_overview(top: np.ndarray, extent: Sequence[float], route: np.ndarray, frame: int, omni: np.ndarray,
+                     panoramas: Sequence[np.ndarray], conditions: Sequence[int]) -> "plt.Figure":
+    """The dataset at a glance (the paper's Fig. 2 analogue, notebook 01).
+
+    ``top``: (H, W, 3) uint8 top view of the scene; ``extent``: its (xmin, xmax, ymin, ymax) in
+    metres. ``route``: (P, 2) positions of the route [m] (a closed loop). ``frame``: the route
+    index marked by the red dot. ``omni``: (R, R, 3) uint8 omnidirectional view at ``frame``.
+    ``panoramas``: (60, 600, 3) uint8 RGB panoramas of ``frame``, one per condition (the first is
+    also shown large); ``conditions``: the recording index of each, for the row labels.
+    """
+    fig = plt.figure(figsize=(10, 7.5))
+    gs = fig.add_gridspec(3, 2, width_ratios=[1, 1.6])
+    ax = fig.add_subplot(gs[0:2, 0])
+    ax.imshow(top, extent=extent, origin="upper")
+    ax.plot(*np.vstack([route, route[:1]]).T, "-", color="yellow", lw=1.5)
+    ax.plot(*route[frame], "o", color="red")
+    ax.set(xlim=(-10, 10), ylim=(-10, 10), xlabel="x [m]", ylabel="y [m]", title="(a) route over the scene (top view)")
+    ax = fig.add_subplot(gs[2, 0])
+    ax.imshow(omni)
+    ax.set(title="(b) omnidirectional view at the red dot"); ax.axis("off")
+    ax = fig.add_subplot(gs[0, 1])
+    ax.imshow(panoramas[0], aspect="auto")
+    ax.set(title="(c) its 600 x 60 panorama (column 0 = heading)"); ax.axis("off")
+    sub = gs[1:, 1].subgridspec(len(panoramas), 1)
+    for k, (pano, cond) in enumerate(zip(panoramas, conditions)):
+        ax = fig.add_subplot(sub[k])
+        ax.imshow(pano, aspect="auto")
+        ax.set_ylabel(f"cond. {cond}", rotation=0, ha="right", va="center"); ax.set_xticks([]); ax.set_yticks([])
+        if k == 0:
+            ax.set_title("(d) the same place under different conditions")
+    fig.tight_layout()
+    return fig
+
+
+def distance_histograms(neighbours: np.ndarray, other_condition: np.ndarray, spacing: float) -> "plt.Figure":
+    """Histograms of two kinds of feature distance (notebook 01): ``neighbours`` (M,) between
+    neighbouring poses of one condition, ``other_condition`` (K,) between the same pose under two
+    conditions (both unitless feature distances); ``spacing``: the distance of neighbouring poses
+    [m], for the legend."""
+    fig, ax = plt.subplots(figsize=(5, 3))
+    bins = np.linspace(0, max(neighbours.max(), other_condition.max()), 40)
+    ax.hist(neighbours, bins, alpha=0.6, label=f"neighbouring poses ({spacing:.2f} m)")
+    ax.hist(other_condition, bins, alpha=0.6, label="same pose, other condition")
+    ax.set(xlabel="Fourier feature distance", ylabel="pairs"); ax.legend()
+    return fig
+
+
+def toy_signal(t: np.ndarray, x: np.ndarray) -> "plt.Figure":
+    """The two-dimensional toy input of notebook 02: ``t`` (T,) time, ``x`` (T, 2) the signal;
+    each component over time, and the trajectory in input space."""
+    fig, ax = plt.subplots(1, 3, figsize=(10, 2.4))
+    ax[0].plot(t, x[:, 0], lw=0.7); ax[0].set_title("$x_1$")
+    ax[1].plot(t, x[:, 1], lw=0.7); ax[1].set_title("$x_2$")
+    ax[2].plot(x[:, 1], x[:, 0], lw=0.5); ax[2].set_title("trajectory in input space")
+    for a in ax[:2]:
+        a.set_xlabel("t")
+    fig.tight_layout()
+    return fig
+
+
+def linear_vs_quadratic_sfa(t: np.ndarray, y_linear: np.ndarray, y_quadratic: np.ndarray,
+                            delta_linear: float, delta_quadratic: float) -> "plt.Figure":
+    """The slowest output of linear and of quadratic SFA on the toy signal (notebook 02), each with
+    the hidden slow source sqrt(2) sin t (sign matched to the output). ``t`` (T,) time; ``y_*``
+    (T,) the slowest output (unit variance); ``delta_*`` its Delta value."""
+    fig, ax = plt.subplots(1, 2, figsize=(9, 2.6), sharey=True)
+    ax[0].plot(t, y_linear, lw=0.7); ax[0].set_title(f"linear SFA, slowest output ($\\Delta$={delta_linear:.2g})")
+    ax[1].plot(t, y_quadratic, lw=0.7); ax[1].set_title(f"quadratic SFA, slowest output ($\\Delta$={delta_quadratic:.2g})")
+    for a, y in zip(ax, (y_linear, y_quadratic)):
+        sign = np.sign(np.corrcoef(y, np.sin(t))[0, 1])
+        a.plot(t, sign * np.sqrt(2) * np.sin(t), "k--", lw=0.8, label=r"$\sqrt{2}\,\sin t$")
+        a.set_xlabel("t")
+    ax[1].legend(loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def hierarchy_diagram(cfg) -> "plt.Figure":
+    """The hierarchical network of a :class:`sfaloc.sfa.hierarchy.HierarchyConfig` (notebook 02): the
+    input panorama with the layer-1 receptive fields (a few highlighted, one wrapping around the
+    360-degree edge), then one panel per layer with its grid of nodes and, in red, two
+    neighbouring receptive fields of the next layer. Sizes in pixels and nodes."""
+    grids = cfg.grids()
+    fig, axes = plt.subplots(len(grids) + 1, 1, figsize=(10, 7),
+                             gridspec_kw={"height_ratios": [3] + [1.3] * len(grids)})
+    H, W = cfg.image_shape
+    ax = axes[0]
+    ax.set_xlim(0, W); ax.set_ylim(H, 0); ax.set_aspect("equal")
+    ax.set_title(f"input panorama {W} x {H} px with layer-1 fields {cfg.fields[0][1]}x{cfg.fields[0][0]} px, "
+                 f"stride {cfg.strides[0][1]}x{cfg.strides[0][0]} ({grids[0][1]} x {grids[0][0]} nodes)")
+    (fh, fw), (sh, sw) = cfg.fields[0], cfg.strides[0]
+    for i in range(grids[0][0]):
+        for j in range(grids[0][1]):
+            hl = (i == 2 and j in (4, 5)) or (i == 3 and j == 4) or (j == grids[0][1] - 1 and i == 0)
+            ax.add_patch(plt.Rectangle((j * sw, i * sh), fw, fh, fill=False, lw=1.6 if hl else 0.2,
+                                       ec="C3" if hl else "0.6"))
+            if j == grids[0][1] - 1 and i == 0:  # the wrapped field: its right part continues at x=0
+                ax.add_patch(plt.Rectangle((0, i * sh), fw - sw, fh, fill=False, lw=1.6, ec="C3", ls="--"))
+    for li, g in enumerate(grids):
+        ax = axes[li + 1]
+        nr, nc = g
+        ax.set_xlim(-0.5, nc - 0.5); ax.set_ylim(nr - 0.5, -0.5)
+        ax.scatter(*np.meshgrid(np.arange(nc), np.arange(nr)), s=8, c="C0")
+        ax.set_xticks([]); ax.set_yticks([])
+        last = li + 1 == len(grids)
+        nxt = (f" -> {cfg.output_dim} slowest outputs" if last else
+               f"; layer {li + 2} fields {cfg.fields[li + 1][1]}x{cfg.fields[li + 1][0]}, "
+               f"stride {cfg.strides[li + 1][1]}x{cfg.strides[li + 1][0]}")
+        ax.set_title(f"layer {li + 1}: {nc} x {nr} nodes x {cfg.output_dim if last else cfg.node_dim} outputs{nxt}",
+                     fontsize=8)
+        if not last:
+            (fh2, fw2), (sh2, sw2) = cfg.fields[li + 1], cfg.strides[li + 1]
+            for j0 in (0, sw2):
+                ax.add_patch(plt.Rectangle((j0 - 0.4, -0.4), fw2 - 0.2, fh2 - 0.2, fill=False, ec="C3", lw=1.2))
+    fig.tight_layout()
+    return fig
+
+
+def training_sequence(images: Sequence[np.ndarray], positions: Sequence[int], conditions: Sequence[int],
+                      title: str = "position-reordered training sequence (paper Fig. 1): all conditions at a "
+                                   "place, then the next place") -> "plt.Figure":
+    """The first elements of a training sequence, one panorama per row (notebook 03, the paper's
+    Fig. 1 analogue). ``images``: (k,) of (60, 600, 3) uint8 RGB panoramas in sequence order;
+    ``positions``: (k,) the reference position index of each; ``conditions``: (k,) its recording."""
+    k = len(images)
+    fig, axes = plt.subplots(k, 1, figsize=(7, 0.55 * k + 0.6), squeeze=False)
+    axes = axes[:, 0]
+    for i, (img, pos, cond) in enumerate(zip(images, positions, conditions)):
+        axes[i].imshow(img, aspect="auto")
+        axes[i].set_xticks([]); axes[i].set_yticks([])
+        axes[i].set_ylabel(f"t={i}: pos {pos}, cond {cond}", rotation=0, ha="right", va="center", fontsize=7)
+    axes[0].set_title(title, fontsize=8)
+    return fig
+
+
+def orderings(labels: Mapping[str, object]) -> "plt.Figure":
+    """Where each image sits in each ordering of the training sequence (notebook 03): one panel per
+    ordering, position index (left axis) and condition (right axis) against the sequence element,
+    dashed lines at the seams between chunks. ``labels``: ordering name -> its
+    :class:`sfaloc.localization.reorder.SequenceLabels` (``position``, ``recording``, ``chunk``: (L,) ints)."""
+    fig, axes = plt.subplots(1, len(labels), figsize=(11, 3), sharey=False, squeeze=False)
+    for ax, (o, lab) in zip(axes[0], labels.items()):
+        t = np.arange(len(lab.position))
+        ax.plot(t, lab.position, ",", color="C0")
+        ax2 = ax.twinx()
+        ax2.plot(t, lab.recording, ".", ms=1, color="C3")
+        for s in np.flatnonzero(np.diff(lab.chunk)) + 0.5:
+            ax.axvline(s, color="k", lw=0.6, ls="--")
+        ax.set(title=o, xlabel="sequence element (time)")
+        ax.set_ylabel("position index", color="C0"); ax2.set_ylabel("condition", color="C3")
+    fig.suptitle("Where each image sits in the three orderings (dashed: seams, no derivative across)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def learned_slowness(learned: Mapping[str, tuple]) -> "plt.Figure":
+    """What SFA learns from each ordering (notebook 03): per output j, its Delta on the training
+    sequence (log scale, with the white-noise value 2) and the fractions of its variance explained
+    by position and by condition. ``learned``: ordering name -> (delta (k,), position fraction
+    (k,), condition fraction (k,)), fractions in [0, 1]."""
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3))
+    for o, (delta, pv, cv) in learned.items():
+        j = np.arange(1, len(delta) + 1)
+        axes[0].plot(j, delta, "o-", label=o)
+        axes[1].plot(j, pv, "o-", label=o)
+        axes[2].plot(j, cv, "o-", label=o)
+    axes[0].axhline(2, color="k", ls="--", lw=0.8, label="white noise (Delta = 2)")
+    axes[0].set(yscale="log", xlabel="output j", ylabel="Delta on the training sequence", title="slowness")
+    axes[1].set(xlabel="output j", ylabel="variance fraction", ylim=(0, 1), title="explained by position")
+    axes[2].set(xlabel="output j", ylabel="variance fraction", ylim=(0, 1), title="explained by condition")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def fourier_features_figure(panoramas: Sequence[np.ndarray], small: Sequence[np.ndarray],
+                            spectra: Sequence[np.ndarray], frames: Sequence[int]) -> "plt.Figure":
+    """How the Fourier features are made (notebook 04), one row per pose: the (60, 600) grey
+    panorama, its (30, 300) area-averaged copy, and its (30, 15) row-wise |FFT| magnitudes 0..14
+    (shown as log(1 + |FFT|)). ``frames``: the route index of each pose, for the row labels."""
+    fig, axes = plt.subplots(len(panoramas), 3, figsize=(11, 3.6), gridspec_kw={"width_ratios": [3, 3, 1.2]},
+                             squeeze=False)
+    for i, (f, pano, sm, spec) in enumerate(zip(frames, panoramas, small, spectra)):
+        axes[i, 0].imshow(pano, cmap="gray", aspect="auto"); axes[i, 0].set_ylabel(f"pose {f}")
+        axes[i, 1].imshow(sm, cmap="gray", aspect="auto")
+        axes[i, 2].imshow(np.log1p(spec), aspect="auto", cmap="magma")
+        for a in axes[i]:
+            a.set_xticks([]); a.set_yticks([])
+    axes[0, 0].set_title("600 x 60 grey panorama"); axes[0, 1].set_title("300 x 30 (area average)")
+    axes[0, 2].set_title("|FFT| per row, 0..14")
+    fig.tight_layout()
+    return fig
+
+
+def heading_invariance(distance_m: np.ndarray, place_distance: np.ndarray, heading_distance: np.ndarray) -> "plt.Figure":
+    """Feature distance to one place (notebook 04): ``place_distance`` (P,) of each route image
+    against its distance ``distance_m`` (P,) from the place [m], and ``heading_distance`` (H,) of
+    views at the place itself under other headings (drawn at 0 m)."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.2))
+    ax.plot(distance_m, place_distance, ".", ms=4, label="route images vs the place (route heading)")
+    ax.plot(np.zeros(len(heading_distance)), heading_distance, "r_", ms=14, mew=2, label="same place, other headings")
+    ax.set(xlabel="distance from the place [m]", ylabel="Fourier feature distance", xlim=(-0.3, None))
+    ax.legend(fontsize=7)
+    return fig
+
+
+def firing_maps(xy: np.ndarray, outputs, n_outputs: int = 8, ncols: int | None = None, deltas=None,
+                row_labels: Sequence[str] | None = None, vlim: float | None = None, colorbar_label: str = "",
+                marker_size: float = 16, figsize: tuple | None = None, title: str = "") -> "plt.Figure":
+    """Spatial firing maps (notebooks 04, 05): each panel colours the route by one slow output.
+
+    ``xy``: (N, 2) positions of the test images [m]. ``outputs``: (N, k) outputs of one model, or
+    a list of such arrays, one per model; the first ``n_outputs`` outputs of each are drawn, in
+    rows of ``ncols`` panels (default: one row per model). The first model's panels are titled
+    s1, s2, ..., with ``deltas`` ((k,) its Delta values) in the titles when given; ``row_labels``:
+    one label per model, left of its first panel.
+
+    Colour scale: ``vlim=None`` gives every panel its own (the output's range); a number gives all
+    panels the same -vlim..vlim (SFA outputs have unit variance in training, e.g. 2.5) and adds
+    one colour bar labelled ``colorbar_label``. ``figsize`` defaults to 1.75 x 2.1 inches a panel.
+    """
+    models = [outputs] if isinstance(outputs, np.ndarray) and outputs.ndim == 2 else list(outputs)
+    ncols = ncols or n_outputs
+    per_model = -(-n_outputs // ncols)
+    nrows = len(models) * per_model
+    if figsize is None:
+        figsize = (1.75 * ncols, 2.1 * nrows + 0.6)
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False)
+    scale = {} if vlim is None else {"vmin": -vlim, "vmax": vlim}
+    for i, out in enumerate(models):
+        for j in range(n_outputs):
+            ax = axes[i * per_model + j // ncols, j % ncols]
+            sc = ax.scatter(*xy.T, c=out[:, j], cmap="RdBu_r", s=marker_size, **scale)
+            ax.set(aspect="equal", xticks=[], yticks=[])
+            if i == 0:
+                ax.set_title(f"s{j + 1}" if deltas is None else f"s{j + 1}  (Delta {deltas[j]:.3f})")
+        for j in range(n_outputs, per_model * ncols):  # panels left over in the model's last row
+            axes[i * per_model + j // ncols, j % ncols].axis("off")
+        if row_labels is not None:
+            axes[i * per_model, 0].set_ylabel(row_labels[i])
+    if title:
+        fig.suptitle(title, fontsize=9)
+    if vlim is None:
+        fig.tight_layout()
+    else:  # the colour bar takes room beside the panels (tight_layout would not leave it)
+        fig.colorbar(sc, ax=axes.ravel().tolist(), label=colorbar_label, shrink=0.8)
+    return fig
+
+
+def position_vs_orientation(fractions: Mapping[int, tuple]) -> "plt.Figure":
+    """Variance of each slow output explained by position and by orientation, stacked, one bar per
+    network side by side (notebook 05). ``fractions``: number of simulated rotations ->
+    (position fraction (k,), orientation fraction (k,)), fractions in [0, 1]."""
+    fig, ax = plt.subplots(figsize=(6, 3))
+    w = 0.76 / len(fractions)  # the networks' bars share 0.76 of each output's slot, centred on it
+    for k, (rot, (pv, ov)) in enumerate(fractions.items()):
+        j = np.arange(1, len(pv) + 1) + (k - (len(fractions) - 1) / 2) * w
+        ax.bar(j, pv, w, label=f"position, rotations {rot}", color=f"C{2 * k}")
+        ax.bar(j, ov, w, bottom=pv, label=f"orientation, rotations {rot}", color=f"C{2 * k + 1}")
+    ax.set(xlabel="output j", ylabel="variance fraction", ylim=(0, 1.05))
+    ax.legend(fontsize=7)
+    return fig
+
+
+def error_vs_conditions(errors: Mapping[str, Mapping[int, np.ndarray]], chance, spread: str = "band",
+                        title: str = "", label_suffix: str = "") -> "plt.Figure":
+    """Mean localization error against the number of training conditions, one line per method
+    (notebooks 06, 08; colours and markers from :data:`METHOD_STYLES`).
+
+    ``errors``: method -> {n: (r,) mean test errors [m] of its r runs at n (condition orders, or
+    worlds)}; a method may lack some n. ``spread``: ``"band"`` shades min..max over the runs,
+    ``"lines"`` draws each run as a thin line (the r runs must be in the same order at every n).
+    ``chance``: the chance level [m], or one per world: the dashed line is at their mean. The y
+    axis is clipped at 1.6 x the (largest) chance level: a model worse than that is off the top.
+    The legend (labels: method + ``label_suffix``) goes beside the axes, where it covers no curve.
+    """
+    if spread not in ("band", "lines"):
+        raise ValueError(f"spread must be 'band' or 'lines', got {spread!r}")
+    levels = np.atleast_1d(np.asarray(chance, dtype=float))
+    ns = sorted({n for per_n in errors.values() for n in per_n})
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for m, per_n in errors.items():
+        col, st = METHOD_STYLES[m]
+        have = [n for n in ns if n in per_n]
+        runs = [np.asarray(per_n[n], dtype=float) for n in have]
+        mean = [float(v.mean()) for v in runs]
+        if spread == "lines":
+            for k in range(len(runs[0])):
+                ax.plot(have, [v[k] for v in runs], "-", color=col, lw=0.7, alpha=0.5)
+        ax.plot(have, mean, st, color=col, label=m + label_suffix)
+        if spread == "band":
+            ax.fill_between(have, [v.min() for v in runs], [v.max() for v in runs], color=col, alpha=0.15)
+    ax.axhline(levels.mean(), color="k", lw=0.8, ls="--", label="chance (centroid)")
+    ax.set(xlabel="training conditions n (test on condition n+1)", ylabel="mean localization error [m]",
+           xticks=ns, ylim=(0, 1.6 * levels.max()), title=title)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    return fig
+
+
+def predicted_vs_true(results: Mapping[tuple, object], methods: Sequence[str], ns: Sequence[int],
+                      repeat: int = 0) -> "plt.Figure":
+    """Predicted against true positions on the test condition, one row per method and one column
+    per number of training conditions (notebook 06): the true route in grey, the predictions as
+    dots, and red segments from true to predicted position for about 40 images.
+
+    ``results``: (method, repeat, n) -> :class:`sfaloc.localization.experiment.RunResult` (``true``, ``pred``:
+    (N, 2) positions [m]), as :func:`sfaloc.localization.experiment.run_incremental` returns them.
+    """
+    fig, axes = plt.subplots(len(methods), len(ns), figsize=(3.5 * len(ns), 3.4 * len(methods)), squeeze=False)
+    for i, m in enumerate(methods):
+        for j, n in enumerate(ns):
+            res = results[(m, repeat, n)]
+            ax = axes[i, j]
+            ax.plot(*np.vstack([res.true, res.true[:1]]).T, "-", color="0.6", lw=1, label="true route")
+            ax.plot(res.pred[:, 0], res.pred[:, 1], ".", ms=3, color=METHOD_STYLES[m][0], label="predicted")
+            every = max(1, len(res.true) // 40)
+            for a, b in zip(res.true[::every], res.pred[::every]):
+                ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="r", lw=0.4)
+            ax.set(aspect="equal", xlim=(-9, 9), ylim=(-9, 9), title=f"{m}, n={n}: mean {res.mean:.2f} m",
+                   xlabel="x [m]", ylabel="y [m]")
+            if i == 0 and j == 0:
+                ax.plot([], [], "-", color="r", lw=0.4, label=f"error (one image in {every})" if every > 1 else "error")
+                ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def error_maps(results: Mapping[tuple, object], methods: Sequence[str], n: int, repeat: int = 0) -> "plt.Figure":
+    """Localization error over the route, one panel per method (notebook 06): each test image's
+    true position coloured by its error [m], one colour scale 0..largest error for all panels.
+    ``results``: (method, repeat, n) -> :class:`sfaloc.localization.experiment.RunResult` (``true`` (N, 2) [m],
+    ``errors`` (N,) [m])."""
+    fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 3.6), squeeze=False)
+    vmax = max(results[(m, repeat, n)].errors.max() for m in methods)
+    for ax, m in zip(axes[0], methods):
+        res = results[(m, repeat, n)]
+        sc = ax.scatter(res.true[:, 0], res.true[:, 1], c=res.errors, s=14, cmap="viridis", vmin=0, vmax=vmax)
+        ax.set(aspect="equal", xlim=(-8, 8), ylim=(-8, 8), title=f"{m}, n={n}", xlabel="x [m]", ylabel="y [m]")
+    fig.colorbar(sc, ax=axes[0].tolist(), label="error [m]")
+    return fig
+
+
+def timing_bars(runs: Mapping[int, dict]) -> "plt.Figure":
+    """Computation time of both models (notebook 07): per-frame time by stage (stacked, log scale)
+    and training time, one bar per model and thread count. ``runs``: thread count -> the dict
+    :func:`sfaloc.localization.timing.measure_in_subprocess` returns (``runs[t][model]["stages"][stage]`` in s
+    per frame, ``runs[t][model]["train_s"]`` in s, ``runs[t]["n_train_images"]``)."""
+    threads = list(runs)
+    models = ("fourier", "hierarchical")
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
+    labels = [f"{m}\n{t} thr." for t in threads for m in models]
+    bottom = np.zeros(len(labels))
+    for k in ("unwrap", "features", "sfa", "regression"):
+        vals = np.array([1e3 * runs[t][m]["stages"][k] for t in threads for m in models])
+        axes[0].bar(labels, vals, bottom=bottom, label=k)
+        bottom += vals
+    axes[0].set(yscale="log", ylabel="ms per frame", title="localizing one image, by stage")
+    axes[0].legend(fontsize=7)
+    axes[1].bar(labels, [runs[t][m]["train_s"] for t in threads for m in models], color="C5")
+    axes[1].set(yscale="log", ylabel="s", title=f"training on {runs[threads[0]]['n_train_images']} images")
+    fig.tight_layout()
+    return fig
+
+
+def world_views(views: Mapping[int, np.ndarray]) -> "plt.Figure":
+    """One image per rendered world side by side (notebook 08). ``views``: dataset seed ->
+    (R, R, 3) uint8 omnidirectional image."""
+    fig, axes = plt.subplots(1, len(views), figsize=(2.6 * len(views), 2.8), squeeze=False)
+    for ax, (s, img) in zip(axes[0], views.items()):
+        ax.imshow(img)
+        ax.set(title=f"seed {s}", xticks=[], yticks=[])
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,439 @@
+"""The report: executed notebooks as HTML with an index page, and the claims table.
+
+    python -m sfaloc.artefact.report --profile paper     (prints the report's broken links, if any; exit 1)
+
+- ``build/<profile>/report/``, self-contained: ``NN-name.html`` from every executed notebook in
+  ``build/<profile>/`` (nbconvert's lab template extended by a navigation bar and CSS for wide
+  outputs; links to ``NN-name.ipynb`` rewritten to the pages), ``index.html`` (what the artefact
+  is, contents down to each notebook's sections, the claims table, the key figures) and
+  ``figures.html`` (every figure and table of the profile, copied into ``report/figures/``).
+  Templates: :mod:`sfaloc.artefact.report_templates`; :func:`check_report` checks every link.
+- ``claims.md`` in the profile's figures folder: for each claim of the paper (from
+  ``docs/paper-notes.md``), the measured evidence and a verdict, computed from the result
+  files the notebooks write (``results-06-incremental.json``, ``results-07-timing.json``,
+  ``results-08-dataset-seeds.json``).
+  Nothing in it is typed by hand; a claim whose result file is missing is "not testable here".
+
+Why nbconvert and a template rather than a book tool: Jupyter Book 2 needs Node.js and Jupyter
+Book 1 pulls in the whole Sphinx stack, while nbconvert (with jinja2, mistune and bs4) is already
+installed for the notebooks. Every file is written atomically and is the same bytes for the same inputs.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.paths import BUILD, check_profile, figures_dir, shown
+from sfaloc.artefact.report_templates import FIGURES, INDEX, NOTEBOOK, NOTEBOOK_CSS, render_page
+
+CLAIMS = [
+    ("C1", "Localization from a single image (SFA outputs of one view -> x, y)."),
+    ("C2", "Changes in conditions between training and test degrade the learned representation."),
+    ("C3", "Joining recordings by position correspondence makes the representation increasingly "
+           "invariant: localization on an unseen condition improves as conditions are added."),
+    ("C4", "The hierarchical SFA model trained on raw images performs well."),
+    ("C5", "Fourier features + two-step SFA cut training and execution time enough for an ARM "
+           "embedded system (the hierarchical model is too slow for it)."),
+]
+
+
+#: The ``better`` of a :func:`paired_comparison` row whose difference is not clear.
+NO_CLEAR_DIFFERENCE = "no clear difference"
+
+
+def is_clear(d) -> bool:
+    """The project's rule for a difference bigger than its spread: paired differences ``d`` (one
+    per repeat: condition order or world, at least 3) all of one sign, and their mean more than
+    twice its standard error."""
+    d = np.asarray(d, dtype=float)
+    return bool(len(d) > 2 and (np.all(d < 0) or np.all(d > 0))
+                and abs(d.mean()) > 2 * d.std(ddof=1) / np.sqrt(len(d)))
+
+
+def paired_comparison(a: str, b: str, va, vb, n: int) -> dict:
+    """Compare the mean errors ``va`` of ``a`` and ``vb`` of ``b`` (metres, paired by repeat).
+
+    Returns the row notebooks 06 and 08 tabulate: means, mean and std of the differences a - b
+    (negative: a better) and ``better``: the name of the method with the smaller mean error when
+    the difference is clear (:func:`is_clear`), else :data:`NO_CLEAR_DIFFERENCE`.
+    """
+    va, vb = np.asarray(va, dtype=float), np.asarray(vb, dtype=float)
+    d = va - vb
+    better = (a if d.mean() < 0 else b) if is_clear(d) else NO_CLEAR_DIFFERENCE
+    return {"a": a, "b": b, "n": n, "mean_a_m": float(va.mean()), "mean_b_m": float(vb.mean()),
+            "diff_m": float(d.mean()), "spread_m": float(d.std()), "better": better}
+
+
+def better_side(row: dict) -> str | None:
+    """``"a"`` or ``"b"``: the side of a :func:`paired_comparison` row that is clearly better, or
+    ``None`` when the difference is not clear."""
+    return "a" if row["better"] == row["a"] else "b" if row["better"] == row["b"] else None
+
+
+def _direction(row: dict) -> str:
+    """``"<name> clearly better"`` or ``"no clear difference"``, for evidence texts."""
+    side = better_side(row)
+    return f"{row[side]} clearly better" if side else NO_CLEAR_DIFFERENCE
+
+
+def _mean(summary: dict, method: str, n) -> float | None:
+    return summary.get("mean_error_m", {}).get(method, {}).get(str(n))
+
+
+def _comparison(summary: dict, a: str, b: str) -> dict | None:
+    for c in summary.get("comparisons", []):
+        if c["a"] == a and c["b"] == b:
+            return c
+    return None
+
+
+def incremental_verdicts(summary: dict) -> list[str]:
+    """Plain-language verdicts for C1-C4 from the incremental experiment's summary dict."""
+    return [f"{cid}: {verdict} — {evidence}" for cid, verdict, evidence in _incremental_claims(summary)]
+
+
+def _incremental_claims(s: dict) -> list[tuple[str, str, str]]:
+    out = []
+    ns = s.get("ns") or []
+    if not ns:
+        return [(c, "not testable here", "no incremental results") for c in ("C1", "C2", "C3", "C4")]
+    chance, first, last = s["chance_m"], ns[0], ns[-1]
+    fp_last, fp_first = _mean(s, "fourier-position", last), _mean(s, "fourier-position", first)
+    hp_last = _mean(s, "hierarchical-position", last)
+    best = min(v for v in (fp_last, hp_last) if v is not None) if (fp_last or hp_last) else None
+    if best is None:
+        out.append(("C1", "not testable here", "neither SFA model was run"))
+    else:
+        ok = best < 0.5 * chance
+        out.append(("C1", "supported" if ok else "not supported",
+                    f"best SFA model error on the unseen condition {best:.2f} m at n={last} vs chance {chance:.2f} m"))
+    if fp_first is not None:
+        deg = fp_first > 0.3 * chance
+        out.append(("C2", "supported" if deg else "not supported",
+                    f"Fourier model trained on one condition: {fp_first:.2f} m on another (chance {chance:.2f} m)"))
+    else:
+        out.append(("C2", "not testable here", "fourier-position not run"))
+    if fp_last is not None and len(ns) > 1:
+        cmp_n = _comparison(s, f"fourier-position n={last}", f"fourier-position n={first}")
+        cmp_c = _comparison(s, "fourier-position", "fourier-concatenated")
+        improves = cmp_n is not None and better_side(cmp_n) == "a"
+        beats = cmp_c is None or better_side(cmp_c) == "a"
+        ev = f"Fourier model {fp_first:.2f} m at n={first} -> {fp_last:.2f} m at n={last}"
+        if cmp_n is not None:
+            ev += (f" (paired difference {cmp_n['diff_m']:+.2f} m, spread {cmp_n['spread_m']:.2f} m: "
+                   f"{_direction(cmp_n)})")
+        if cmp_c is not None:
+            ev += (f"; position-reordered vs concatenated at n={last}: {cmp_c['mean_a_m']:.2f} vs "
+                   f"{cmp_c['mean_b_m']:.2f} m ({_direction(cmp_c)})")
+        verdict = "supported" if improves and beats else ("partly supported" if improves or beats else "not supported")
+        out.append(("C3", verdict, ev))
+    else:
+        out.append(("C3", "not testable here", "needs at least two training-set sizes"))
+    if hp_last is not None:
+        ok = hp_last < 0.5 * chance
+        out.append(("C4", "supported" if ok else "not supported",
+                    f"hierarchical model on raw panoramas: {hp_last:.2f} m at n={last} (chance {chance:.2f} m)"))
+    else:
+        out.append(("C4", "not testable here", "hierarchical-position not run"))
+    return out
+
+
+def timing_claim(t: dict | None) -> tuple[str, str, str]:
+    """Verdict for C5 from the timing notebook's results dict."""
+    if not t:
+        return ("C5", "not testable here", "no timing results")
+    ratio_exec = t.get("exec_ratio")
+    ratio_train = t.get("train_ratio")
+    per_frame = t.get("fourier_per_frame_ms")
+    ok = ratio_exec is not None and ratio_exec > 10 and ratio_train is not None and ratio_train > 10
+    ev = (f"hierarchical / Fourier: training x{ratio_train:.0f}, execution per frame x{ratio_exec:.0f}; "
+          f"Fourier localization {per_frame:.3f} ms per frame on this x86 machine "
+          "(no ARM board here: the ratio, not the absolute time, is what carries over)")
+    agree = t.get("fourier_agreement")
+    if agree:
+        ev += (f"; its robot path's positions lie within {agree['median_diff_m']:.2f} m (median) of the "
+               f"experiment's, mean error {agree['mean_error_robot_m']:.2f} m vs "
+               f"{agree['mean_error_experiment_m']:.2f} m")
+    return ("C5", "supported" if ok else "not supported", ev)
+
+
+def seeds_check(verdict: str, evidence: str, seeds: dict) -> tuple[str, str]:
+    """C3 (verdict, evidence) extended by notebook 08: does reordering beat concatenation in
+    every seeded world? If not, a "supported" becomes "partly supported"."""
+    last = max(seeds.get("ns") or [0])
+    c = next((c for c in seeds.get("comparisons", []) if c["n"] == last and c["a"] == "fourier-position"
+              and c["b"] == "fourier-concatenated"), None)
+    if c is None:
+        return verdict, evidence
+    side = better_side(c)
+    spread = (f"beyond the spread over worlds: {'reordered' if side == 'a' else 'concatenated'} clearly better"
+              if side else "within the spread over worlds")
+    evidence += (f"; in {c['worlds']} other seeded worlds (notebook 08, smaller datasets) reordered beat "
+                 f"concatenated in {c['a_better_in']} at n={last}, mean difference reordered - concatenated "
+                 f"{c['diff_m']:+.2f} m ({spread})")
+    if verdict == "supported" and c["a_better_in"] < c["worlds"]:
+        verdict = "partly supported"
+    return verdict, evidence
+
+
+def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
+    """The claims table of ``profile`` as Markdown, from the result files in ``figures`` (by
+    default the profile's figures folder)."""
+    out = Path(figures) if figures is not None else figures_dir(profile)
+    inc = atomic.read_json(out / "results-06-incremental.json")
+    tim = atomic.read_json(out / "results-07-timing.json")
+    seeds = atomic.read_json(out / "results-08-dataset-seeds.json")
+    for name, res in (("06-incremental", inc), ("08-dataset-seeds", seeds)):
+        if res and any("better" not in c for c in res.get("comparisons", [])):
+            raise ValueError(f"{out / f'results-{name}.json'} was written by an older version of notebook {name} "
+                             "(its comparisons have no 'better' column); run the notebook again (make reruns it)")
+    verdicts = {c: (v, e) for c, v, e in (_incremental_claims(inc) if inc else
+                                          [(c, "not testable here", "results-06-incremental.json missing")
+                                           for c in ("C1", "C2", "C3", "C4")])}
+    if seeds and "C3" in verdicts:
+        verdicts["C3"] = seeds_check(*verdicts["C3"], seeds)
+    c5 = timing_claim(tim)
+    verdicts[c5[0]] = (c5[1], c5[2])
+    lines = [f"# The paper's claims and our evidence ({profile} profile)", "",
+             "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07 and 08; "
+             "thresholds: an SFA model 'localizes' when its mean error is below half the chance level.", "",
+             "| claim | verdict | evidence |", "|---|---|---|"]
+    for cid, text in CLAIMS:
+        v, e = verdicts[cid]
+        lines.append(f"| {cid}: {text} | **{v}** | {e} |")
+    return "\n".join(lines) + "\n"
+
+
+def _md_to_html(text: str) -> str:
+    """Markdown (with tables) as HTML, by mistune 3 (which nbconvert depends on)."""
+    import mistune
+
+    return mistune.create_markdown(escape=True, plugins=["table"])(text)
+
+
+def _sections(page: str) -> list[dict]:
+    """``{"id", "title"}`` of every second-level heading of the Markdown cells of an nbconvert lab
+    page, with the ids nbconvert gave them (so that links to them resolve)."""
+    from bs4 import BeautifulSoup
+
+    soup = BeautifulSoup(page, "html.parser")
+    sections = []
+    for h in soup.find_all("h2"):
+        if h.find_parent("div", class_="jp-MarkdownCell") is None:
+            continue
+        for a in h.find_all("a", class_="anchor-link"):
+            a.decompose()
+        text = " ".join(h.get_text().split())
+        if h.get("id"):
+            sections.append({"id": h["id"], "title": text})
+    return sections
+
+
+_NB_LINK = re.compile(r'(href=")(\d\d-[^"#/]*)\.ipynb((?:#[^"]*)?")')
+
+
+def _notebook_pages(notebooks: list[Path], report: Path) -> list[dict]:
+    """Render every executed notebook to ``report/NN-name.html``; returns, in order, each page's
+    href, title and second-level sections."""
+    import nbformat
+    from nbconvert import HTMLExporter
+
+    exporter = HTMLExporter(template_name="lab")
+    exporter.raw_template = NOTEBOOK
+    nbs = [nbformat.read(p, as_version=4) for p in notebooks]
+    titles = [next((line.lstrip("#").strip().replace("`", "") for c in nb.cells if c.cell_type == "markdown"
+                    for line in c.source.splitlines() if line.startswith("# ")), p.stem)
+              for p, nb in zip(notebooks, nbs)]
+    pages = []
+    for i, (path, nb) in enumerate(zip(notebooks, nbs)):
+        link = lambda j: {"href": f"{notebooks[j].stem}.html", "title": titles[j]} if 0 <= j < len(nbs) else None
+        resources = {"metadata": {"name": titles[i]},
+                     "sfaloc": {"index": "index.html", "figures": "figures.html", "prev": link(i - 1),
+                                "next": link(i + 1), "css": NOTEBOOK_CSS}}
+        body, _ = exporter.from_notebook_node(nb, resources=resources)
+        body = _NB_LINK.sub(r"\1\2.html\3", body)
+        atomic.write_text(report / f"{path.stem}.html", body)
+        pages.append({"stem": path.stem, "href": f"{path.stem}.html", "title": titles[i], "sections": _sections(body)})
+    return pages
+
+
+#: The figures the index shows, in this order, when the profile has them, with their captions.
+KEY_FIGURES = [
+    ("fig-06-error-vs-conditions", "Mean localization error on the unseen condition against the number of "
+                                   "training conditions n, for every method of the experiment"),
+    ("fig-01-dataset-overview", "The simulated dataset: the route and views under the different conditions"),
+    ("fig-06-predicted-vs-true", "Predicted against true positions, for the fewest and the most training conditions"),
+]
+
+
+def _figure_files(figures: Path, report: Path, pages: list[dict]) -> dict:
+    """Copy the figures folder's figures, tables and result files into ``report/figures/``;
+    returns what the figures page lists (``figs``, ``tables``, ``files``)."""
+    by_number = {p["stem"][:2]: p for p in pages}
+
+    def notebook(name: str):
+        m = re.match(r"(?:fig|table|results|provenance)-(\d\d)", name)
+        return by_number.get(m.group(1)) if m else None
+
+    out = report / "figures"
+    figs, tables, files = [], [], []
+    for png in sorted(figures.glob("*.png")):
+        pdf = png.with_suffix(".pdf")
+        atomic.copy_file(png, out / png.name)
+        if pdf.exists():
+            atomic.copy_file(pdf, out / pdf.name)
+        figs.append({"name": png.stem, "id": png.stem, "src": f"figures/{png.name}",
+                     "pdf": f"figures/{pdf.name}" if pdf.exists() else None, "notebook": notebook(png.stem)})
+    for md in sorted(figures.glob("*.md")):
+        if md.name in ("README.md", "claims.md"):
+            continue
+        csv = md.with_suffix(".csv")
+        atomic.copy_file(md, out / md.name)
+        if csv.exists():
+            atomic.copy_file(csv, out / csv.name)
+        text = md.read_text(encoding="utf-8")
+        rows = max(0, sum(line.startswith("|") for line in text.splitlines()) - 2)
+        tables.append({"name": md.stem, "id": md.stem, "src": f"figures/{md.name}", "html": _md_to_html(text), "rows": rows,
+                       "csv": f"figures/{csv.name}" if csv.exists() else None, "notebook": notebook(md.stem)})
+    listed = {p.name for p in figures.glob("*.png")} | {p.with_suffix(".pdf").name for p in figures.glob("*.png")}
+    listed |= {p.name for p in figures.glob("*.md")} | {p.with_suffix(".csv").name for p in figures.glob("*.md")}
+    for f in sorted(figures.iterdir()):
+        if f.is_file() and not f.name.startswith(".") and f.name not in listed and f.suffix in (".json", ".csv", ".pdf", ".md"):
+            atomic.copy_file(f, out / f.name)
+            files.append({"name": f.name, "src": f"figures/{f.name}"})
+    return {"figs": figs, "tables": tables, "files": files}
+
+
+def _groups(listing: dict, pages: list[dict]) -> list[dict]:
+    """The figures and tables of ``listing`` grouped by the notebook that wrote them, in the
+    notebooks' order; those of no executed notebook last."""
+    groups = [{"id": f"notebook-{p['stem'][:2]}", "title": p["title"], "notebook": p,
+               "figs": [f for f in listing["figs"] if f["notebook"] is p],
+               "tables": [t for t in listing["tables"] if t["notebook"] is p]} for p in pages]
+    other = {"id": "other", "title": "Other figures and tables", "notebook": None,
+             "figs": [f for f in listing["figs"] if f["notebook"] is None],
+             "tables": [t for t in listing["tables"] if t["notebook"] is None]}
+    return [g for g in groups + [other] if g["figs"] or g["tables"]]
+
+
+INTRO = ("An executable reproduction of Haris, Franzius & Bauer-Wersing, “Robust Outdoor Self-localization "
+         "In Changing Environments” (IEEE/RSJ IROS 2019): a robot learns its position from single "
+         "omnidirectional images by Slow Feature Analysis, made robust to changing lighting by joining "
+         "recordings of the same route by position. Every number, figure and table here was computed by "
+         "the notebooks below, executed in order on a simulated Blender dataset; the claims table is "
+         "generated from their result files, not typed.")
+
+
+def build_report(profile: str, build: Path | None = None, figures: Path | None = None) -> Path:
+    """Write ``<build>/report/``: every executed notebook of ``build`` as an HTML page, ``index.html``
+    (contents, claims table, key figures) and ``figures.html`` (every figure and table of
+    ``figures``, copied into ``report/figures/``), and ``claims.md`` in ``figures``.
+
+    ``build`` defaults to ``build/<profile>/``, ``figures`` to the profile's figures folder. Every
+    file is written atomically and is the same bytes for the same inputs. Returns the index path.
+    """
+    check_profile(profile)
+    build = Path(build) if build is not None else BUILD / profile
+    notebooks = sorted(build.glob("[0-9][0-9]-*.ipynb"))
+    if not notebooks:
+        raise ValueError(f"no executed notebooks in {build}; run `make {'reproduce' if profile == 'paper' else 'quick'}`")
+    figures = Path(figures) if figures is not None else figures_dir(profile)
+    report = build / "report"
+    claims = claims_markdown(profile, figures)
+    claims_path = atomic.write_text(figures / "claims.md", claims)
+    pages = _notebook_pages(notebooks, report)
+    listing = _figure_files(figures, report, pages)
+    atomic.copy_file(claims_path, report / "figures" / "claims.md")
+    by_name = {f["name"]: f for f in listing["figs"]}
+    key = [dict(by_name[name], caption=caption) for name, caption in KEY_FIGURES if name in by_name]
+    claims_body = claims.split("\n", 1)[1]  # without its "# ..." title: the page has its own
+    claims_html = _md_to_html(claims_body).replace("<table>", '<table class="claims">', 1)
+    title = f"Robust outdoor self-localization with SFA — reproduction report ({profile} profile)"
+    context = {"profile": profile, "build": shown(build), "figures": shown(figures)}
+    atomic.write_text(report / "index.html", render_page(
+        INDEX, title=title, intro=INTRO, notebooks=pages, claims=claims_html, key_figures=key, **context))
+    atomic.write_text(report / "figures.html", render_page(
+        FIGURES, title=f"Figures and tables ({profile} profile)", groups=_groups(listing, pages),
+        files=listing["files"], **context))
+    keep = {f"{p['stem']}.html" for p in pages} | {"index.html", "figures.html"}
+    keep_figs = {Path(f[k]).name for group in listing.values() for f in group for k in ("src", "pdf", "csv") if f.get(k)}
+    keep_figs.add("claims.md")
+    for stale in [p for p in report.glob("*.html") if p.name not in keep] + \
+                 [p for p in (report / "figures").iterdir() if p.is_file() and p.name not in keep_figs]:
+        stale.unlink()  # left by an earlier build (a renamed notebook or figure)
+    print(f"report: {shown(report / 'index.html')}, claims: {shown(claims_path)}")
+    return report / "index.html"
+
+
+def check_report(folder: str | Path) -> list[str]:
+    """Problems of the report in ``folder``: every local ``href``/``src`` of every page must name a
+    file inside ``folder`` (and, for ``page.html#anchor``, an id of that page); no link may point
+    to a notebook (``.ipynb``); ``index.html`` must exist. Returns one line per problem."""
+    from html.parser import HTMLParser
+    from urllib.parse import unquote, urlsplit
+
+    class Links(HTMLParser):
+        def __init__(self):
+            super().__init__(convert_charrefs=True)
+            self.ids, self.refs = set(), []
+
+        def handle_starttag(self, tag, attrs):
+            for k, v in attrs:
+                if k in ("id", "name") and v:
+                    self.ids.add(v)
+                elif k in ("href", "src") and v is not None:
+                    self.refs.append((tag, k, v))
+
+    folder = Path(folder).resolve()
+    if not (folder / "index.html").is_file():
+        return [f"{folder}: no index.html"]
+    parsed = {}
+    for page in sorted(folder.rglob("*.html")):
+        p = Links()
+        p.feed(page.read_text(encoding="utf-8"))
+        parsed[page.resolve()] = p
+    problems = []
+    for page, p in parsed.items():
+        name = page.relative_to(folder)
+        for tag, attr, ref in p.refs:
+            url = urlsplit(ref)
+            if url.scheme or ref.startswith("//"):
+                continue  # data: URIs, CDN scripts, web links
+            path = unquote(url.path)
+            if path.endswith(".ipynb"):
+                problems.append(f"{name}: <{tag} {attr}={ref!r}> points to a notebook, not its page")
+                continue
+            target = (page.parent / path).resolve() if path else page
+            if not target.is_relative_to(folder):
+                problems.append(f"{name}: <{tag} {attr}={ref!r}> points outside the report folder")
+            elif not target.is_file():
+                problems.append(f"{name}: <{tag} {attr}={ref!r}>: no such file")
+            elif url.fragment and target.suffix == ".html":
+                ids = parsed[target].ids if target in parsed else set()
+                if url.fragment not in ids and unquote(url.fragment) not in ids:
+                    problems.append(f"{name}: <{tag} {attr}={ref!r}>: no id {url.fragment!r} in {target.name}")
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sfaloc.artefact.report", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--profile", required=True, help="a profile: params/<profile>.yaml (quick, paper)")
+    args = ap.parse_args(argv)
+    try:
+        index = build_report(args.profile)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    problems = check_report(index.parent)
+    for line in problems:
+        print(f"report problem: {line}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

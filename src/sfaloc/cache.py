@@ -1,0 +1,84 @@
+"""Cache keys: what a stored result depends on, as short hex digests.
+
+Two kinds of code identity, for two uses:
+
+- :func:`code_identity` hashes what the code *does*: the syntax tree of each module with its
+  docstrings dropped (comments never reach the tree). A comment or docstring edit keeps every
+  key; a changed line of code changes it. The experiment cache keys each method on the modules
+  its path runs.
+- :func:`source_hash` hashes the files' bytes. It is provenance only (which exact files made a
+  dataset): a dataset stores it and a mismatch is reported as a warning, never as a reason to
+  render again (the renderer's pixels are guarded by ``RENDER_VERSION`` and a golden render).
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib.util
+import json
+from functools import lru_cache
+from pathlib import Path
+
+
+def digest(obj, length: int = 64) -> str:
+    """SHA-256 (hex, first ``length`` characters) of ``obj`` as canonical JSON (sorted keys).
+
+    ``obj`` must be JSON-serialisable (dicts, lists, str, int, float, bool, None)."""
+    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(blob.encode()).hexdigest()[:length]
+
+
+def module_files(module: str) -> list[Path]:
+    """The source files of a dotted module name: one file, or every ``.py`` of a package
+    (sorted, recursively). Raises ValueError for a name that is not importable."""
+    spec = importlib.util.find_spec(module)
+    if spec is None or spec.origin is None:
+        raise ValueError(f"{module!r} is not an importable module")
+    origin = Path(spec.origin)
+    if spec.submodule_search_locations:  # a package: all of it
+        return sorted(origin.parent.rglob("*.py"))
+    return [origin]
+
+
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+@lru_cache(maxsize=None)
+def _file_identity(path: Path, mtime_ns: int) -> str:
+    tree = _strip_docstrings(ast.parse(path.read_text(), filename=str(path)))
+    return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+
+
+def code_identity(*modules: str) -> str:
+    """SHA-256 over what the given modules do: their syntax trees without docstrings.
+
+    Invariant to comments, docstrings, blank lines and formatting; changed by any edit to code.
+    ``modules`` are dotted names (``"sfaloc.sfa"`` takes the whole package)."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for module in modules:
+        for f in module_files(module):
+            f = f.resolve()
+            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
+            h.update(name.encode() + b"\0" + _file_identity(f, f.stat().st_mtime_ns).encode())
+    return h.hexdigest()
+
+
+def source_hash(*modules: str) -> str:
+    """SHA-256 over the bytes of the given modules' files (provenance, not a cache key)."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for module in modules:
+        for f in module_files(module):
+            f = f.resolve()
+            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
+            h.update(name.encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()

@@ -1,0 +1,139 @@
+"""Two baselines a robotics reader would try before SFA, on the same Fourier features.
+
+``NearestNeighbourLocalizer``
+    Place recognition with the "Fourier signature" (Menegatti et al. 2004): the test image
+    gets the position of the training image whose feature vector is nearest (Euclidean).
+    No learning of invariance: it works as long as a condition change moves features less
+    than a change of place does.
+``PCARegressor``
+    The unsupervised, non-temporal counterpart of the SFA model: project the features on
+    their ``n_components`` (default 8, as many as the paper's SFA outputs) principal
+    components, then the same OLS regression as for SFA (:func:`sfaloc.localization.regression.fit_regression`).
+    PCA keeps the directions of largest variance, which under changing lighting are often the
+    condition, not the place; SFA keeps the slowest ones.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sfaloc.localization.regression import LinearRegressor, _as_2d, fit_regression
+
+__all__ = ["NearestNeighbourLocalizer", "PCARegressor"]
+
+
+def _check_pair(features, positions) -> tuple[np.ndarray, np.ndarray]:
+    x = _as_2d(features, "train_features")
+    y = _as_2d(positions, "train_xy", 2)
+    if len(x) != len(y):
+        raise ValueError(f"train_features has {len(x)} rows but train_xy has {len(y)}; they must be the same images")
+    return x, y
+
+
+class NearestNeighbourLocalizer:
+    """1-nearest-neighbour localization in feature space.
+
+    Parameters
+    ----------
+    chunk_size : int
+        Test vectors processed per block; the distance block is ``chunk_size x N_train``
+        float64 (1024 x 2790 is 23 MB), so memory stays small for any test set size.
+    """
+
+    def __init__(self, chunk_size: int = 1024):
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+            raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+        self.chunk_size = int(chunk_size)
+        self.train_features_: np.ndarray | None = None
+        self.train_xy_: np.ndarray | None = None
+
+    def fit(self, train_features: np.ndarray, train_xy: np.ndarray) -> "NearestNeighbourLocalizer":
+        """Store the training features ``(N, d)`` and their positions ``(N, 2)`` (metres)."""
+        x, y = _check_pair(train_features, train_xy)
+        self.train_features_ = x.copy()
+        self.train_xy_ = y.copy()
+        self._sq = np.einsum("ij,ij->i", x, x)
+        return self
+
+    def _check_fitted(self) -> None:
+        if self.train_features_ is None:
+            raise ValueError("NearestNeighbourLocalizer is not fitted; call fit(train_features, train_xy) first")
+
+    def kneighbors(self, test_features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Index ``(M,)`` of the nearest training vector and its Euclidean distance ``(M,)``.
+
+        Squared distances are computed as ``|a|^2 - 2 a.b + |b|^2`` (one matrix product per
+        block, far faster than differences); ties go to the lowest training index.
+        """
+        self._check_fitted()
+        t = _as_2d(test_features, "test_features", self.train_features_.shape[1])
+        idx = np.empty(len(t), dtype=np.int64)
+        dist = np.empty(len(t), dtype=np.float64)
+        for s in range(0, len(t), self.chunk_size):
+            b = t[s : s + self.chunk_size]
+            d2 = self._sq[None, :] - 2.0 * (b @ self.train_features_.T)
+            i = np.argmin(d2, axis=1)
+            idx[s : s + len(b)] = i
+            # add |b|^2 only for the winners; clip tiny negatives from rounding
+            best = d2[np.arange(len(b)), i] + np.einsum("ij,ij->i", b, b)
+            dist[s : s + len(b)] = np.sqrt(np.maximum(best, 0.0))
+        return idx, dist
+
+    def predict(self, test_features: np.ndarray) -> np.ndarray:
+        """Positions ``(M, 2)`` (metres) of the nearest training images of ``test_features (M, d)``."""
+        idx, _ = self.kneighbors(test_features)
+        return self.train_xy_[idx]
+
+
+class PCARegressor:
+    """PCA to ``n_components`` dimensions, then OLS with a bias to (x, y).
+
+    PCA is on centred features via SVD; each component's sign is fixed so that its entry of
+    largest magnitude is positive (deterministic, independent of the order of the samples).
+
+    Attributes (after fit)
+    ----------------------
+    mean_ : (d,)          feature mean
+    components_ : (n, d)  orthonormal principal axes, by decreasing variance
+    explained_variance_ : (n,)  variance of the training scores along each axis
+    regressor_ : :class:`~sfaloc.localization.regression.LinearRegressor` from the scores
+    """
+
+    def __init__(self, n_components: int = 8):
+        if isinstance(n_components, bool) or not isinstance(n_components, (int, np.integer)) or n_components < 1:
+            raise ValueError(f"n_components must be a positive integer, got {n_components!r}")
+        self.n_components = int(n_components)
+        self.mean_ = self.components_ = self.explained_variance_ = None
+        self.regressor_: LinearRegressor | None = None
+
+    def fit(self, train_features: np.ndarray, train_xy: np.ndarray) -> "PCARegressor":
+        """Fit PCA on ``train_features (N, d)`` and the regression to ``train_xy (N, 2)`` metres."""
+        x, y = _check_pair(train_features, train_xy)
+        n, d = x.shape
+        if self.n_components > min(n - 1, d):
+            raise ValueError(
+                f"n_components={self.n_components} is more than the {min(n - 1, d)} components that "
+                f"{n} samples of {d} features can have; lower n_components"
+            )
+        self.mean_ = x.mean(axis=0)
+        _, s, vt = np.linalg.svd(x - self.mean_, full_matrices=False)
+        comps = vt[: self.n_components]
+        signs = np.sign(comps[np.arange(len(comps)), np.argmax(np.abs(comps), axis=1)])
+        self.components_ = comps * signs[:, None]
+        self.explained_variance_ = s[: self.n_components] ** 2 / (n - 1)
+        self.regressor_ = fit_regression(self.transform(x), y)
+        return self
+
+    def _check_fitted(self) -> None:
+        if self.components_ is None:
+            raise ValueError("PCARegressor is not fitted; call fit(train_features, train_xy) first")
+
+    def transform(self, features: np.ndarray) -> np.ndarray:
+        """Principal-component scores ``(M, n_components)`` of ``features (M, d)``."""
+        self._check_fitted()
+        x = _as_2d(features, "features", self.components_.shape[1])
+        return (x - self.mean_) @ self.components_.T
+
+    def predict(self, test_features: np.ndarray) -> np.ndarray:
+        """Predicted positions ``(M, 2)`` in metres."""
+        self._check_fitted()
+        return self.regressor_.predict(self.transform(test_features))

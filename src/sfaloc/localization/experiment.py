@@ -1,0 +1,382 @@
+"""The paper's experiment: train on n conditions, test on the unseen condition n+1.
+
+One function, :func:`run_method`, composes the steps of the data flow for one method and one
+split — features -> training sequence -> model -> outputs of the training images ->
+regression -> predictions on the test recording -> errors — and caches its result under
+``data/cache/<profile>/`` keyed by a hash of everything that decides it (method, split,
+parameters, the dataset's manifest checksum and the source of the modules involved). A figure
+notebook therefore re-runs in seconds, and a change of any input recomputes.
+
+Methods (see :data:`METHODS`):
+
+- ``fourier-position``      Fourier features + two-step SFA, trained on the paper's position-
+                            reordered sequence (Fig. 1). The paper's fast model.
+- ``fourier-concatenated``  the same model, recordings one after another (no reordering).
+- ``fourier-shuffled``      the same model, a random order (negative control).
+- ``hierarchical-position`` the 4-layer hierarchical SFA network on raw grey panoramas,
+                            position-reordered. The paper's raw-image model.
+- ``hierarchical-concatenated`` the network, no reordering.
+- ``nn-fourier``            nearest neighbour on the Fourier features ("Fourier signature"
+                            place recognition): the position of the most similar training view.
+- ``pca-fourier``           PCA of the Fourier features to the same number of outputs + the
+                            same regression: is slowness needed at all?
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.cache import code_identity, digest
+from sfaloc.paths import cache_dir
+
+METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
+           "hierarchical-concatenated", "nn-fourier", "pca-fourier")
+# The modules each method's path runs: their code identity (comments and docstrings aside) is
+# part of the method's cache key, so an edit to the hierarchy leaves the Fourier results valid.
+_SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression")
+_CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
+         "hierarchical": _SHARED + ("sfaloc.sfa",),
+         "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines"),
+         "pca": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines")}
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """Parameters of the models (the paper's values where stated, else our defaults).
+
+    Attributes:
+        linear_dim: output of the first, linear SFA step (paper: 450 -> 20).
+        output_dim: slow features used for regression (paper: 8).
+        n_rows, n_coeffs: Fourier features per panorama: rows after area-resizing, and
+            magnitudes per row (paper: lowest 15 components; 30 x 15 = 450 is our reading).
+        tolerance: position-matching radius in metres.
+        n_rotations: circularly shifted copies of each panorama for the hierarchical model's
+            "simulated rotation" (1 = none).
+        hier_noise: additive noise std inside hierarchical nodes.
+        interleave: train on the even frames of the training recordings and test on the odd
+            frames of the test recording, so that no test image was taken at a training pose
+            (the paper's protocol, ``False``, tests at exactly the training poses, which the
+            simulation repeats in every recording; ours, to see which methods interpolate).
+    """
+
+    linear_dim: int = 20
+    output_dim: int = 8
+    n_rows: int = 30
+    n_coeffs: int = 15
+    tolerance: float = 0.25
+    n_rotations: int = 1
+    hier_noise: float = 0.05
+    interleave: bool = False
+
+    def to_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+@dataclass
+class RunResult:
+    """Outcome of one method on one split.
+
+    Attributes:
+        method, train, test: what was run (``train``: recording indices, in training order).
+        pred, true: (N, 2) predicted and true positions of the test recording, metres.
+        errors: (N,) Euclidean errors, metres.
+        train_outputs, test_outputs: (N_train, k) / (N, k) model outputs (slow features, or
+            for the baselines the PCA components; empty for nearest neighbour).
+        train_positions: (N_train, 2) true positions of the training images.
+        delta: (k,) Delta values of the training outputs in training order (SFA only).
+        seconds: training time (fresh computation; from the cache it is the stored value).
+        model_path: where the trained SFA model is cached (``None`` for the baselines or
+            without the cache); :meth:`load_model` reads it.
+    """
+
+    method: str
+    train: tuple
+    test: int
+    pred: np.ndarray
+    true: np.ndarray
+    errors: np.ndarray
+    train_outputs: np.ndarray
+    test_outputs: np.ndarray
+    train_positions: np.ndarray
+    delta: np.ndarray
+    seconds: float
+    extra: dict = field(default_factory=dict)
+    model: object = None
+    model_path: str | None = None
+
+    def load_model(self):
+        """The trained SFA model (from memory, or from the cache file)."""
+        if self.model is None and self.model_path is not None:
+            from sfaloc.sfa import load_model
+
+            self.model = load_model(self.model_path)
+        if self.model is None:
+            raise ValueError(f"{self.method} has no SFA model to load")
+        return self.model
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.errors))
+
+    @property
+    def median(self) -> float:
+        return float(np.median(self.errors))
+
+
+def code_hash(method: str) -> str:
+    """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`)."""
+    return code_identity(*_CODE[method.split("-")[0]])
+
+
+def dataset_checksum(ds) -> str:
+    """A short identity of a loaded dataset: SHA-256 of its manifest's checksums."""
+    return hashlib.sha256(json.dumps(ds.manifest["checksums"], sort_keys=True).encode()).hexdigest()
+
+
+_FEATURES: dict = {}  # (dataset name, checksum, n_rows, n_coeffs) -> per-recording features
+_FEATURES_KEPT = 4
+
+
+def _features(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
+    """Per-recording model inputs: Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
+
+    The Fourier features of a dataset are computed once per process and shared (read-only) by
+    every run on it: notebook 06 makes hundreds of runs on the same ten recordings, and
+    computing their features was most of each fast run's time.
+    """
+    if kind != "fourier":
+        return [r.panoramas for r in ds.recordings]
+    key = (ds.name, dataset_checksum(ds), params.n_rows, params.n_coeffs)
+    feats = _FEATURES.get(key)
+    if feats is None:
+        from sfaloc.localization.fourier import fourier_features
+
+        feats = [fourier_features(r.panoramas, n_rows=params.n_rows, n_coeffs=params.n_coeffs) for r in ds.recordings]
+        for f in feats:
+            f.flags.writeable = False
+        while len(_FEATURES) >= _FEATURES_KEPT:
+            _FEATURES.pop(next(iter(_FEATURES)))
+        _FEATURES[key] = feats
+    return feats
+
+
+def _ordering(method: str) -> str:
+    return method.split("-", 1)[1] if method.split("-")[0] in ("fourier", "hierarchical") else "concatenated"
+
+
+def make_model(kind: str, params: ModelParams, seed: int = 0):
+    """An unfitted SFA model of ``kind`` (``"fourier"``: the two-step model on Fourier features,
+    ``"hierarchical"``: the network on raw panoramas) with ``params``."""
+    if kind == "fourier":
+        from sfaloc.sfa import TwoStepSFA
+
+        return TwoStepSFA(linear_dim=params.linear_dim, output_dim=params.output_dim)
+    if kind == "hierarchical":
+        from sfaloc.sfa.hierarchy import HierarchicalSFA, HierarchyConfig
+
+        cfg = HierarchyConfig(output_dim=params.output_dim, noise_std=params.hier_noise, n_rotations=params.n_rotations)
+        return HierarchicalSFA(cfg, seed=seed)
+    raise ValueError(f"no SFA model of kind {kind!r}; kinds: fourier, hierarchical")
+
+
+def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int) -> RunResult:
+    from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
+    from sfaloc.localization.regression import fit_regression, localization_errors
+    from sfaloc.localization.reorder import build_sequence, gather
+
+    kind = method.split("-")[0]
+    feats = _features(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
+    tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
+    te = slice(1, None, 2) if params.interleave else slice(None)
+    odo = [ds.recordings[r].odometry[tr, :2] for r in train]
+    # With every other pose missing the matching radius must still reach the neighbours.
+    tol = params.tolerance * (2 if params.interleave else 1)
+    seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)
+    local = [feats[r][tr] for r in train]
+    chunks = gather(seq, local)
+    true_xy = [ds.recordings[r].poses[tr, :2] for r in train]
+    pos_chunks = gather(seq, true_xy)
+    train_pos = np.concatenate(pos_chunks)
+    test_x = feats[test][te]
+    true = ds.recordings[test].poses[te, :2]
+    t0 = time.perf_counter()
+    model, delta = None, np.zeros(0)
+    if kind == "nn":
+        nn = NearestNeighbourLocalizer().fit(np.concatenate(chunks), train_pos)
+        seconds = time.perf_counter() - t0
+        pred = nn.predict(test_x)
+        train_out = test_out = np.zeros((0, 0))
+    elif kind == "pca":
+        train_x = np.concatenate(chunks)
+        pca = PCARegressor(n_components=params.output_dim).fit(train_x, train_pos)
+        seconds = time.perf_counter() - t0
+        pred = pca.predict(test_x)
+        train_out, test_out = pca.transform(train_x), pca.transform(test_x)
+    else:
+        model = make_model(kind, params, seed).fit(chunks)
+        seconds = time.perf_counter() - t0
+        delta = np.asarray(model.delta_)
+        train_out = np.concatenate([model.transform(c) for c in chunks])
+        test_out = model.transform(test_x)
+        pred = fit_regression(train_out, train_pos).predict(test_out)
+    errors = localization_errors(pred, true)
+    return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
+                     errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
+                     train_positions=train_pos, delta=delta, seconds=float(seconds),
+                     extra={"sequence": seq.summary()}, model=model)
+
+
+def run_method(method: str, ds, train, test: int, params: ModelParams = ModelParams(), seed: int = 0,
+               profile: str = "quick", use_cache: bool = True) -> RunResult:
+    """Train ``method`` on recordings ``train`` of dataset ``ds`` and test on recording ``test``.
+
+    Args:
+        method: one of :data:`METHODS`.
+        ds: a :class:`sfaloc.world.dataset.Dataset`.
+        train: recording indices to train on (the paper: conditions 1..n).
+        test: the unseen recording to test on (the paper: condition n+1).
+        params: model parameters.
+        seed: training seed (shuffled order, hierarchical node noise).
+        profile: whose cache folder to use.
+        use_cache: read/write ``data/cache/<profile>/``.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    train = tuple(int(t) for t in train)
+    n_rec = len(ds.recordings)
+    if not train or any(not 0 <= t < n_rec for t in train) or not 0 <= test < n_rec:
+        raise ValueError(f"train {train} / test {test} must be recording indices in 0..{n_rec - 1}")
+    if test in train:
+        raise ValueError(f"test recording {test} is also a training recording; the paper tests on an unseen condition")
+    key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
+           "dataset": dataset_checksum(ds), "code": code_hash(method)}
+    path = cache_dir(profile) / f"{method}-{digest(key, 20)}.npz"
+    if use_cache and path.exists():
+        try:
+            return _load_result(path)
+        except (OSError, ValueError, KeyError):
+            path.unlink(missing_ok=True)  # damaged cache entry: recompute
+    slow = method.startswith("hierarchical")
+    if slow:  # the one step that takes long enough (tens of seconds) to announce
+        print(f"training {method} on condition(s) {list(train)}, testing on {test} ...", end=" ", flush=True)
+    res = _fit_predict(method, ds, train, test, params, seed)
+    if slow:
+        print(f"{res.seconds:.0f} s", flush=True)
+    if use_cache:
+        arrays = {k: getattr(res, k) for k in ("pred", "true", "errors", "train_outputs", "test_outputs",
+                                               "train_positions", "delta")}
+        meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
+                "key": key}
+        if res.model is not None:
+            model_path = path.with_name(path.stem + ".model.npz")
+            res.model.save(model_path)
+            res.model_path = str(model_path)
+            meta["model_path"] = model_path.name
+        atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+    return res
+
+
+def _load_result(path: Path) -> RunResult:
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        arrays = {k: z[k] for k in ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta")}
+    model_path = str(path.with_name(meta["model_path"])) if meta.get("model_path") else None
+    if model_path is not None and not Path(model_path).exists():
+        raise ValueError(f"cached model {model_path} is missing")
+    return RunResult(method=meta["method"], train=tuple(meta["train"]), test=meta["test"], seconds=meta["seconds"],
+                     extra=meta["extra"], model_path=model_path, **arrays)
+
+
+# --- the incremental protocol -------------------------------------------------------------------
+def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max_n: int = 0) -> list[dict]:
+    """The paper's splits: train on the first n conditions, test on condition n+1, n = 1.. .
+
+    Repeat 0 uses the recordings in their natural order (condition 1, 2, ...); every further
+    repeat uses a seeded random permutation of the conditions, so that the spread over repeats
+    shows how much a result depends on which conditions happen to be seen first. (The paper
+    has one order; the repeats are ours.)
+
+    Returns a list of ``{"repeat", "n", "train": tuple, "test": int}`` dicts.
+    """
+    if n_recordings < 2:
+        raise ValueError(f"the protocol needs at least 2 recordings (train on 1, test on 1), got {n_recordings}")
+    if n_repeats < 1:
+        raise ValueError(f"n_repeats must be >= 1, got {n_repeats}")
+    last = n_recordings - 1 if max_n <= 0 else min(max_n, n_recordings - 1)
+    rng = np.random.default_rng(seed)
+    splits = []
+    for rep in range(n_repeats):
+        order = np.arange(n_recordings) if rep == 0 else rng.permutation(n_recordings)
+        for n in range(1, last + 1):
+            splits.append({"repeat": rep, "n": n, "train": tuple(int(i) for i in order[:n]), "test": int(order[n])})
+    return splits
+
+
+def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
+                    params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True,
+                    slow_methods=(), slow_ns=(), slow_repeats: int = 0):
+    """Run every method on every incremental split; returns ``(rows, results)``.
+
+    ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
+    all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
+
+    ``rows``: one dict per (method, repeat, n) with the mean and median error in metres and the
+    training time; ``results``: the matching :class:`RunResult` objects, keyed
+    ``(method, repeat, n)``.
+    """
+    from sfaloc.progress import progress
+
+    splits = incremental_splits(len(ds.recordings), n_repeats, seed, max_n)
+    def wanted(m, s):
+        if m not in slow_methods:
+            return True
+        return (not slow_ns or s["n"] in slow_ns) and (slow_repeats <= 0 or s["repeat"] < slow_repeats)
+
+    jobs = [(m, s) for s in splits for m in methods if wanted(m, s)]
+    rows, results = [], {}
+    it = progress(jobs, total=len(jobs), desc="incremental runs") if show_progress else jobs
+    for method, s in it:
+        res = run_method(method, ds, s["train"], s["test"], params=params, seed=seed + s["repeat"], profile=profile)
+        results[(method, s["repeat"], s["n"])] = res
+        rows.append({"method": method, "repeat": s["repeat"], "n": s["n"], "test": s["test"],
+                     "mean_m": res.mean, "median_m": res.median, "train_s": res.seconds})
+    return rows, results
+
+
+def delta_of(chunks) -> np.ndarray:
+    """Delta (mean squared difference per step) of standardised signals over chunks.
+
+    ``chunks``: one (T, k) array or a list of them; no difference is taken across chunks.
+    Each signal is scaled to zero mean and unit variance over all chunks first, so a white
+    (shuffled) signal has Delta ~ 2 and a constant-within-chunk signal Delta 0.
+    """
+    chunks = [np.asarray(c, dtype=float).reshape(len(c), -1) for c in (chunks if isinstance(chunks, list) else [chunks])]
+    allx = np.concatenate(chunks)
+    mu, sd = allx.mean(0), allx.std(0)
+    sd = np.where(sd > 0, sd, 1.0)
+    diffs = np.concatenate([np.diff((c - mu) / sd, axis=0) for c in chunks if len(c) > 1])
+    return np.mean(diffs ** 2, axis=0)
+
+
+def variance_explained(outputs: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Fraction of each output's variance explained by a discrete label (one-way ANOVA R^2).
+
+    ``outputs``: (N, k); ``labels``: (N,) ints (e.g. the position index or the condition).
+    Returns (k,) in [0, 1]: between-group variance / total variance.
+    """
+    outputs = np.asarray(outputs, dtype=float)
+    labels = np.asarray(labels)
+    total = outputs.var(0)
+    means = np.zeros_like(outputs)
+    for lab in np.unique(labels):
+        sel = labels == lab
+        means[sel] = outputs[sel].mean(0)
+    return np.where(total > 0, means.var(0) / np.where(total > 0, total, 1), 0.0)

@@ -1,0 +1,92 @@
+"""Training and per-frame execution time of both models (paper Sec. V's ARM argument).
+
+    python -m sfaloc.localization.timing --dataset quick --threads 1 --n-train 2 --frames 20
+
+Runs in its own process because the BLAS thread count is fixed when numpy loads:
+:func:`measure_in_subprocess` starts this module with ``OPENBLAS_NUM_THREADS`` (and friends)
+set, so that single-threaded and 2-thread figures come from the same code side by side.
+Prints one JSON object: training seconds of each model, the median per-frame seconds of each
+localization stage (unwrap / features / SFA / regression) on omnidirectional images in memory,
+and for the Fourier model how far its robot path's positions are from the experiment's on the
+whole test recording (:func:`sfaloc.localization.localizer.prediction_agreement`).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int = 0,
+            hierarchical: bool = True) -> dict:
+    """Train both models on the first ``n_train`` recordings (position-ordered) and time them."""
+    import cv2
+
+    from sfaloc.world.dataset import load_dataset
+    from sfaloc.localization.experiment import ModelParams, run_method
+    from sfaloc.localization.localizer import make_localizer, prediction_agreement
+    from sfaloc.localization.regression import fit_regression
+
+    threads = int(os.environ.get("OPENBLAS_NUM_THREADS", "0") or 0)
+    if threads:
+        cv2.setNumThreads(threads)
+    ds = load_dataset(dataset)
+    if not 1 <= n_train < len(ds.recordings):
+        raise ValueError(f"n_train must be in 1..{len(ds.recordings) - 1} for dataset {dataset}, got {n_train}")
+    p = ModelParams()
+    train, test = tuple(range(n_train)), ds.recordings[n_train]
+    omni = [test.omni(f) for f in np.linspace(0, len(test) - 1, min(frames, len(test))).astype(int)]
+    out = {"threads": threads or None, "n_train": n_train, "frames": len(omni), "omni_size": int(omni[0].shape[0])}
+    kinds = ("fourier", "hierarchical") if hierarchical else ("fourier",)
+    for kind in kinds:
+        # The experiment's own training path (no cache: the training time is what is measured).
+        res = run_method(f"{kind}-position", ds, train, test.index, params=p, seed=seed, use_cache=False)
+        reg = fit_regression(res.train_outputs, res.train_positions)
+        loc = make_localizer(kind, res.model, reg, out["omni_size"], p.n_rows, p.n_coeffs)
+        # The hierarchical model is ~100x slower per image: time it on a quarter of the images once.
+        imgs, reps = (omni, repeats) if kind == "fourier" else (omni[: max(3, len(omni) // 4)], 1)
+        out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(imgs, reps)}
+        if kind == "fourier":  # its robot path samples the features' grid directly: how close is it?
+            out[kind]["agreement"] = prediction_agreement(
+                loc.localize_many(test.omni(f) for f in range(len(test))), res.pred, res.true)
+        out["n_train_images"] = int(len(res.train_positions))
+    return out
+
+
+def measure_in_subprocess(dataset: str, threads: int, n_train: int, frames: int, hierarchical: bool = True) -> dict:
+    """:func:`measure` in a fresh process limited to ``threads`` BLAS/OpenCV threads."""
+    env = dict(os.environ)
+    for v in THREAD_VARS:
+        env[v] = str(threads)
+    cmd = [sys.executable, "-m", "sfaloc.localization.timing", "--dataset", dataset, "--n-train", str(n_train),
+           "--frames", str(frames)] + ([] if hierarchical else ["--no-hierarchical"])
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"timing run with {threads} thread(s) failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sfaloc.localization.timing", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--dataset", required=True, help="dataset name under data/")
+    ap.add_argument("--n-train", type=int, default=2, help="training recordings (position-ordered)")
+    ap.add_argument("--frames", type=int, default=20, help="test images to time localization on")
+    ap.add_argument("--no-hierarchical", action="store_true", help="time only the Fourier model")
+    args = ap.parse_args(argv)
+    try:
+        res = measure(args.dataset, args.n_train, args.frames, hierarchical=not args.no_hierarchical)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(json.dumps(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,286 @@
+"""The simulated garden: ONE plain data description of the world, built by a seeded function.
+
+This is the file to edit to change the world. :func:`make_scene` returns a :class:`Scene`, a
+tree of dataclasses with plain numbers and strings only, so it is JSON-serialisable
+(:meth:`Scene.to_dict` / :meth:`Scene.from_dict`) and the dataset manifest can record exactly
+which world a recording was rendered from. :mod:`sfaloc.world.render` turns it into a Blender scene;
+nothing about the world's content is decided there.
+
+Coordinates: metres, right-handed, z up. The robot area is the square ``[-7.5, 7.5]^2``
+(15 x 15 m, as in the paper) centred on the origin, a mowed lawn inside a 60 x 60 m meadow.
+Its interior is kept free of anything the robot could bump into: only flat things (a gravel
+path, height ~0) cross it, so a trajectory may go anywhere within ``[-7, 7]^2``. Around it, at
+several distances, there is structure that makes places distinguishable from a camera 0.4 m
+above the ground: a fence, hedges and low garden objects just outside the lawn (8-10 m), a
+shed, garden walls and trees (10-20 m), and houses of different colours and heights (16-28 m).
+
+Object conventions (:class:`SceneObject`):
+
+* ``position`` is the centre of the object's footprint at its base, ``(x, y, z)``, z = ground.
+* ``size`` is ``(sx, sy, sz)``: footprint extent along the object's local x and y, and height.
+* ``rotation`` is the yaw about +z in radians (counter-clockwise seen from above).
+* ``colour`` is a linear RGB base colour in [0, 1]; the renderer adds procedural texture.
+* ``material`` names a procedural material of the renderer (see ``MATERIALS``).
+* ``movable``: the object may be displaced by a "moved objects" condition
+  (:attr:`sfaloc.world.conditions.Condition.objects_seed`).
+* ``foliage``: leaves, whose colour follows the season (``Condition.season_colour``).
+* ``params``: kind-specific extras (e.g. a tree's trunk height, a house's roof colour).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+AREA_HALF = 7.5  # half side of the 15 x 15 m robot area (paper)
+GROUND_HALF = 30.0  # half side of the surrounding ground (60 x 60 m)
+
+KINDS = ("house", "wall", "hedge", "tree", "fence", "shed", "path", "bench", "box", "rock")
+MATERIALS = ("plaster", "brick", "wood", "leaves", "stone", "gravel", "metal", "paint")
+FLAT_HEIGHT = 0.05  # objects at most this tall (the path) may lie inside the robot area
+
+
+@dataclass
+class SceneObject:
+    """One object of the world (see the module docstring for the conventions)."""
+
+    name: str
+    kind: str
+    position: tuple[float, float, float]
+    size: tuple[float, float, float]
+    rotation: float = 0.0
+    colour: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    material: str = "paint"
+    movable: bool = False
+    foliage: bool = False
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown kind {self.kind!r}; choose one of {', '.join(KINDS)}")
+        if self.material not in MATERIALS:
+            raise ValueError(f"unknown material {self.material!r}; choose one of {', '.join(MATERIALS)}")
+        self.position = tuple(float(v) for v in self.position)
+        self.size = tuple(float(v) for v in self.size)
+        self.colour = tuple(float(v) for v in self.colour)
+        self.rotation = float(self.rotation)
+        if len(self.position) != 3 or len(self.size) != 3 or len(self.colour) != 3:
+            raise ValueError(f"{self.name}: position, size and colour need 3 numbers each")
+        if min(self.size) <= 0:
+            raise ValueError(f"{self.name}: size must be positive, got {self.size}")
+
+    @property
+    def height(self) -> float:
+        return self.size[2]
+
+    def footprint_bounds(self) -> tuple[float, float, float, float]:
+        """Axis-aligned bounds ``(xmin, xmax, ymin, ymax)`` of the rotated footprint."""
+        x, y, _ = self.position
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        c, s = abs(math.cos(self.rotation)), abs(math.sin(self.rotation))
+        ex, ey = hx * c + hy * s, hx * s + hy * c
+        return (x - ex, x + ex, y - ey, y + ey)
+
+
+@dataclass
+class Scene:
+    """The whole world: ground, sky and objects. Plain data; edit freely."""
+
+    seed: int
+    area_half: float = AREA_HALF
+    ground_half: float = GROUND_HALF
+    lawn_colour: tuple[float, float, float] = (0.10, 0.30, 0.05)  # mowed grass of the robot area
+    meadow_colour: tuple[float, float, float] = (0.13, 0.24, 0.05)  # longer grass around it
+    sky_zenith: tuple[float, float, float] = (0.10, 0.25, 0.70)
+    sky_horizon: tuple[float, float, float] = (0.60, 0.72, 0.85)
+    objects: list[SceneObject] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-serialisable dict (tuples become lists)."""
+        return json_ready(dataclasses.asdict(self))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Scene":
+        d = dict(d)
+        objects = [SceneObject(**o) for o in d.pop("objects", [])]
+        for k in ("lawn_colour", "meadow_colour", "sky_zenith", "sky_horizon"):
+            if k in d:
+                d[k] = tuple(d[k])
+        return cls(objects=objects, **d)
+
+    def objects_in_area(self, margin: float = 0.0) -> list[SceneObject]:
+        """Non-flat objects whose footprint enters the robot area shrunk by ``margin``."""
+        lim = self.area_half - margin
+        out = []
+        for o in self.objects:
+            if o.height <= FLAT_HEIGHT:
+                continue
+            x0, x1, y0, y1 = o.footprint_bounds()
+            if x1 > -lim and x0 < lim and y1 > -lim and y0 < lim:
+                out.append(o)
+        return out
+
+    def by_name(self, name: str) -> SceneObject:
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise KeyError(name)
+
+
+def json_ready(obj: Any) -> Any:
+    """Recursively turn tuples into lists and numpy scalars into Python numbers."""
+    if isinstance(obj, dict):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+# --- the generator ---------------------------------------------------------------------------
+
+HOUSE_COLOURS = [  # plaster / brick colours, clearly different from each other
+    (0.70, 0.62, 0.45), (0.55, 0.18, 0.12), (0.80, 0.80, 0.75), (0.35, 0.40, 0.55),
+    (0.75, 0.50, 0.25), (0.45, 0.55, 0.40), (0.60, 0.35, 0.45), (0.85, 0.75, 0.30),
+]
+ROOF_COLOURS = [(0.35, 0.08, 0.05), (0.12, 0.12, 0.14), (0.30, 0.18, 0.10), (0.20, 0.25, 0.30)]
+
+
+def _free(placed: list[tuple[float, float, float]], x: float, y: float, r: float) -> bool:
+    return all(math.hypot(x - px, y - py) > r + pr for px, py, pr in placed)
+
+
+def _outside_area(x: float, y: float, r: float, clearance: float) -> bool:
+    return max(abs(x), abs(y)) - r > AREA_HALF + clearance
+
+
+def make_scene(seed: int = 0) -> Scene:
+    """A garden-like world, reproducible for ``seed`` (a numpy Generator is the only randomness).
+
+    Layout: the lawn (robot area) in the middle, a gravel path across it, a fence along one
+    side and hedge segments with gaps along the others just outside it, garden objects (bench,
+    boxes, rocks; movable) between lawn and hedges, a shed, garden walls and trees further out,
+    and houses around at 16-28 m. Sides and gaps are chosen from the seed so that the four
+    directions look different.
+    """
+    rng = np.random.default_rng(seed)
+    objs: list[SceneObject] = []
+    placed: list[tuple[float, float, float]] = []  # (x, y, radius) of what is already there
+
+    def u(a: float, b: float) -> float:
+        return float(rng.uniform(a, b))
+
+    def add(o: SceneObject, radius: float | None = None) -> None:
+        objs.append(o)
+        if radius is not None:
+            placed.append((o.position[0], o.position[1], radius))
+
+    # side k: 0 = +x (east), 1 = +y (north), 2 = -x (west), 3 = -y (south)
+    def side_point(k: int, dist: float, along: float) -> tuple[float, float, float]:
+        """A point at ``dist`` from the centre on side k, ``along`` the side; and the facing yaw."""
+        ang = k * math.pi / 2
+        c, s = math.cos(ang), math.sin(ang)
+        return dist * c - along * s, dist * s + along * c, ang
+
+    sides = [int(v) for v in rng.permutation(4)]
+    fence_side, wall_side = sides[0], sides[1]
+
+    # path: a 1.1 m gravel strip across the lawn, running along x or y, offset from the centre
+    along_x = bool(rng.integers(2))
+    off = u(-4.5, 4.5)
+    length = 2 * GROUND_HALF - 2
+    add(SceneObject("path", "path", (0.0, off, 0.0) if along_x else (off, 0.0, 0.0),
+                    (length, 1.1, 0.01) if along_x else (1.1, length, 0.01),
+                    0.0, (0.55, 0.50, 0.42), "gravel"))
+
+    # fence along one side, 8.6 m out, 1.2 m high, with posts (renderer) every ~2 m
+    fx, fy, fyaw = side_point(fence_side, 8.6, u(-2, 2))
+    add(SceneObject("fence", "fence", (fx, fy, 0.0), (0.08, 13.0, 1.2), fyaw,
+                    (0.45, 0.30, 0.16), "wood", params={"post_spacing": 2.0}))
+
+    # hedges on the other three sides, 9.8-10.3 m out, 2-3 segments with gaps
+    n_hedge = 0
+    for k in sides[1:]:
+        dist = u(9.8, 10.3)
+        a = -12.0
+        while a < 12.0:
+            seg = u(3.0, 7.0)
+            if rng.random() < 0.8:
+                hx, hy, hyaw = side_point(k, dist, a + seg / 2)
+                add(SceneObject(f"hedge{n_hedge}", "hedge", (hx, hy, 0.0),
+                                (u(0.8, 1.2), seg, u(0.9, 1.8)), hyaw,
+                                (0.06 + u(0, .04), 0.20 + u(0, .08), 0.04), "leaves", foliage=True))
+                n_hedge += 1
+            a += seg + u(0.8, 2.5)
+
+    # garden wall on one side behind the hedge, 12.5 m out
+    wx, wy, wyaw = side_point(wall_side, 12.5, u(-4, 4))
+    add(SceneObject("wall", "wall", (wx, wy, 0.0), (0.3, u(10, 16), u(1.6, 2.4)), wyaw,
+                    (0.60, 0.30, 0.20), "brick"))
+
+    # shed in a corner, 14.5-17 m out on the diagonal
+    corner = int(rng.integers(4))
+    ca = math.pi / 4 + corner * math.pi / 2
+    d = u(14.5, 17.0)
+    sx, sy = d * math.cos(ca), d * math.sin(ca)
+    add(SceneObject("shed", "shed", (sx, sy, 0.0), (2.6, 2.0, 2.4), ca + u(-0.3, 0.3),
+                    (0.25, 0.35, 0.22), "wood", params={"roof_colour": [0.15, 0.15, 0.15]}), 2.2)
+
+    # houses: 2 per side at 17-27 m, different colours and heights
+    colours = [HOUSE_COLOURS[i] for i in rng.permutation(len(HOUSE_COLOURS))]
+    hi = 0
+    for k in range(4):
+        for along in (u(-14, -4), u(4, 14)):
+            dist = u(18, 25)
+            hx, hy, hyaw = side_point(k, dist, along)
+            w, dpt, h = u(6, 10), u(5, 8), u(3.5, 8.0)
+            if not _free(placed, hx, hy, 0.5 * math.hypot(w, dpt)):
+                continue
+            roof = ROOF_COLOURS[int(rng.integers(len(ROOF_COLOURS)))]
+            add(SceneObject(f"house{hi}", "house", (hx, hy, 0.0), (dpt, w, h), hyaw + u(-0.15, 0.15),
+                            colours[hi % len(colours)], "brick" if rng.random() < 0.4 else "plaster",
+                            params={"roof_colour": list(roof), "roof_height": u(1.5, 3.0),
+                                    "windows": int(rng.integers(2, 5))}),
+                0.5 * math.hypot(w, dpt))
+            hi += 1
+
+    # trees: trunk + crown, 10-20 m out (some closer on the open sides), not on anything else
+    ti, tries = 0, 0
+    while ti < 14 and tries < 500:
+        tries += 1
+        ang = u(-math.pi, math.pi)
+        dist = u(10.5, 20.0)
+        x, y = dist * math.cos(ang), dist * math.sin(ang)
+        crown = u(2.2, 4.5)
+        if not (_outside_area(x, y, crown / 2, 1.0) and _free(placed, x, y, crown / 2)):
+            continue
+        height = u(4.0, 9.0)
+        add(SceneObject(f"tree{ti}", "tree", (x, y, 0.0), (crown, crown, height), u(0, 2 * math.pi),
+                        (0.05 + u(0, .05), 0.18 + u(0, .12), 0.03 + u(0, .03)), "leaves", foliage=True,
+                        params={"trunk_height": u(1.5, 0.5 * height), "trunk_radius": u(0.12, 0.3),
+                                "trunk_colour": [0.18, 0.12, 0.07]}), crown / 2)
+        ti += 1
+
+    # movable garden objects between lawn edge and hedges (7.75-9.4 m out), not on the fence side
+    small = [("bench", "bench", (0.6, 1.6, 0.85), (0.40, 0.25, 0.12), "wood"),
+             ("box0", "box", (0.6, 0.6, 0.6), (0.70, 0.45, 0.20), "wood"),
+             ("box1", "box", (0.5, 0.8, 0.45), (0.15, 0.30, 0.60), "paint"),
+             ("box2", "box", (0.45, 0.45, 0.9), (0.75, 0.10, 0.08), "paint"),
+             ("rock0", "rock", (0.8, 0.6, 0.5), (0.40, 0.40, 0.38), "stone"),
+             ("rock1", "rock", (0.6, 0.6, 0.35), (0.35, 0.33, 0.30), "stone"),
+             ("rock2", "rock", (1.1, 0.8, 0.7), (0.45, 0.42, 0.40), "stone")]
+    for name, kind, size, colour, mat in small:
+        r = 0.5 * math.hypot(size[0], size[1])
+        for _ in range(200):  # the distance alone keeps it off the lawn; retry only overlaps
+            k = sides[1 + int(rng.integers(3))]
+            x, y, yaw = side_point(k, AREA_HALF + 0.25 + r + u(0.0, 0.4), u(-7.0, 7.0))
+            if _free(placed, x, y, r):
+                break
+        add(SceneObject(name, kind, (x, y, 0.0), size, yaw + u(-0.4, 0.4), colour, mat,
+                        movable=True), r)
+
+    return Scene(seed=int(seed), objects=objs)

@@ -1,0 +1,245 @@
+"""Figures and tables: byte-identical reruns, both formats, provenance recorded."""
+import json
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from sfaloc.artefact import plotting
+
+
+@pytest.fixture
+def out(tmp_path, monkeypatch):
+    monkeypatch.setattr(plotting, "figures_dir", lambda profile: tmp_path)
+    return tmp_path
+
+
+def _fig():
+    fig, ax = plt.subplots()
+    ax.plot(np.arange(5), np.arange(5) ** 2)
+    return fig
+
+
+def test_figures_are_byte_identical_across_saves(out):
+    a = [p.read_bytes() for p in plotting.save_figure(_fig(), "fig-x", "quick")]
+    b = [p.read_bytes() for p in plotting.save_figure(_fig(), "fig-x", "quick")]
+    assert a == b and a[0][:8] == b"\x89PNG\r\n\x1a\n" and a[1][:4] == b"%PDF"
+
+
+def test_table_csv_and_markdown_agree(out):
+    rows = [{"n": 1, "err": 1.23456}, {"n": 2, "err": 0.5}]
+    csv, md = plotting.save_table(rows, "table-x", "quick", floatfmt="{:.2f}")
+    assert csv.read_text() == "n,err\n1,1.23\n2,0.50\n"
+    assert "| 1 | 1.23 |" in md.read_text()
+    with pytest.raises(ValueError):
+        plotting.save_table([], "table-empty", "quick")
+
+
+def test_a_value_not_measured_is_blank_not_nan(out):
+    rows = [{"n": 1, "err": 1.0}, {"n": 2, "err": float("nan")}]
+    csv, md = plotting.save_table(rows, "table-gap", "quick", floatfmt="{:.2f}")
+    assert csv.read_text() == "n,err\n1,1.00\n2,\n"
+    assert "| 2 | — |" in md.read_text() and "nan" not in md.read_text()
+
+
+def test_provenance_records_parameters_and_files(out):
+    ns = {"profile": "quick", "seed": 0, "n_samples": 4000, "out": "", "unrelated": 5}
+    assert plotting.set_context("02-sfa", ns) == out  # the profile's own parameters: its folder
+    plotting.save_table([{"a": 1}], "table-02-x", "quick")
+    prov = json.loads((out / "provenance-02-sfa.json").read_text())
+    assert prov["parameters"]["seed"] == 0 and "unrelated" not in prov["parameters"]
+    assert prov["files"] == ["table-02-x.csv", "table-02-x.md"] and prov["adhoc"] is False
+    assert prov["packages"]["numpy"] == np.__version__
+    plotting._CONTEXT.clear()
+
+
+def test_csv_quotes_a_field_with_a_comma(out):
+    csv_path, md = plotting.save_table([{"comparison": "same place, other heading", "d": 1.0}], "table-c", "quick")
+    import csv
+
+    rows = list(csv.reader(csv_path.open()))
+    assert rows == [["comparison", "d"], ["same place, other heading", "1.000"]]
+    bar, _ = plotting.save_table([{"a|b": "x|y"}], "table-bar", "quick")
+    assert "a\\|b" in (out / "table-bar.md").read_text()  # a pipe would end the Markdown cell
+
+
+def test_adhoc_run_never_touches_the_profile_folder(out, tmp_path, monkeypatch):
+    import sfaloc.paths
+
+    monkeypatch.setattr(sfaloc.paths, "BUILD", tmp_path / "build")
+    # Other parameters than params/quick.yaml gives: files go to build/adhoc/<profile>/<notebook>/.
+    folder = plotting.set_context("02-sfa", {"profile": "quick", "seed": 3, "n_samples": 4000, "out": ""})
+    assert folder == tmp_path / "build" / "adhoc" / "quick" / "02-sfa"
+    plotting.save_table([{"a": 1}], "table-02-x", "quick")
+    assert (folder / "table-02-x.csv").exists() and not (out / "table-02-x.csv").exists()
+    assert json.loads((folder / "provenance-02-sfa.json").read_text())["adhoc"] is True
+    # ...or to the folder named by `out`.
+    mine = tmp_path / "mine"
+    assert plotting.set_context("02-sfa", {"profile": "quick", "seed": 3, "n_samples": 4000, "out": str(mine)}) == mine
+    plotting.save_figure(_fig(), "fig-02-x", "quick")
+    assert (mine / "fig-02-x.png").exists() and not (out / "fig-02-x.png").exists()
+    # A profile's own folder is refused for other parameters.
+    with pytest.raises(ValueError, match="only that profile's own"):
+        plotting.set_context("02-sfa", {"profile": "quick", "seed": 3, "n_samples": 4000, "out": str(out)})
+    plotting._CONTEXT.clear()
+
+
+# --- the notebooks' figure functions: each returns a Figure with the expected panels ------------
+from types import SimpleNamespace
+
+from matplotlib.figure import Figure
+
+
+def _route(n=24):
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([6 * np.cos(a), 6 * np.sin(a)])
+
+
+def _result(method, n, rng, n_img=24):
+    true = _route(n_img)
+    pred = true + rng.normal(0, 0.5, true.shape)
+    errors = np.linalg.norm(pred - true, axis=1)
+    return SimpleNamespace(method=method, train=tuple(range(n)), true=true, pred=pred, errors=errors,
+                           mean=float(errors.mean()))
+
+
+def _done(fig):
+    assert isinstance(fig, Figure)
+    plt.close(fig)
+
+
+def test_dataset_overview_and_distance_histograms(rng):
+    panos = [rng.integers(0, 255, (6, 60, 3), dtype=np.uint8) for _ in range(3)]
+    fig = plotting.dataset_overview(np.zeros((10, 10, 3), np.uint8), (-10, 10, -10, 10), _route(), 3,
+                                    np.zeros((8, 8, 3), np.uint8), panos, [0, 1, 2])
+    assert len(fig.axes) == 3 + len(panos)
+    assert [a.get_ylabel() for a in fig.axes[3:]] == ["cond. 0", "cond. 1", "cond. 2"]
+    _done(fig)
+    fig = plotting.distance_histograms(rng.random(50), 3 + rng.random(30), 0.25)
+    (ax,) = fig.axes
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["neighbouring poses (0.25 m)", "same pose, other condition"]
+    _done(fig)
+
+
+def test_toy_signal_and_linear_vs_quadratic_sfa():
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    fig = plotting.toy_signal(t, np.column_stack([np.sin(t), np.cos(11 * t)]))
+    assert len(fig.axes) == 3
+    _done(fig)
+    fig = plotting.linear_vs_quadratic_sfa(t, np.cos(11 * t), -np.sqrt(2) * np.sin(t), 121.0, 1.0)
+    assert len(fig.axes) == 2 and all(len(a.lines) == 2 for a in fig.axes)  # output and the source
+    # The source is drawn with the output's sign.
+    assert np.allclose(fig.axes[1].lines[1].get_ydata(), -np.sqrt(2) * np.sin(t))
+    _done(fig)
+
+
+def test_hierarchy_diagram_has_a_panel_per_layer():
+    from sfaloc.sfa.hierarchy import HierarchyConfig
+
+    cfg = HierarchyConfig()
+    fig = plotting.hierarchy_diagram(cfg)
+    assert len(fig.axes) == len(cfg.grids()) + 1
+    assert fig.axes[-1].get_title().endswith(f"-> {cfg.output_dim} slowest outputs")
+    _done(fig)
+
+
+def test_training_sequence_orderings_and_learned_slowness(rng):
+    from sfaloc.localization.reorder import SequenceLabels
+
+    images = [rng.integers(0, 255, (6, 60, 3), dtype=np.uint8) for _ in range(5)]
+    fig = plotting.training_sequence(images, [0, 0, 1, 1, 2], [0, 1, 0, 1, 0])
+    assert len(fig.axes) == 5 and fig.axes[2].get_ylabel() == "t=2: pos 1, cond 0"
+    _done(fig)
+    lab = SequenceLabels(recording=np.array([0, 1, 0, 1]), position=np.array([0, 0, 1, 1]), chunk=np.array([0, 0, 1, 1]))
+    fig = plotting.orderings({"position": lab, "concatenated": lab, "shuffled": lab})
+    assert len(fig.axes) == 6  # each panel with its twin axis for the condition
+    assert len(fig.axes[0].lines) == 2  # the positions and one seam
+    _done(fig)
+    k = 8
+    learned = {o: (np.linspace(0.01, 1, k), rng.random(k), rng.random(k)) for o in ("position", "shuffled")}
+    fig = plotting.learned_slowness(learned)
+    assert len(fig.axes) == 3 and len(fig.axes[0].lines) == 3 and len(fig.axes[1].lines) == 2
+    _done(fig)
+
+
+def test_fourier_features_figure_and_heading_invariance(rng):
+    grey = [rng.integers(0, 255, (60, 600)) for _ in range(2)]
+    fig = plotting.fourier_features_figure(grey, [g[::2, ::2] for g in grey], [rng.random((30, 15))] * 2, (5, 55))
+    assert len(fig.axes) == 6 and fig.axes[3].get_ylabel() == "pose 55"
+    _done(fig)
+    fig = plotting.heading_invariance(rng.random(20) * 5, rng.random(20), rng.random(7))
+    (ax,) = fig.axes
+    assert len(ax.lines) == 2 and len(ax.lines[1].get_xdata()) == 7
+    _done(fig)
+
+
+def test_firing_maps_own_scale_or_shared_scale_with_colour_bar(rng):
+    xy = _route()
+    s = rng.normal(size=(len(xy), 8))
+    fig = plotting.firing_maps(xy, s, ncols=4, deltas=np.arange(8) / 10, title="one model")
+    assert len(fig.axes) == 8 and fig.axes[5].get_title() == "s6  (Delta 0.500)"
+    assert fig.axes[0].collections[0].get_clim() == (s[:, 0].min(), s[:, 0].max())  # its own scale
+    _done(fig)
+    fig = plotting.firing_maps(xy, [s, 2 * s], row_labels=["rotations 1", "rotations 4"], vlim=2.5, marker_size=6,
+                               colorbar_label="output")
+    assert len(fig.axes) == 2 * 8 + 1  # two rows of panels and the colour bar
+    assert fig.axes[8].get_ylabel() == "rotations 4" and fig.axes[8].get_title() == ""
+    assert fig.axes[9].collections[0].get_clim() == (-2.5, 2.5) and fig.axes[-1].get_ylabel() == "output"
+    _done(fig)
+
+
+def test_position_vs_orientation_stacks_two_bars_per_output(rng):
+    fig = plotting.position_vs_orientation({1: (rng.random(8) / 2, rng.random(8) / 2), 4: (rng.random(8) / 2, rng.random(8) / 2)})
+    (ax,) = fig.axes
+    assert len(ax.patches) == 4 * 8 and len(ax.get_legend().get_texts()) == 4
+    _done(fig)
+
+
+def test_error_vs_conditions_band_or_lines(rng):
+    errors = {"fourier-position": {1: rng.random(3), 2: rng.random(3), 3: rng.random(3)},
+              "hierarchical-position": {1: rng.random(3), 3: rng.random(3)}}  # not run at n = 2
+    fig = plotting.error_vs_conditions(errors, 4.0, title="band")
+    (ax,) = fig.axes
+    assert len(ax.lines) == 2 + 1 and len(ax.collections) == 2  # a mean line and a band per method, chance
+    assert ax.get_ylim() == (0, 1.6 * 4.0) and list(ax.get_xticks()) == [1, 2, 3]
+    assert list(ax.lines[1].get_xdata()) == [1, 3]
+    assert ax.get_legend().get_texts()[-1].get_text() == "chance (centroid)"
+    _done(fig)
+    worlds = {"fourier-position": {1: rng.random(2), 2: rng.random(2)}, "nn-fourier": {1: rng.random(2), 2: rng.random(2)}}
+    fig = plotting.error_vs_conditions(worlds, [3.0, 5.0], spread="lines", label_suffix=" (mean of 2 worlds)")
+    (ax,) = fig.axes
+    assert len(ax.lines) == 2 * (2 + 1) + 1 and not ax.collections  # per method: two worlds and the mean
+    assert ax.lines[-1].get_ydata()[0] == 4.0 and ax.get_ylim() == (0, 1.6 * 5.0)  # chance: mean; clip: largest
+    assert ax.get_legend().get_texts()[0].get_text() == "fourier-position (mean of 2 worlds)"
+    _done(fig)
+    with pytest.raises(ValueError):
+        plotting.error_vs_conditions(worlds, 3.0, spread="dots")
+
+
+def test_predicted_vs_true_and_error_maps(rng):
+    methods, ns = ["fourier-position", "hierarchical-position"], (1, 3)
+    results = {(m, 0, n): _result(m, n, rng) for m in methods for n in ns}
+    fig = plotting.predicted_vs_true(results, methods, ns)
+    assert len(fig.axes) == 4 and fig.axes[1].get_title().startswith("fourier-position, n=3: mean")
+    assert fig.axes[0].get_legend() is not None and fig.axes[1].get_legend() is None
+    _done(fig)
+    fig = plotting.error_maps(results, methods, 3)
+    assert len(fig.axes) == 2 + 1  # two maps and the colour bar
+    vmax = max(results[(m, 0, 3)].errors.max() for m in methods)
+    assert all(a.collections[0].get_clim() == (0, vmax) for a in fig.axes[:2])
+    _done(fig)
+
+
+def test_timing_bars_and_world_views(rng):
+    def model():
+        return {"stages": {k: rng.random() / 1e3 for k in ("unwrap", "features", "sfa", "regression", "total")},
+                "train_s": rng.random()}
+
+    runs = {t: {"fourier": model(), "hierarchical": model(), "n_train_images": 200} for t in (1, 2)}
+    fig = plotting.timing_bars(runs)
+    assert len(fig.axes) == 2 and len(fig.axes[0].patches) == 4 * 4 and len(fig.axes[1].patches) == 4
+    assert fig.axes[1].get_title() == "training on 200 images"
+    _done(fig)
+    fig = plotting.world_views({1: np.zeros((8, 8, 3), np.uint8), 2: np.ones((8, 8, 3), np.uint8)})
+    assert [a.get_title() for a in fig.axes] == ["seed 1", "seed 2"]
+    _done(fig)

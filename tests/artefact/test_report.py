@@ -1,0 +1,242 @@
+"""The claims verdicts are computed from result files: each rule gives the verdict it promises.
+The HTML report built from a build folder is self-contained: every link and image resolves."""
+import base64
+import json
+from pathlib import Path
+
+import nbformat
+import pytest
+from bs4 import BeautifulSoup
+from nbformat import v4
+
+from sfaloc.artefact import report
+from sfaloc.artefact.report import (NO_CLEAR_DIFFERENCE, _incremental_claims, better_side, build_report, check_report,
+                           is_clear, paired_comparison, seeds_check, timing_claim)
+
+CHANCE = 7.0
+
+
+def row(a: str, b: str, diff: float, side: str | None, **extra) -> dict:
+    """A comparison row as :func:`paired_comparison` writes it; ``side``: "a", "b" or None (not clear)."""
+    return {"a": a, "b": b, "diff_m": diff, "better": {"a": a, "b": b, None: NO_CLEAR_DIFFERENCE}[side], **extra}
+
+
+def summary(fp: dict, concat_diff: float = -1.0, concat_better: str | None = "a", n_diff: float = -5.0,
+            n_better: str | None = "a", hier: dict | None = None) -> dict:
+    """A results-06 summary with Fourier-position errors ``fp`` ({n: metres})."""
+    ns = sorted(fp)
+    first, last = ns[0], ns[-1]
+    means = {"fourier-position": {str(n): v for n, v in fp.items()}}
+    if hier:
+        means["hierarchical-position"] = {str(n): v for n, v in hier.items()}
+    return {"ns": ns, "chance_m": CHANCE, "mean_error_m": means, "comparisons": [
+        row(f"fourier-position n={last}", f"fourier-position n={first}", n_diff, n_better, spread_m=0.5),
+        row("fourier-position", "fourier-concatenated", concat_diff, concat_better,
+            mean_a_m=fp[last], mean_b_m=fp[last] - concat_diff, n=last, spread_m=0.3)]}
+
+
+def verdicts(s: dict) -> dict:
+    return {c: v for c, v, _ in _incremental_claims(s)}
+
+
+def test_all_supported_when_errors_fall_and_reordering_wins():
+    v = verdicts(summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 2.0}))
+    assert v == {"C1": "supported", "C2": "supported", "C3": "supported", "C4": "supported"}
+
+
+def test_c3_partly_or_not_supported():
+    assert verdicts(summary({1: 6.0, 5: 1.0}, concat_diff=+0.2, concat_better=None))["C3"] == "partly supported"
+    assert verdicts(summary({1: 6.0, 5: 5.0}, n_diff=-0.1, n_better=None, concat_diff=0.5,
+                            concat_better=None))["C3"] == "not supported"
+
+
+def test_c3_evidence_says_which_side_is_better():
+    # Concatenation clearly better: C3 loses that half, and the evidence names the winner.
+    claims = {c: (v, e) for c, v, e in _incremental_claims(summary({1: 6.0, 5: 1.0}, concat_diff=+0.4, concat_better="b"))}
+    verdict, evidence = claims["C3"]
+    assert verdict == "partly supported"
+    assert "(fourier-concatenated clearly better)" in evidence
+    assert "fourier-position n=5 clearly better" in evidence
+    _, evidence = {c: (v, e) for c, v, e in _incremental_claims(summary({1: 6.0, 5: 5.0}, n_better=None))}["C3"]
+    assert "no clear difference" in evidence and "clear: " not in evidence
+
+
+def test_c1_needs_half_chance_and_c4_untestable_without_hierarchy():
+    v = verdicts(summary({1: 6.0, 5: 0.6 * CHANCE}))
+    assert v["C1"] == "not supported"
+    assert v["C4"] == "not testable here"
+
+
+def test_no_results_is_not_testable():
+    assert set(verdicts({"ns": []}).values()) == {"not testable here"}
+    assert timing_claim(None)[1] == "not testable here"
+
+
+def test_timing_claim_needs_both_ratios_above_ten():
+    t = {"exec_ratio": 80.0, "train_ratio": 90.0, "fourier_per_frame_ms": 0.2,
+         "fourier_agreement": {"median_diff_m": 0.2, "mean_error_robot_m": 0.84, "mean_error_experiment_m": 0.85}}
+    cid, verdict, evidence = timing_claim(t)
+    assert (cid, verdict) == ("C5", "supported")
+    assert "0.84 m vs 0.85 m" in evidence
+    assert timing_claim(dict(t, train_ratio=5.0))[1] == "not supported"
+
+
+def test_seed_worlds_downgrade_c3_only_when_a_world_disagrees():
+    def seeds(better_in, worlds=3):
+        return {"ns": [1, 9], "comparisons": [
+            row("fourier-position", "fourier-concatenated", -0.5, "a" if better_in == worlds else None,
+                n=9, a_better_in=better_in, worlds=worlds)]}
+
+    v, ev = seeds_check("supported", "06 evidence", seeds(3))
+    assert v == "supported" and "in 3 at n=9" in ev and "beyond the spread" in ev and "reordered clearly better" in ev
+    assert "within the spread" in seeds_check("supported", "e", seeds(2))[1]
+    worse = {"ns": [9], "comparisons": [row("fourier-position", "fourier-concatenated", +0.5, "b", n=9,
+                                            a_better_in=0, worlds=3)]}
+    v, ev = seeds_check("supported", "e", worse)
+    assert v == "partly supported" and "concatenated clearly better" in ev
+    assert seeds_check("supported", "e", seeds(2))[0] == "partly supported"
+    assert seeds_check("not supported", "e", seeds(3))[0] == "not supported"
+    assert seeds_check("supported", "e", {"ns": [1], "comparisons": []}) == ("supported", "e")
+
+
+def test_clear_needs_one_sign_three_repeats_and_two_standard_errors():
+    assert is_clear([-1.0, -1.1, -0.9])
+    assert not is_clear([-1.0, -1.1])  # two repeats are too few
+    assert not is_clear([-1.0, 0.1, -0.9])  # one repeat disagrees
+    assert not is_clear([-0.1, -5.0, -0.1])  # one sign, but the mean is within 2 standard errors
+    r = paired_comparison("a", "b", [1.0, 1.0, 1.0], [2.0, 2.1, 1.9], 9)
+    assert r["diff_m"] == pytest.approx(-1.0) and r["better"] == "a" and r["n"] == 9
+
+
+def test_paired_comparison_names_the_better_method():
+    """better: the method with the smaller mean error, when the difference is clear (is_clear)."""
+    a_better = paired_comparison("reordered", "concatenated", [1.0, 1.2, 0.9], [2.0, 2.1, 1.9], 9)
+    assert a_better["better"] == "reordered" and better_side(a_better) == "a"
+    b_better = paired_comparison("reordered", "concatenated", [3.0, 3.1, 2.9], [2.0, 2.1, 1.9], 9)
+    assert b_better["better"] == "concatenated" and better_side(b_better) == "b"
+    assert b_better["diff_m"] == pytest.approx(1.0)
+    mixed = paired_comparison("reordered", "concatenated", [1.0, 3.0, 1.0], [2.0, 2.0, 2.0], 9)
+    assert mixed["better"] == NO_CLEAR_DIFFERENCE and better_side(mixed) is None
+    two = paired_comparison("reordered", "concatenated", [1.0, 1.0], [2.0, 2.0], 9)  # too few repeats
+    assert two["better"] == "no clear difference" and better_side(two) is None
+    assert list(a_better) == ["a", "b", "n", "mean_a_m", "mean_b_m", "diff_m", "spread_m", "better"]
+
+
+# --- the HTML report ----------------------------------------------------------------------------
+
+# A 2 x 2 PNG.
+PNG = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAFklEQVR4nGP8z8DAwMDAxMDAwMDAAAANHQEDasKb6QAAAABJRU5ErkJggg==")
+
+
+def make_build(tmp_path):
+    """A tiny executed build: two notebooks (the first with a PNG output and links to the second)
+    and a figures folder with one figure, one table and the result files of notebooks 06 and 07."""
+    build, figures = tmp_path / "build", tmp_path / "figures"
+    build.mkdir()
+    figures.mkdir()
+    first = v4.new_notebook(cells=[
+        v4.new_markdown_cell("# 00 — The first notebook\n\nThe data are in [the next one](01-data.ipynb), "
+                             "its method in [its section](01-data.ipynb#The-method,-step-by-step)."),
+        v4.new_markdown_cell("## A plot"),
+        v4.new_code_cell("plot()", execution_count=1, outputs=[
+            v4.new_output("display_data", data={"image/png": base64.b64encode(PNG).decode(), "text/plain": "<Figure>"}),
+            v4.new_output("stream", name="stdout", text="{" + ", ".join(f"'key{i}': {i}.0" for i in range(60)) + "}\n")]),
+    ])
+    second = v4.new_notebook(cells=[
+        v4.new_markdown_cell("# 01 — Data"),
+        v4.new_markdown_cell("## The method, step by step\n\nBack to [the start](00-first.ipynb)."),
+        v4.new_code_cell("1 + 1", execution_count=1, outputs=[v4.new_output("execute_result", data={"text/plain": "2"},
+                                                                           execution_count=1)]),
+    ])
+    nbformat.write(first, build / "00-first.ipynb")
+    nbformat.write(second, build / "01-data.ipynb")
+    (figures / "fig-01-dataset-overview.png").write_bytes(PNG)
+    (figures / "table-01-conditions.md").write_text("| recording | light |\n|---|---|\n| 0 | 6.2 |\n| 1 | 3.1 |\n")
+    (figures / "table-01-conditions.csv").write_text("recording,light\n0,6.2\n1,3.1\n")
+    inc = summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 2.0})
+    (figures / "results-06-incremental.json").write_text(json.dumps(inc))
+    (figures / "results-07-timing.json").write_text(json.dumps(
+        {"exec_ratio": 80.0, "train_ratio": 90.0, "fourier_per_frame_ms": 0.2}))
+    return build, figures
+
+
+def local_refs(page):
+    """(attribute value, tag) of every href and src in ``page`` that is not a web link or data URI."""
+    soup = BeautifulSoup(page.read_text(encoding="utf-8"), "html.parser")
+    for tag in soup.find_all(True):
+        for attr in ("href", "src"):
+            ref = tag.get(attr)
+            if ref is not None and not ref.startswith(("http:", "https:", "data:", "//", "mailto:")):
+                yield ref, tag
+
+
+def test_report_is_self_contained_and_links_resolve(tmp_path):
+    build, figures = make_build(tmp_path)
+    index = build_report("quick", build=build, figures=figures)
+    folder = index.parent
+    assert index == build / "report" / "index.html"
+    pages = sorted(folder.glob("*.html"))
+    assert [p.name for p in pages] == ["00-first.html", "01-data.html", "figures.html", "index.html"]
+    ids = {p.name: {t["id"] for t in BeautifulSoup(p.read_text(), "html.parser").find_all(id=True)} for p in pages}
+    for page in pages:
+        for ref, tag in local_refs(page):
+            path, _, anchor = ref.partition("#")
+            assert not path.endswith(".ipynb"), f"{page.name}: {ref}"
+            target = (page.parent / path) if path else page
+            assert target.is_file(), f"{page.name}: {ref} does not resolve"
+            assert folder in target.resolve().parents or target.resolve().parent == folder
+            if anchor and target.suffix == ".html":
+                assert anchor in ids[target.name], f"{page.name}: no id {anchor!r} in {target.name}"
+    soup = BeautifulSoup(index.read_text(), "html.parser")
+    claims = soup.find("table", class_="claims")
+    assert claims is not None and "C3" in claims.get_text() and "supported" in claims.get_text()
+    assert soup.find("img", src="figures/fig-01-dataset-overview.png") is not None
+    toc = [a["href"] for a in soup.select("ol.toc a")]
+    assert toc[:4] == ["00-first.html", "00-first.html#A-plot", "01-data.html", "01-data.html#The-method,-step-by-step"]
+    assert "00 — The first notebook" in soup.select_one("ol.toc a").get_text()
+    first = BeautifulSoup((folder / "00-first.html").read_text(), "html.parser")
+    assert first.find("img") is not None
+    hrefs = {a["href"] for a in first.find_all("a", href=True)}
+    assert {"01-data.html", "01-data.html#The-method,-step-by-step", "index.html"} <= hrefs
+    assert first.find("a", rel="next")["href"] == "01-data.html" and first.find("a", rel="prev") is None
+    css = " ".join(s.get_text() for s in first.find_all("style"))
+    assert "overflow-x: auto" in css and "max-width: 100%" in css
+    listing = BeautifulSoup((folder / "figures.html").read_text(), "html.parser")
+    assert listing.find("img", src="figures/fig-01-dataset-overview.png") is not None
+    assert listing.find("table") is not None and listing.find("a", href="figures/table-01-conditions.csv")
+    assert (folder / "figures" / "results-06-incremental.json").is_file()
+    assert (figures / "claims.md").is_file() and (folder / "figures" / "claims.md").is_file()
+    assert check_report(folder) == []
+
+
+def test_report_is_deterministic_and_drops_stale_pages(tmp_path):
+    build, figures = make_build(tmp_path)
+    folder = build_report("quick", build=build, figures=figures).parent
+    (folder / "99-renamed.html").write_text("old")
+    (folder / "figures" / "fig-99-old.png").write_bytes(PNG)
+    first = {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    build_report("quick", build=build, figures=figures)
+    second = {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    assert set(first) - set(second) == {Path("99-renamed.html"), Path("figures/fig-99-old.png")}
+    assert all(second[name] == first[name] for name in second)
+    assert not list(folder.rglob(".*.tmp*"))  # no temporary file of the atomic writes left
+
+
+def test_check_report_finds_broken_links_and_main_fails_on_them(tmp_path, monkeypatch, capsys):
+    (tmp_path / "index.html").write_text(
+        '<html><body><h2 id="here">x</h2><a href="#here">ok</a><a href="page.html#here">ok</a>'
+        '<a href="https://example.org/">web</a><img src="data:image/png;base64,AAAA">'
+        '<a href="00-x.ipynb">nb</a><a href="missing.html">gone</a><a href="page.html#nowhere">anchor</a>'
+        '<img src="../outside.png"></body></html>')
+    (tmp_path / "page.html").write_text('<html><body><p id="here">target</p></body></html>')
+    (tmp_path.parent / "outside.png").write_bytes(PNG)
+    problems = check_report(tmp_path)
+    assert len(problems) == 4, problems
+    assert any("00-x.ipynb" in p and "notebook" in p for p in problems)
+    assert any("missing.html" in p for p in problems)
+    assert any("'nowhere'" in p for p in problems)
+    assert any("outside the report" in p for p in problems)
+    assert check_report(tmp_path / "nothing") == [f"{tmp_path / 'nothing'}: no index.html"]
+    monkeypatch.setattr(report, "build_report", lambda profile: tmp_path / "index.html")
+    assert report.main(["--profile", "quick"]) == 1
+    assert "missing.html" in capsys.readouterr().err

@@ -1,0 +1,61 @@
+"""Recording conditions: paper lighting draws and the year-long stand-ins."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from sfaloc.world.conditions import LAMP_HEIGHT, Condition, draw_lighting_conditions
+
+
+def test_draws_in_range_and_reproducible():
+    cs = draw_lighting_conditions(200, seed=1)
+    assert len(cs) == 200
+    assert all(3.0 <= c.light_energy <= 8.0 for c in cs)
+    assert all(-10.0 <= c.light_y <= 10.0 for c in cs)
+    assert all(0.5 <= c.red <= 1.0 for c in cs)
+    # uniform: spread over the ranges
+    assert max(c.light_y for c in cs) > 8 and min(c.light_y for c in cs) < -8
+    assert cs == draw_lighting_conditions(200, seed=1)
+    assert cs != draw_lighting_conditions(200, seed=2)
+    assert draw_lighting_conditions(10, seed=1) == cs[:10]
+
+
+def test_custom_ranges():
+    cs = draw_lighting_conditions(20, seed=0, energy_range=(5, 5), y_range=(0, 1), red_range=(1, 1))
+    assert all(c.light_energy == 5 and 0 <= c.light_y <= 1 and c.red == 1 for c in cs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(n=0), "positive"), (dict(n=-3), "positive"), (dict(n=2.5), "positive"),
+    (dict(n=3, energy_range=(8, 3)), "energy_range"), (dict(n=3, y_range=(10, -10)), "y_range"),
+    (dict(n=3, red_range=(1, 0.5)), "red_range"), (dict(n=3, red_range=(0.5, 2)), "red_range"),
+])
+def test_bad_inputs_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        draw_lighting_conditions(seed=0, **kwargs)
+
+
+def test_round_trip():
+    c = Condition(light_energy=4.0, light_y=3.0, red=0.7, overcast=0.5, fog=0.2, season_colour=1.0,
+                  snow=0.3, objects_seed=7, sun_elevation_deg=20.0, sun_azimuth_deg=135.0)
+    assert Condition.from_dict(json.loads(json.dumps(c.to_dict()))) == c
+    with pytest.raises(ValueError, match="unknown"):
+        Condition.from_dict({"light_energy": 3, "colour": 1})
+
+
+def test_sun_direction():
+    d = Condition(light_y=-10.0).sun_direction()
+    assert math.isclose(math.hypot(*d), 1.0)
+    assert d[0] == 0 and d[1] < 0 and math.isclose(math.degrees(math.atan2(d[2], -d[1])),
+                                                   math.degrees(math.atan2(LAMP_HEIGHT, 10)))
+    d = Condition(sun_elevation_deg=30.0, sun_azimuth_deg=90.0).sun_direction()
+    assert abs(d[0]) < 1e-12 and math.isclose(d[2], 0.5)
+
+
+@pytest.mark.parametrize("kwargs", [dict(fog=1.5), dict(snow=-0.1), dict(red=1.2),
+                                    dict(sun_elevation_deg=30.0), dict(light_energy=-1.0)])
+def test_bad_condition_rejected(kwargs):
+    with pytest.raises(ValueError):
+        Condition(**kwargs)

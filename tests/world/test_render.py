@@ -1,0 +1,222 @@
+"""Real (tiny) Blender renders: determinism, conditions, yaw = circular shift, camera geometry.
+
+The Blender scene is built once per module (bpy has one global scene per process). The test that
+creates a second Renderer comes last, because it invalidates the module's renderer.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sfaloc.world.conditions import Condition
+from sfaloc.world.scene import make_scene
+from sfaloc.world.unwrap import make_unwrap_maps, min_omni_size, to_grey, unwrap
+
+pytestmark = pytest.mark.slow
+
+RES, SPP = 112, 2
+POSES = [(0.0, 0.0, 0.0), (3.0, -2.0, 1.0)]
+CONDS = [Condition(light_energy=3.0, light_y=-10.0, red=0.5), Condition(light_energy=8.0, light_y=6.0, red=1.0)]
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    from sfaloc.world.render import Renderer
+
+    r = Renderer(make_scene(0), resolution=RES, spp=SPP, threads=2, seed=0)
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="module")
+def maps():
+    return make_unwrap_maps(RES)
+
+
+@pytest.fixture(scope="module")
+def views(renderer):
+    out = {}
+    for ci, c in enumerate(CONDS):
+        renderer.apply_condition(c)
+        for pi, p in enumerate(POSES):
+            out[ci, pi] = renderer.render_view(*p)
+    return out
+
+
+def test_image_format(views):
+    img = views[0, 0]
+    assert img.shape == (RES, RES, 3) and img.dtype == np.uint8
+    # outside the image circle there is nothing (black corners)
+    assert img[0, 0].max() < 10 and img[-1, -1].max() < 10
+
+
+def test_deterministic_for_a_seed(renderer, views):
+    renderer.apply_condition(CONDS[1])
+    renderer.apply_condition(CONDS[0])  # back and forth: the state is fully set by the condition
+    again = renderer.render_view(*POSES[1])
+    assert again.tobytes() == views[0, 1].tobytes()
+
+
+def test_identical_across_processes_and_threads(views):
+    """A fresh process with 1 thread renders the same bytes (what dataset resume relies on)."""
+    code = (
+        "import sys, hashlib\n"
+        "from sfaloc.world.scene import make_scene\n"
+        "from sfaloc.world.render import Renderer\n"
+        "from sfaloc.world.conditions import Condition\n"
+        f"r = Renderer(make_scene(0), resolution={RES}, spp={SPP}, threads=1, seed=0)\n"
+        f"r.apply_condition(Condition(**{CONDS[1].to_dict()!r}))\n"
+        f"img = r.render_view(*{POSES[1]!r})\n"
+        "print('SHA', hashlib.sha256(img.tobytes()).hexdigest())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    sha = [ln.split()[1] for ln in out.stdout.splitlines() if ln.startswith("SHA ")][0]
+    assert sha == hashlib.sha256(views[1, 1].tobytes()).hexdigest()
+
+
+def test_conditions_and_places_differ(views):
+    d_cond = np.abs(views[0, 0].astype(float) - views[1, 0]).mean()
+    d_place = np.abs(views[0, 0].astype(float) - views[0, 1]).mean()
+    print(f"mean |diff| between conditions {d_cond:.1f}, between places {d_place:.1f}")
+    assert d_cond > 5 and d_place > 5
+
+
+def test_exposure_range(renderer, maps):
+    """Neither dark at the dimmest nor saturated at the brightest paper lighting."""
+    for c in (Condition(light_energy=3.0, light_y=10.0, red=0.5), Condition(light_energy=8.0, light_y=0.0, red=1.0)):
+        renderer.apply_condition(c)
+        pano = unwrap(renderer.render_view(0.0, 0.0, 0.0), maps)
+        g = to_grey(pano)
+        sat = (pano == 255).any(axis=2).mean()
+        print(f"E={c.light_energy} y={c.light_y}: grey mean {g.mean():.0f}, saturated {sat:.3%}")
+        assert 50 < g.mean() < 200 and sat < 0.01 and (g < 5).mean() < 0.01
+
+
+def test_yaw_is_circular_shift(renderer, maps):
+    renderer.apply_condition(CONDS[0])
+    x, y = 1.0, 2.0
+    p0 = unwrap(renderer.render_view(x, y, 0.0), maps).astype(float)
+    for yaw_cols in (150, 75, -200):  # robot turns ccw by 2 pi cols / 600
+        yaw = 2 * math.pi * yaw_cols / 600
+        p1 = unwrap(renderer.render_view(x, y, yaw), maps).astype(float)
+        err = np.abs(p1 - np.roll(p0, yaw_cols, axis=1)).mean()
+        base = np.abs(p1 - p0).mean()
+        # best shift over all 600 columns must be the predicted one (within a column)
+        errs = [np.abs(p1 - np.roll(p0, s, axis=1)).mean() for s in range(600)]
+        best = int(np.argmin(errs))
+        print(f"yaw {yaw_cols} cols: |p1 - roll(p0)| = {err:.2f}, unshifted {base:.2f}, best shift {best}")
+        assert (best - yaw_cols + 300) % 600 - 300 in (-1, 0, 1)
+        assert err < 8.0 and err < base / 4
+
+
+def _add_marker(pos):
+    import bmesh
+    import bpy
+
+    m = bpy.data.materials.new("marker")
+    nt = m.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    e = nt.nodes.new("ShaderNodeEmission")
+    e.inputs["Color"].default_value = (1, 0, 1, 1)
+    e.inputs["Strength"].default_value = 3.0
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    nt.links.new(e.outputs[0], out.inputs["Surface"])
+    me = bpy.data.meshes.new("marker")
+    bm = bmesh.new()
+    bmesh.ops.create_icosphere(bm, subdivisions=2, radius=0.12)
+    bm.to_mesh(me)
+    bm.free()
+    me.materials.append(m)
+    ob = bpy.data.objects.new("marker", me)
+    bpy.context.scene.collection.objects.link(ob)
+    ob.location = pos
+    return ob
+
+
+def test_marker_lands_at_predicted_pixel(renderer):
+    """Verifies the fisheye geometry of sfaloc.world.unwrap against Blender: a magenta marker at known
+    relative azimuth (ccw from the heading) and elevation appears at
+    (col, row) = (c + r cos a, c + r sin a), r = (N / 2) * (90 - el) / 120, c = (N - 1) / 2."""
+    import bpy
+
+    renderer.apply_condition(CONDS[1])
+    cx, cy, yaw = 1.0, -2.0, math.radians(50)
+    c = (RES - 1) / 2
+    for az, el in [(30, 10), (-100, 25), (170, -5)]:
+        a, e, d = yaw + math.radians(az), math.radians(el), 2.0
+        ob = _add_marker((cx + d * math.cos(e) * math.cos(a), cy + d * math.cos(e) * math.sin(a),
+                          renderer.camera_height + d * math.sin(e)))
+        try:
+            img = renderer.render_view(cx, cy, yaw).astype(int)
+        finally:
+            bpy.data.objects.remove(ob)
+        s = (img[..., 0] + img[..., 2]) / 2 - img[..., 1]
+        ys, xs = np.nonzero(s > 0.6 * s.max())
+        r = RES / 2 * (90 - el) / 120
+        px, py = c + r * math.cos(math.radians(az)), c + r * math.sin(math.radians(az))
+        print(f"az {az} el {el}: found ({xs.mean():.2f}, {ys.mean():.2f}), predicted ({px:.2f}, {py:.2f})")
+        assert s.max() > 40 and math.hypot(xs.mean() - px, ys.mean() - py) < 0.7
+
+
+@pytest.mark.parametrize("field, value", [("overcast", 1.0), ("fog", 1.0), ("season_colour", 1.0),
+                                          ("snow", 1.0), ("objects_seed", 3), ("sun_elevation_deg", None)])
+def test_year_long_fields_change_the_view(renderer, views, field, value):
+    kw = {"light_energy": 3.0, "light_y": -10.0, "red": 0.5}
+    if field == "sun_elevation_deg":
+        kw.update(sun_elevation_deg=15.0, sun_azimuth_deg=-90.0)
+    else:
+        kw[field] = value
+    renderer.apply_condition(Condition(**kw))
+    img = renderer.render_view(*POSES[0])
+    d = np.abs(img.astype(float) - views[0, 0]).mean()
+    print(f"{field}: mean |diff| {d:.2f}")
+    assert d > (0.05 if field == "objects_seed" else 3.0)  # renders are deterministic: any change is real
+    renderer.apply_condition(CONDS[0])
+
+
+def test_top_view(renderer):
+    img, ext = renderer.render_top_view(64)
+    assert img.shape == (64, 64, 3) and img.dtype == np.uint8
+    assert ext == (-30.0, 30.0, -30.0, 30.0)
+    assert img.std() > 5
+    # the rest keeps working after the top view (camera and resolution restored per call)
+    assert renderer.render_view(0.0, 0.0, 0.0).shape == (RES, RES, 3)
+
+
+def test_bad_arguments():
+    from sfaloc.world.render import Renderer
+
+    s = make_scene(0)
+    with pytest.raises(ValueError, match=f"minimum resolution {min_omni_size()}"):
+        Renderer(s, resolution=min_omni_size() - 1)
+    with pytest.raises(ValueError, match="spp"):
+        Renderer(s, resolution=RES, spp=0)
+
+
+def test_missing_bpy_message(monkeypatch):
+    from sfaloc.world import render
+
+    monkeypatch.setitem(sys.modules, "bpy", None)
+    with pytest.raises(render.BpyMissingError) as info:
+        render._import_bpy()
+    for words in ("make venv", "bpy==5.0.1", "requirements.lock", "Python 3.11"):
+        assert words in str(info.value)
+
+
+def test_zz_second_renderer_supersedes_first(renderer):
+    """Last in the module: a second Renderer resets bpy, the first then refuses to render."""
+    from sfaloc.world.render import Renderer
+
+    with Renderer(make_scene(1), resolution=min_omni_size(), spp=1) as r2:
+        img = r2.render_view(0.0, 0.0, 0.0)
+        assert img.shape == (min_omni_size(),) * 2 + (3,)
+        with pytest.raises(RuntimeError, match="newer Renderer"):
+            renderer.render_view(0.0, 0.0, 0.0)
+    with pytest.raises(RuntimeError, match="closed"):
+        r2.render_view(0.0, 0.0, 0.0)
