@@ -63,7 +63,7 @@ def test_tiny_network_learns_slow_latent(rng, tmp_path):
     h = HierarchicalSFA(TINY, seed=0).fit(pan)
     y = h.transform(pan)
     assert y.shape == (len(pan), 3)
-    # slowest output follows the slow position (measured 0.97-0.99 over seeds), not the flicker
+    # slowest output follows the slow position, not the flicker
     assert abs(np.corrcoef(y[:, 0], s)[0, 1]) > 0.9
     assert abs(np.corrcoef(y[:, 0], pan.mean(axis=(1, 2)))[0, 1]) < 0.5
     p = tmp_path / "h.npz"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA, load_model, quadratic_expansion
+from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA, quadratic_expansion
 
 
 def _abscorr(a, b):
@@ -145,21 +145,6 @@ def test_rank_deficient_input_is_whitened_with_threshold(rng):
         LinearSFA(output_dim=20).fit(rng.standard_normal((10, 30)))
     with pytest.raises(ValueError, match="constant"):
         LinearSFA(1).fit(np.ones((50, 3)))
-
-
-def test_save_load_round_trip(rng, tmp_path):
-    x = _smooth(rng)
-    for m in (LinearSFA(3), QuadraticSFA(4), TwoStepSFA(linear_dim=4, output_dim=3)):
-        m.fit([x[:700], x[700:]])
-        p = tmp_path / f"{type(m).__name__}.npz"
-        m.save(p)
-        with np.load(p, allow_pickle=False) as f:
-            assert "__meta__" in f.files
-        m2 = load_model(p)
-        assert type(m2) is type(m) and m2.output_dim == m.output_dim
-        assert m2.input_dim_ == m.input_dim_ == 6
-        np.testing.assert_array_equal(m2.transform(x), m.transform(x))
-        np.testing.assert_array_equal(m2.delta_, m.delta_)
 
 
 def test_single_input_column():

@@ -4,10 +4,9 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-import pytest
 from scipy.ndimage import gaussian_filter1d
 
-from sfaloc.sfa.hierarchy import HierarchicalSFA, HierarchyConfig, _Node, extract_patches
+from sfaloc.sfa.hierarchy import _Node, extract_patches
 from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA, quadratic_expansion
 
 with warnings.catch_warnings():

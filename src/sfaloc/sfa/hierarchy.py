@@ -39,16 +39,17 @@ changes fast in the training sequence and the network learns to ignore it.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
-from dataclasses import dataclass, field
-from typing import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from sfaloc.sfa.linear import (LinearSFA, _Model, _prefixed, _read_npz, _save_npz, _sub, quadratic_expansion,
-                  expanded_dim)
+from sfaloc.sfa.base import SFAModel, prefixed, unprefixed
+from sfaloc.sfa.expansion import quadratic_expansion
+from sfaloc.sfa.linear import LinearSFA
+from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -83,11 +84,11 @@ class HierarchyConfig:
     fields: tuple[tuple[int, int], ...] = ((10, 20), (3, 6), (3, 8), (2, 5))
     strides: tuple[tuple[int, int], ...] = ((5, 10), (2, 3), (2, 4), (2, 5))
     wrap: bool = True
-    # Our choice, measured: the group's networks use ~32 dims per node (docs/paper-notes.md), but then the
+    # Our choice: the group's networks use ~32 dims per node (docs/paper-notes.md), but then the
     # top node expands 32 -> 560 quadratic monomials, more than the 279 images of one recording
     # (or the 300 of the quick set's 3 conditions): SFA overfits, the training outputs are
-    # perfectly slow and the test error explodes (quick data, train 3 conditions / test 1:
-    # 24.3 m with 32 dims, 1.9 m with 16, at a third of the training time).
+    # perfectly slow and the test error explodes (a comparison on the quick data, training on
+    # 3 conditions and testing on the 4th); 16 dims also train in a fraction of the time.
     hidden_dim: int = 16
     node_dim: int = 16
     output_dim: int = 8
@@ -95,7 +96,7 @@ class HierarchyConfig:
     clip: float | None = 64.0
     n_rotations: int = 1
     max_train_positions: int | None = None
-    rank_threshold: float = 1e-10
+    rank_threshold: float = DEFAULT_RANK_THRESHOLD
 
     def __post_init__(self):
         object.__setattr__(self, "image_shape", tuple(int(v) for v in self.image_shape))
@@ -193,29 +194,29 @@ class _Node:
         self.noise_std, self.clip, self.seed = float(noise_std), clip, int(seed)
 
     def _hidden(self, x):
-        return quadratic_expansion(self.sfa1._project(x))
+        return quadratic_expansion(self.sfa1.project(x))
 
     def fit(self, chunk_iter_factory) -> None:
         """``chunk_iter_factory()`` yields the (T, D) chunks; called twice (two passes)."""
         for c in chunk_iter_factory():
-            self.sfa1._accumulate([c])
+            self.sfa1.partial_fit(c)
         self.sfa1.finish_fit()
         rng = np.random.default_rng(self.seed)
         for c in chunk_iter_factory():
             e = self._hidden(c)
             if self.noise_std > 0:
                 e += self.noise_std * rng.standard_normal(e.shape)
-            self.sfa2._accumulate([e])
+            self.sfa2.partial_fit(e)
         self.sfa2.finish_fit()
 
     def transform(self, x) -> np.ndarray:
-        y = self.sfa2._project(self._hidden(x))
+        y = self.sfa2.project(self._hidden(x))
         if self.clip is not None:
             np.clip(y, -self.clip, self.clip, out=y)
         return y
 
 
-class HierarchicalSFA(_Model):
+class HierarchicalSFA(SFAModel):
     """Four-layer hierarchical SFA network on raw grey panoramas (N, H, W) -> (N, output_dim).
 
     ``fit(panoramas)`` takes one (N, H, W) array (uint8 or float) or a list of them (separate
@@ -328,27 +329,27 @@ class HierarchicalSFA(_Model):
         return a.reshape(a.shape[0], -1).astype(np.float64)
 
     # -- persistence -----------------------------------------------------------------------
-    def _state(self):
+    def to_state(self):
         meta = {"class": "HierarchicalSFA", "seed": self.seed, "config": self.config.to_dict(),
                 "nodes": []}
         arrays = {}
         for li, nd in enumerate(self.nodes_):
-            m1, a1 = nd.sfa1._state()
-            m2, a2 = nd.sfa2._state()
+            m1, a1 = nd.sfa1.to_state()
+            m2, a2 = nd.sfa2.to_state()
             meta["nodes"].append({"sfa1": m1, "sfa2": m2})
-            arrays.update(_prefixed(a1, f"layer{li}/sfa1"))
-            arrays.update(_prefixed(a2, f"layer{li}/sfa2"))
+            arrays.update(prefixed(a1, f"layer{li}/sfa1"))
+            arrays.update(prefixed(a2, f"layer{li}/sfa2"))
         return meta, arrays
 
     @classmethod
-    def _from_state(cls, meta, arrays):
+    def from_state(cls, meta, arrays):
         cfg = HierarchyConfig.from_dict(meta["config"])
         h = cls(cfg, seed=meta["seed"])
         h.nodes_ = []
         for li, nm in enumerate(meta["nodes"]):
             nd = h._make_node(li)
-            nd.sfa1 = LinearSFA._from_state(nm["sfa1"], _sub(arrays, f"layer{li}/sfa1"))
-            nd.sfa2 = LinearSFA._from_state(nm["sfa2"], _sub(arrays, f"layer{li}/sfa2"))
+            nd.sfa1 = LinearSFA.from_state(nm["sfa1"], unprefixed(arrays, f"layer{li}/sfa1"))
+            nd.sfa2 = LinearSFA.from_state(nm["sfa2"], unprefixed(arrays, f"layer{li}/sfa2"))
             h.nodes_.append(nd)
         h.input_shape_ = tuple(cfg.image_shape)
         h.input_dim_ = int(np.prod(cfg.image_shape))

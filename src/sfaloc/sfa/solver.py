@@ -1,0 +1,153 @@
+"""The SFA eigenproblem, solved from two matrices: no data, no model.
+
+Given C, the centred covariance of the input x (D, D), and Cd, the uncentred second-moment
+matrix of its time derivative (D, D) (:mod:`sfaloc.sfa.moments` computes both),
+:func:`solve_sfa` solves the generalized symmetric eigenproblem
+
+    Cd w = Delta C w,    w^T C w = 1,
+
+for the smallest Delta values (ascending). The outputs y = (x - mean) @ W then have unit
+variance, are decorrelated, and the mean square of their time derivative is exactly Delta.
+
+Rank deficiency (constant pixels, duplicated columns, more dimensions than samples) is handled
+by whitening with a threshold: C = U diag(s) U^T, and directions with
+s <= rank_threshold * max(s) are dropped; if fewer than ``output_dim`` remain a ValueError names
+the remedies (as MDP does). When C is well conditioned, a cheaper Cholesky whitening gives the
+same solution (up to the irrelevant choice of whitening basis).
+
+Sign convention: each column of W is unique only up to sign; the entry of largest magnitude of
+every column is made positive, so reruns (and other LAPACK builds) give identical outputs.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+DEFAULT_RANK_THRESHOLD = 1e-10
+
+REMEDIES = (
+    "Remedies: use more (or more varied) training samples, ask for fewer output dimensions "
+    "(output_dim), or add a little noise to the input (e.g. x + 1e-6 * std * N(0, 1)); "
+    "constant or duplicated input columns are dropped automatically."
+)
+
+
+class Solution(NamedTuple):
+    """The result of :func:`solve_sfa`: ``weights`` (D, k), ``delta`` (k,) ascending, ``rank``
+    (the number of input directions kept by the whitening, >= k)."""
+
+    weights: np.ndarray
+    delta: np.ndarray
+    rank: int
+
+
+def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
+              rank_threshold: float = DEFAULT_RANK_THRESHOLD, n_samples: int | None = None) -> Solution:
+    """Solve Cd w = Delta C w for the ``output_dim`` smallest Delta (None: all usable directions).
+
+    ``cov`` is C (D, D), ``dcov`` Cd (D, D), both symmetric up to rounding (they are
+    symmetrised here; the inputs are not modified). ``rank_threshold`` is relative to the
+    largest eigenvalue of C. ``n_samples``, if given, is quoted in the rank error. Raises a
+    ValueError naming the remedies if C is zero or has fewer than ``output_dim`` usable directions.
+    """
+    cov = np.asarray(cov, dtype=np.float64)
+    dcov = np.asarray(dcov, dtype=np.float64)
+    d = cov.shape[0] if cov.ndim == 2 else -1
+    if cov.shape != (d, d) or dcov.shape != (d, d) or d < 1:
+        raise ValueError(f"cov and dcov must be square matrices of the same shape (D, D), got "
+                         f"{cov.shape} and {dcov.shape}")
+    if output_dim is not None and not 1 <= output_dim <= d:
+        raise ValueError(f"output_dim={output_dim} must be between 1 and the input dimension {d}")
+    if not rank_threshold >= 0:
+        raise ValueError(f"rank_threshold must be >= 0, got {rank_threshold!r}")
+    cov = (cov + cov.T) / 2
+    dcov = (dcov + dcov.T) / 2
+    k = output_dim
+    chol = _cholesky_factor(cov, rank_threshold)
+    if chol is not None:
+        # Well conditioned: S C S = L L^T (S = diag(C)^-1/2). The whitened derivative
+        # covariance L^-1 (S Cd S) L^-T comes from one LAPACK call (dsygst, lower triangle),
+        # cheaper than forming the whitening matrix and two products with it.
+        lo, sc = chol
+        rank = cov.shape[0]
+        dw, info = scipy.linalg.lapack.dsygst(dcov * sc[:, None] * sc[None, :], lo, itype=1, lower=1)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dsygst failed (info={info})")
+    else:
+        white = _eigh_whitening(cov, k, rank_threshold, n_samples)
+        rank = white.shape[1]
+        dw = white.T @ dcov @ white
+    k = rank if k is None else k
+    # eigh reads the lower triangle only (all that dsygst writes)
+    if k < rank:
+        delta, v = scipy.linalg.eigh(dw, lower=True, subset_by_index=(0, k - 1), check_finite=False,
+                                     overwrite_a=True, driver="evx")
+    else:
+        delta, v = scipy.linalg.eigh(dw, lower=True, check_finite=False, overwrite_a=True,
+                                     driver="evd" if rank > 1 else None)
+    if chol is not None:  # weights S L^-T v: a triangular solve on the k kept columns
+        w = scipy.linalg.blas.dtrsm(1.0, lo, v, lower=1, trans_a=1) * sc[:, None]
+    else:
+        w = white @ v
+    # sign convention: largest-magnitude weight of every output positive
+    idx = np.argmax(np.abs(w), axis=0)
+    sign = np.sign(w[idx, np.arange(k)])
+    sign[sign == 0] = 1
+    return Solution(w * sign, delta, rank)
+
+
+def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Fast path for well-conditioned C: ``(L, s)`` with diag(s) C diag(s) = L L^T, s = diag(C)^-1/2.
+
+    Used only when LAPACK's condition estimate shows that no eigenvalue of C is anywhere
+    near the rank threshold (margin 10 over the bound below), so the result equals
+    the eigen-whitening's up to the (irrelevant) choice of whitening basis; otherwise
+    returns None and :func:`_eigh_whitening` applies the eigenvalue threshold.
+    """
+    dg = np.diag(cov).copy()
+    if not (dg > 0).all():
+        return None
+    sc = 1.0 / np.sqrt(dg)
+    a = cov * sc[:, None] * sc[None, :]
+    anorm = np.abs(a).sum(axis=0).max()
+    lo, info = scipy.linalg.lapack.dpotrf(a, lower=1, clean=1)
+    if info != 0:
+        return None
+    # dpocon reads the upper triangle in Fortran order; pass L^T (upper) for uplo='U'
+    rcond, info = scipy.linalg.lapack.dpocon(lo.T, anorm, uplo="U")
+    # lambda_min(C) / lambda_max(C) >= rcond_2(A) min(dg) / max(dg) >= rcond_1(A) min(dg) / max(dg)
+    # (symmetric A: ||A||_2 <= ||A||_1); margin 10 covers the estimate of rcond_1
+    thr = max(rank_threshold, 1e3 * np.finfo(float).eps)
+    if info != 0 or not rcond * dg.min() / dg.max() > 10 * thr:
+        return None
+    return lo, sc
+
+
+def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
+                    n_samples: int | None) -> np.ndarray:
+    """Whitening matrix (D, rank) by eigendecomposition, dropping directions with variance
+    <= rank_threshold * largest variance; raises if fewer than ``k`` remain."""
+    s, u = scipy.linalg.eigh(cov, check_finite=False,
+                             driver="evd" if cov.shape[0] > 1 else None)  # evd fails for 1x1
+    smax = s[-1] if s.size else 0.0
+    if not smax > 0:
+        raise ValueError(
+            "the input is constant (zero variance in every direction); SFA needs varying "
+            "input. " + REMEDIES
+        )
+    keep = s > rank_threshold * smax
+    rank = int(keep.sum())
+    if k is not None and k > rank:
+        samples = "" if n_samples is None else f", {n_samples}"
+        raise ValueError(
+            f"only {rank} of {cov.shape[0]} input directions have usable variance "
+            f"(relative threshold {rank_threshold:g}; the others are constant, "
+            f"duplicated or there are too few samples{samples}), but output_dim={k} "
+            "outputs were requested. " + REMEDIES
+        )
+    return u[:, keep] / np.sqrt(s[keep])
+
+
+__all__ = ["solve_sfa", "Solution", "DEFAULT_RANK_THRESHOLD", "REMEDIES"]

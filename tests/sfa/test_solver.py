@@ -1,0 +1,124 @@
+"""The SFA eigenproblem on plain matrices (sfaloc.sfa.solver): known answers, no data."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
+
+S2 = np.sqrt(2)
+
+
+def _check_constraints(cov, dcov, sol):
+    """W^T C W = I (unit variance, decorrelated) and W^T Cd W = diag(Delta)."""
+    w = sol.weights
+    np.testing.assert_allclose(w.T @ cov @ w, np.eye(w.shape[1]), atol=1e-12)
+    np.testing.assert_allclose(w.T @ dcov @ w, np.diag(sol.delta), atol=1e-12)
+
+
+def test_diagonal_matrices_give_ratios_in_ascending_order():
+    """Uncoupled signals: Delta_i = Cd_ii / C_ii, weight 1 / sqrt(C_ii) on signal i alone."""
+    cov = np.diag([4.0, 1.0, 9.0])
+    dcov = np.diag([2.0, 3.0, 0.9])
+    sol = solve_sfa(cov, dcov)
+    np.testing.assert_allclose(sol.delta, [0.1, 0.5, 3.0], rtol=1e-13)
+    np.testing.assert_allclose(sol.weights, [[0, 0.5, 0], [0, 0, 1], [1 / 3, 0, 0]], atol=1e-14)
+    assert sol.rank == 3
+    _check_constraints(cov, dcov, sol)
+
+
+def test_two_signals_solved_by_hand():
+    """C = diag(1, 4), Cd = [[2, 2], [2, 8]]. Whitening by S = diag(1, 1/2) gives
+    S Cd S = [[2, 1], [1, 2]]: eigenvalues 1 and 3, eigenvectors (1, -1)/sqrt2 and (1, 1)/sqrt2,
+    so W = S V = [[1, 1], [-1/2, 1/2]] / sqrt2 (largest entry of each column positive)."""
+    cov = np.diag([1.0, 4.0])
+    dcov = np.array([[2.0, 2.0], [2.0, 8.0]])
+    sol = solve_sfa(cov, dcov)
+    np.testing.assert_allclose(sol.delta, [1.0, 3.0], rtol=1e-13)
+    np.testing.assert_allclose(sol.weights, np.array([[1.0, 1.0], [-0.5, 0.5]]) / S2, atol=1e-14)
+    _check_constraints(cov, dcov, sol)
+    one = solve_sfa(cov, dcov, output_dim=1)  # only the slowest: the same first column
+    np.testing.assert_allclose(one.delta, [1.0], rtol=1e-13)
+    np.testing.assert_allclose(one.weights, sol.weights[:, :1], atol=1e-14)
+
+
+def test_one_by_one():
+    sol = solve_sfa(np.array([[4.0]]), np.array([[2.0]]))
+    np.testing.assert_allclose(sol.delta, [0.5])
+    np.testing.assert_allclose(sol.weights, [[0.5]])
+
+
+def test_equals_generalized_eigh_on_random_matrices(rng):
+    a = rng.standard_normal((6, 6))
+    b = rng.standard_normal((6, 6))
+    cov, dcov = a @ a.T + 0.5 * np.eye(6), b @ b.T
+    sol = solve_sfa(cov, dcov, output_dim=4)
+    np.testing.assert_allclose(sol.delta, scipy.linalg.eigh(dcov, cov, eigvals_only=True)[:4], rtol=1e-10)
+    _check_constraints(cov, dcov, sol)
+    # the sign convention: the entry of largest magnitude of every column is positive
+    w = sol.weights
+    assert np.all(w[np.argmax(np.abs(w), axis=0), np.arange(4)] > 0)
+
+
+def test_rank_deficient_covariance_is_whitened_with_threshold():
+    """A signal with zero variance is dropped; the others are solved as if it were absent."""
+    cov = np.diag([1.0, 0.0, 4.0])
+    dcov = np.diag([3.0, 5.0, 4.0])
+    sol = solve_sfa(cov, dcov)
+    assert sol.rank == 2 and sol.weights.shape == (3, 2)
+    np.testing.assert_allclose(sol.delta, [1.0, 3.0], rtol=1e-13)
+    np.testing.assert_allclose(sol.weights, [[0, 1], [0, 0], [0.5, 0]], atol=1e-14)
+    with pytest.raises(ValueError, match=r"only 2 of 3 .*usable variance.*too few samples, 17.*"
+                                         r"output_dim=3.*more .*samples.*fewer output.*noise"):
+        solve_sfa(cov, dcov, output_dim=3, n_samples=17)
+
+
+def test_rank_threshold_is_relative_to_the_largest_variance():
+    cov = np.diag([1.0, 1e-12])
+    dcov = np.diag([1.0, 1e-12])
+    assert DEFAULT_RANK_THRESHOLD > 1e-12
+    assert solve_sfa(cov, dcov).rank == 1  # 1e-12 of the largest: dropped
+    kept = solve_sfa(cov, dcov, rank_threshold=1e-14)
+    assert kept.rank == 2
+    np.testing.assert_allclose(kept.delta, [1.0, 1.0], rtol=1e-6)
+    # scaling both matrices changes nothing but the weights' scale
+    assert solve_sfa(cov * 1e6, dcov * 1e6).rank == 1
+
+
+def test_constant_input_is_refused():
+    with pytest.raises(ValueError, match="constant.*Remedies"):
+        solve_sfa(np.zeros((3, 3)), np.zeros((3, 3)))
+
+
+def test_inputs_are_not_modified_and_bad_shapes_refused(rng):
+    a = rng.standard_normal((4, 4))
+    cov, dcov = a @ a.T + np.eye(4), np.eye(4)
+    before = cov.copy(), dcov.copy()
+    solve_sfa(cov, dcov)
+    np.testing.assert_array_equal(cov, before[0])
+    np.testing.assert_array_equal(dcov, before[1])
+    with pytest.raises(ValueError, match="square matrices of the same shape"):
+        solve_sfa(cov, dcov[:3, :3])
+    with pytest.raises(ValueError, match="square"):
+        solve_sfa(cov[0], dcov[0])
+    with pytest.raises(ValueError, match="between 1 and the input dimension 4"):
+        solve_sfa(cov, dcov, output_dim=5)
+    with pytest.raises(ValueError, match="rank_threshold"):
+        solve_sfa(cov, dcov, rank_threshold=-1)
+
+
+def test_cholesky_fast_path_equals_eigen_whitening(rng):
+    """Well-conditioned C takes the Cholesky path; it must give the eigen-whitening's answer."""
+    from sfaloc.sfa.solver import _cholesky_factor, _eigh_whitening
+
+    a = rng.standard_normal((5, 5))
+    b = rng.standard_normal((5, 5))
+    cov, dcov = a @ a.T + np.eye(5), b @ b.T
+    assert _cholesky_factor(cov, DEFAULT_RANK_THRESHOLD) is not None  # the fast path is taken
+    sol = solve_sfa(cov, dcov)
+    white = _eigh_whitening(cov, None, DEFAULT_RANK_THRESHOLD, None)
+    delta, v = np.linalg.eigh(white.T @ dcov @ white)
+    w = white @ v
+    np.testing.assert_allclose(sol.delta, delta, rtol=1e-10)
+    np.testing.assert_allclose(np.abs(sol.weights), np.abs(w), atol=1e-10)
