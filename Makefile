@@ -20,13 +20,14 @@ export SOURCE_DATE_EPOCH := 1572825600
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
 
-.PHONY: help reproduce quick run compare test test-notebooks bench lab student lock readme clean distclean
+.PHONY: help reproduce quick run compare test test-fast test-notebooks bench lab student lock readme clean distclean
 
 help:  ## list the verbs
 	@echo "make reproduce  the whole paper (paper profile): dataset, notebooks, figures, tables, report"
 	@echo "make quick      the same chain on the quick profile (minutes), into build/quick/"
 	@echo "make run PROFILE=name   the chain on your own params/<name>.yaml, into build/<name>/"
 	@echo "make test       unit tests + every notebook and its student copy on quick defaults (what CI runs)"
+	@echo "make test-fast  the unit tests that need no Blender render (under a minute: the edit-test loop)"
 	@echo "make bench      benchmarks: rendering, unwrap, SFA vs MDP, model timings"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
@@ -71,7 +72,7 @@ lock:  ## re-pin from requirements.in (needs the registry)
 # One set of rules per profile: data/<profile>/ holds the dataset, build/<profile>/ the executed
 # notebooks and the report; the paper profile's figures go to figures/, the quick one's to
 # build/quick/figures/.
-GEN_SRC := $(addprefix src/sfaloc/world/,scene.py conditions.py render.py unwrap.py trajectory.py dataset.py)
+GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profiles.py
 
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
@@ -143,6 +144,11 @@ NBTEST := build/test-notebooks
 test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies on their quick defaults
 	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider
 	$(MAKE) --no-print-directory test-notebooks
+
+# The edit-test loop: every unit test that renders nothing (tests/conftest.py marks the ones that
+# do as `blender`). Not a substitute for `make test`, which CI runs.
+test-fast: $(VENV_STAMP)  ## unit tests that need no Blender render
+	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider -m "not blender" -q
 
 test-notebooks: $(VENV_STAMP)
 	rm -rf $(NBTEST) && mkdir -p $(NBTEST)

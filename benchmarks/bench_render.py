@@ -31,6 +31,7 @@ from sfaloc.world.unwrap import make_unwrap_maps, to_grey, unwrap
 PLACES = [(0.0, 0.0), (3.0, -2.0), (-4.5, 4.0), (5.0, 5.5)]  # where the distance check looks
 HEADINGS = (0.3, 2.2)  # radians: the same place at two headings
 STEP = 0.5  # m between the two places
+SEED, CAMERA_HEIGHT = 0, 0.4  # Cycles seed and camera height (m) of the paper's dataset
 
 
 def features(pano_rgb: np.ndarray) -> np.ndarray:
@@ -75,7 +76,8 @@ def main() -> None:
     settings = [("quick 150px", 150, 2), ("quick 150px", 150, 4)] + [("paper 300px", 300, s) for s in a.spp]
     checks, renders = {}, []
     for name, res, spp in settings:
-        with Renderer(scene, resolution=res, spp=spp, threads=a.threads, seed=0) as r:
+        with Renderer(scene, resolution=res, spp=spp, threads=a.threads, seed=SEED,
+                      camera_height=CAMERA_HEIGHT) as r:
             r.apply_condition(cond)
             wall, cpu = time_renders(r, a.frames, a.threads)
             print(f"{name + f' {spp} spp':<22}{wall:>16.3f}{1 / wall:>10.2f}{cpu:>24.3f}", flush=True)

@@ -17,3 +17,29 @@ def rng(request) -> np.random.Generator:
     seed = zlib.crc32(request.node.nodeid.encode()) & 0xFFFFFFFF
     print(f"[rng seed {seed} for {request.node.nodeid}]")
     return np.random.default_rng(seed)
+
+
+# One small rendered world for the whole session, in a temporary folder (never the checkout's
+# data/): 3 conditions x 100 poses at 96 px, 1 sample per pixel (about a minute to render on two
+# cores). The localization tests train and test on it; tests of the store render their own.
+SESSION_WORLD = dict(seed=0, n_conditions=3, n_poses=100, resolution=96, spp=1)
+
+
+@pytest.fixture(scope="session")
+def world(tmp_path_factory):
+    """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`)."""
+    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
+
+    root = tmp_path_factory.mktemp("data")
+    generate_dataset("world", DatasetSpec(**SESSION_WORLD), root=root, show_progress=False)
+    return load_dataset("world", root=root)
+
+
+# Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).
+_RENDERING_FIXTURES = {"world", "reference", "renderer", "views"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if _RENDERING_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.blender)

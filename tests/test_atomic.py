@@ -26,3 +26,85 @@ def test_failed_write_leaves_old_file_and_no_temp(tmp_path):
     assert target.read_text().strip().endswith("}")
     assert '"v": 1' in target.read_text()
     assert [p.name for p in tmp_path.iterdir()] == ["t.json"]
+
+
+def _dead_pid() -> int:
+    """The id of a process that has exited (ids are not reused this quickly)."""
+    import subprocess
+    import sys
+
+    return int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                              text=True, check=True).stdout)
+
+
+def test_temporary_name_holds_the_writer_pid_and_keeps_the_suffix(tmp_path):
+    import os
+
+    with atomic.atomic_path(tmp_path / "fig.png") as tmp:
+        assert tmp.parent == tmp_path and tmp.name.startswith(".fig.") and tmp.name.endswith(f".{os.getpid()}.tmp.png")
+        assert atomic.TEMP_NAME.match(tmp.name)
+        assert atomic.sweep_stale(tmp_path) == [] and tmp.exists()  # a live writer's file stays
+        tmp.write_bytes(b"png")
+    assert [p.name for p in tmp_path.iterdir()] == ["fig.png"]
+
+
+def test_a_writer_killed_mid_write_leaves_a_temporary_that_sweep_stale_removes(tmp_path):
+    import subprocess
+    import sys
+
+    script = ("import os, signal, sys\nfrom sfaloc import atomic\n"
+              "with atomic.atomic_path(sys.argv[1]) as tmp:\n"
+              "    tmp.write_text('half')\n    os.kill(os.getpid(), signal.SIGKILL)\n")
+    proc = subprocess.run([sys.executable, "-c", script, str(tmp_path / "result.json")])
+    assert proc.returncode == -9
+    left = list(tmp_path.iterdir())
+    assert len(left) == 1 and left[0].name.startswith(".result.") and left[0].name.endswith(".tmp.json")
+    assert atomic.sweep_stale(tmp_path) == left
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sweep_stale_removes_only_dead_writers_temporaries(tmp_path):
+    import os
+
+    dead, live = _dead_pid(), os.getpid()
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    stale = [tmp_path / f".a.abcd1234.{dead}.tmp.json", tmp_path / f".b.tar.x_9y8z7w.{dead}.tmp.gz",
+             tmp_path / f".c.abcdefgh.{dead}.tmp"]
+    keep = [tmp_path / f".d.abcd1234.{live}.tmp.json",  # a live writer
+            tmp_path / "e.abcd1234.1.tmp.json",  # not hidden: not ours
+            tmp_path / ".f.running.ipynb", tmp_path / ".g.tmp.json", tmp_path / "result.json",
+            tmp_path / f".h.abcd1234.{dead}.json"]  # no .tmp
+    deeper = sub / f".i.abcd1234.{dead}.tmp.npz"
+    for p in stale + keep + [deeper]:
+        p.write_text("x")
+    (tmp_path / f".dir.abcd1234.{dead}.tmp").mkdir()  # a folder is never swept
+    assert atomic.sweep_stale(tmp_path) == sorted(stale)
+    assert all(p.exists() for p in keep + [deeper])
+    assert atomic.sweep_stale(tmp_path, recursive=True) == [deeper]
+    assert atomic.sweep_stale(tmp_path / "missing") == []
+
+
+def test_check_target_and_the_folders_a_failed_command_made(tmp_path):
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(atomic.TargetError, match="--out .*afile is a file, not a folder"):
+        atomic.check_target(tmp_path / "afile" / "x" / "y.json", "--out")
+    with pytest.raises(atomic.TargetError, match="--out .* is a folder; give the path of a file"):
+        atomic.check_target(tmp_path, "--out")
+    with pytest.raises(atomic.TargetError, match="--dir .*afile is a file, not a folder"):
+        atomic.check_target(tmp_path / "afile", "--dir", folder=True)
+    assert atomic.check_target(tmp_path / "new" / "x.json", "--out") == tmp_path / "new" / "x.json"
+    made = atomic.make_dirs(tmp_path / "a" / "b" / "c")
+    assert made == [tmp_path / "a", tmp_path / "a" / "b", tmp_path / "a" / "b" / "c"]
+    (tmp_path / "a" / "kept.txt").write_text("another writer's file")
+    atomic.remove_empty(made)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "afile"]
+    assert [p.name for p in (tmp_path / "a").iterdir()] == ["kept.txt"]
+    assert atomic.make_dirs(tmp_path / "a") == []
+
+
+def test_one_line_names_the_file_of_an_os_error(tmp_path):
+    err = FileNotFoundError(2, "No such file or directory", str(tmp_path / "x"))
+    assert atomic.one_line(err) == f"{tmp_path / 'x'}: No such file or directory"
+    assert atomic.one_line(ValueError("first\nsecond")) == "first"
+    assert atomic.one_line(KeyError()) == "KeyError"

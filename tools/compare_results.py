@@ -26,7 +26,6 @@ The Markdown report goes to stdout and, atomically, to ``build/compare/compariso
 """
 from __future__ import annotations
 
-import argparse
 import fnmatch
 import math
 import os
@@ -293,7 +292,14 @@ def compare(readme_text: str, figures_dir: Path, abs_tol: float = ABS_TOL,
             r.rows_readme = len(table.rows)
             results.append(r)
             continue
-        tables = parse_tables(path.read_text(encoding="utf-8"))
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"{_label(path)} is not UTF-8 text (damaged); run `make reproduce` again to "
+                             "rewrite it") from None
+        except OSError as err:
+            raise ValueError(f"{_label(path)} cannot be read ({err.strerror})") from None
+        tables = parse_tables(text)
         results.append(compare_tables(name, caption, table, tables[0] if tables else Table([], []),
                                       abs_tol, rel_tol))
     return results
@@ -377,7 +383,9 @@ def _label(p: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="tools/compare_results.py", description=__doc__.split("\n\n")[0])
+    from sfaloc.artefact.runbook import ArgumentParser
+
+    ap = ArgumentParser(prog="tools/compare_results.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--figures", type=Path, default=ROOT / "figures", help="folder with the new tables (default figures/)")
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="README with the published tables")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "compare" / "comparison.md", help="report file")
@@ -385,13 +393,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rel-tol", type=float, default=REL_TOL, help=f"relative tolerance, 0.05 = 5 %% (default {REL_TOL})")
     ap.add_argument("--strict-timing", action="store_true", help="let the timing tables (table-07-*) fail the check too")
     args = ap.parse_args(argv)
-    if args.abs_tol < 0 or args.rel_tol < 0:
-        ap.error("tolerances must be >= 0")
+    for name, value in (("--abs-tol", args.abs_tol), ("--rel-tol", args.rel_tol)):
+        if not value >= 0 or math.isinf(value):
+            ap.error(f"{name} {value} must be a finite number >= 0")
     try:
-        readme_text = args.readme.read_text(encoding="utf-8")
-        results = compare(readme_text, args.figures, args.abs_tol, args.rel_tol)
-    except (OSError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        if not args.readme.is_file():
+            raise ValueError(f"--readme {_label(args.readme)} does not exist; give the README with the published "
+                             "tables (default README.md)")
+        if not args.figures.is_dir():
+            raise ValueError(f"--figures {_label(args.figures)} is not a folder; run `make reproduce` first (it writes "
+                             "the tables there), or give the folder of the new tables")
+        atomic.check_target(args.out, "--out")
+        try:
+            readme_text = args.readme.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"--readme {_label(args.readme)} is not UTF-8 text; give the README") from None
+        try:
+            results = compare(readme_text, args.figures, args.abs_tol, args.rel_tol)
+        except ValueError as e:
+            if "no results section" not in str(e):
+                raise
+            raise ValueError(f"--readme {_label(args.readme)}: {e}; give the README that `make readme` filled") from None
+    except ValueError as e:
+        print(f"error: {atomic.one_line(e)}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"error: {atomic.one_line(e)}", file=sys.stderr)
         return 2
     if not results:
         print(f"error: {_label(args.readme)} has no captioned tables in its results section", file=sys.stderr)
@@ -402,9 +429,9 @@ def main(argv: list[str] | None = None) -> int:
     atomic.write_text(args.out, text)
     print(f"\nreport written to {_label(args.out)}")
     code = exit_code(results, args.strict_timing)
-    for r in results:
-        if r.missing_file:
-            print(f"error: {fig_label}/{r.name} missing: run `make reproduce` first", file=sys.stderr)
+    missing = [f"{fig_label}/{r.name}" for r in results if r.missing_file]
+    if missing:
+        print(f"error: {', '.join(missing)} missing: run `make reproduce` first", file=sys.stderr)
     if code == 1:
         print("some results differ beyond the tolerance (see the report)", file=sys.stderr)
     return code

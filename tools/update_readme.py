@@ -8,12 +8,19 @@ to ``docs/`` so that the README shows them in a fresh clone; and the text betwee
 ``<!-- perf:start -->`` and ``<!-- perf:end -->`` with the performance table, from the
 benchmarks' JSON (``build/bench/``) and notebook 07's ``results-07-timing.json``. Nothing in
 either section is typed.
+
+Every input is read and checked before anything is written: a missing or damaged file (not
+UTF-8, not JSON, without the fields the tables need) or a README without the markers stops it
+with one line ``error: ...`` naming the file, exit 2, and neither README.md nor docs/ changes.
+``--figures``, ``--bench``, ``--readme`` and ``--docs`` point it at other folders (the tests do).
 """
 import json
 import sys
 from pathlib import Path
 
 from sfaloc import atomic
+from sfaloc.artefact.runbook import ArgumentParser
+from sfaloc.paths import shown
 from sfaloc.profiles import dataset_fields
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,55 +110,112 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int) -> l
     return rows
 
 
-def _replace(text: str, start: str, end: str, body: list[str]) -> str:
+def _replace(text: str, start: str, end: str, body: list[str], readme: Path) -> str:
     if start not in text or end not in text:
-        raise SystemExit(f"error: README.md lacks the markers {start} ... {end}")
+        raise ValueError(f"{shown(readme)} lacks the markers {start} ... {end}; put them around the section "
+                         "to fill (see the repository's README.md)")
     head, rest = text.split(start, 1)
     _, tail = rest.split(end, 1)
     return head + "\n".join([start, ""] + body + ["", end]) + tail
 
 
-def main() -> int:
-    missing = [n for n, _ in TABLES if not (FIG / n).exists()] + [f for f in FIGURES if not (FIG / f).exists()]
-    missing += [] if (FIG / "results-07-timing.json").exists() else ["results-07-timing.json"]
-    if missing or not (FIG / "claims.md").exists():
-        print(f"error: run `make reproduce` first; missing in figures/: {', '.join(missing) or 'claims.md'}", file=sys.stderr)
+def _read_text(path: Path, remedy: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{shown(path)} is not UTF-8 text (damaged); {remedy}") from None
+    except OSError as err:
+        raise ValueError(f"{shown(path)} cannot be read ({err.strerror}); {remedy}") from None
+
+
+#: The top-level fields each JSON input must have (what :func:`performance_rows` reads).
+_FIELDS = {"render.json": ("threads", "renders", "unwrap_ms", "unwrap_features_ms", "date"),
+           "sfa.json": ("shape", "models", "floor", "date"),
+           "results-07-timing.json": ("threads", "runs")}
+
+
+def _read_json(path: Path, remedy: str) -> dict:
+    text = _read_text(path, remedy)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{shown(path)} is damaged (not valid JSON: {err.msg}, line {err.lineno} column "
+                         f"{err.colno}); {remedy}") from None
+    missing = [k for k in _FIELDS.get(path.name, ()) if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise ValueError(f"{shown(path)} has no {', '.join(missing)} (written by an older version?); {remedy}")
+    return data
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = ArgumentParser(prog="tools/update_readme.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--figures", type=Path, default=FIG, help="the paper profile's figures and tables (default figures/)")
+    ap.add_argument("--bench", type=Path, default=BENCH, help="the benchmarks' JSON (default build/bench/)")
+    ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="the README to fill (default README.md)")
+    ap.add_argument("--docs", type=Path, default=DOCS, help="where the README's figures are copied (default docs/)")
+    args = ap.parse_args(argv)
+    try:
+        copies, text = prepare(args.figures, args.bench, args.readme, args.docs)
+    except ValueError as err:
+        print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
-    DOCS.mkdir(exist_ok=True)
-    parts = [START, ""]
-    for f in FIGURES:
-        atomic.copy_file(FIG / f, DOCS / f)
-    parts += [f"![error vs conditions](docs/{FIGURES[0]})", ""]
+    try:
+        for src, dst in copies:
+            atomic.copy_file(src, dst)
+        atomic.write_text(args.readme, text)
+    except OSError as err:
+        print(f"error: {atomic.one_line(err)}; {shown(args.readme)} and {shown(args.docs)}/ may be partly updated, "
+              "run again", file=sys.stderr)
+        return 1
+    print(f"{shown(args.readme)} results and performance sections updated from {shown(args.figures)}/ and "
+          f"{shown(args.bench)}/")
+    return 0
+
+
+def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list[tuple[Path, Path]], str]:
+    """Read and check every input; returns the figure copies to make (source, destination) and
+    the new README text, and writes nothing. Raises ValueError naming the file that is missing
+    or damaged, or the destination that cannot be written."""
+    if not fig.is_dir():
+        raise ValueError(f"the figures folder {shown(fig)} does not exist; run `make reproduce` first (or give --figures)")
+    missing = [n for n, _ in TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
+    missing += [n for n in ("results-07-timing.json", "claims.md") if not (fig / n).is_file()]
+    if missing:
+        raise ValueError(f"run `make reproduce` first; missing in {shown(fig)}/: {', '.join(missing)}")
+    if not readme_path.is_file():
+        raise ValueError(f"--readme {shown(readme_path)} does not exist; give the README to fill (default README.md)")
+    render, sfa = bench / "render.json", bench / "sfa.json"
+    for path in (render, sfa):
+        if not path.is_file():
+            raise ValueError(f"run `make bench` first; missing {shown(path)}")
+    again = "run `make reproduce` again to rewrite it"
+    tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES}
+    claims = _read_text(fig / "claims.md", again).strip().splitlines()
+    timing = _read_json(fig / "results-07-timing.json", again)
+    render_d = _read_json(render, "run `make bench` again to rewrite it")
+    sfa_d = _read_json(sfa, "run `make bench` again to rewrite it")
+    readme = _read_text(readme_path, "give the README to fill with --readme")
+    copies = [(fig / f, docs / f) for f in FIGURES]
+    for _, dst in copies:
+        atomic.check_target(dst, "--docs")
+    atomic.check_target(readme_path, "--readme")
+    parts = [f"![error vs conditions](docs/{FIGURES[0]})", ""]
     for name, caption in TABLES:
-        parts += [f"**{caption}** (`figures/{name}`)", "", (FIG / name).read_text().strip(), ""]
-    claims = (FIG / "claims.md").read_text().strip().splitlines()
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
     parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", ""] + claims[2:] + [""]
-    parts += [f"![predicted vs true](docs/{FIGURES[1]})", "", END]
-    readme = (ROOT / "README.md").read_text()
-    if START not in readme or END not in readme:
-        print("error: README.md lacks the results markers", file=sys.stderr)
-        return 2
-    head, rest = readme.split(START, 1)
-    _, tail = rest.split(END, 1)
-    readme = head + "\n".join(parts) + tail
-    render, sfa = BENCH / "render.json", BENCH / "sfa.json"
-    if not render.exists() or not sfa.exists():
-        print(f"error: run `make bench` first; missing {render if not render.exists() else sfa}", file=sys.stderr)
-        return 2
+    parts += [f"![predicted vs true](docs/{FIGURES[1]})"]
+    readme = _replace(readme, START, END, parts, readme_path)
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
-        rows = performance_rows(json.loads(render.read_text()), json.loads(sfa.read_text()),
-                                json.loads((FIG / "results-07-timing.json").read_text()), paper_spp)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    dates = sorted({json.loads(render.read_text())["date"], json.loads(sfa.read_text())["date"]})
+        rows = performance_rows(render_d, sfa_d, timing, paper_spp)
+    except (KeyError, TypeError, IndexError, ZeroDivisionError) as err:
+        raise ValueError(f"{shown(render)}, {shown(sfa)} or {shown(fig / 'results-07-timing.json')} lacks what the "
+                         f"performance table needs ({type(err).__name__}: {err}); run `make bench` and "
+                         "`make reproduce` again") from None
+    dates = sorted({str(render_d["date"]), str(sfa_d["date"])})
     note = (f"From `make bench` on {' and '.join(dates)} (`build/bench/*.json`) and notebook 07 of the last "
             "`make reproduce`; ratios are measured side by side in one run. Re-run both to measure your machine.")
-    readme = _replace(readme, PERF_START, PERF_END, [note, ""] + rows)
-    atomic.write_text(ROOT / "README.md", readme)
-    print("README.md results and performance sections updated from figures/ and build/bench/")
-    return 0
+    return copies, _replace(readme, PERF_START, PERF_END, [note, ""] + rows, readme_path)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,14 @@
 
 A reader (or a resumed run) therefore sees either the old complete file or the new complete
 file, never a half-written one, even if the writer is killed.
+
+A writer killed outright (SIGKILL, a power cut) cannot remove its temporary file. The name of
+every temporary file carries the writer's process id (``.<stem>.<random>.<pid>.tmp<suffix>``),
+so :func:`sweep_stale` can tell the leftovers of dead writers from the files being written now.
+
+The entry points check where they will write before they start (:func:`check_target`) and
+remove the folders they made if they fail (:func:`make_dirs`, :func:`remove_empty`), so that
+bad input leaves nothing behind.
 """
 from __future__ import annotations
 
@@ -9,13 +17,36 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator
 
 import numpy as np
+
+#: The name of a temporary file of :func:`atomic_path`: ``.<stem>.<8 random>.<pid>.tmp<suffix>``.
+TEMP_NAME = re.compile(r"^\..*\.[a-z0-9_]{8}\.(?P<pid>[1-9][0-9]*)\.tmp(\.[^.]*)?$")
+
+
+def _temp_file(path: Path) -> Path:
+    """A new empty temporary file next to ``path`` (see :data:`TEMP_NAME`), readable as usual."""
+    for attempt in range(3):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".{os.getpid()}.tmp{path.suffix}",
+                                       dir=path.parent)
+            break
+        except FileNotFoundError:  # the folder was removed in between (a failed writer's clean-up)
+            if attempt == 2:
+                raise
+    os.close(fd)
+    # mkstemp makes the file private (0600); results are ordinary files, readable as usual.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    return Path(tmp)
 
 
 @contextlib.contextmanager
@@ -23,18 +54,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on success rename it onto ``path``.
 
     The temporary name keeps the suffix of ``path`` so that writers which choose a format by
-    suffix (matplotlib, OpenCV, numpy) still work. On an exception the temporary file is
-    removed and ``path`` is left untouched.
+    suffix (matplotlib, OpenCV, numpy) still work, and holds the writer's process id
+    (:data:`TEMP_NAME`, :func:`sweep_stale`). On an exception the temporary file is removed and
+    ``path`` is left untouched.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
-    os.close(fd)
-    # mkstemp makes the file private (0600); results are ordinary files, readable as usual.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    tmp_path = Path(tmp)
+    tmp_path = _temp_file(path)
     try:
         yield tmp_path
         os.replace(tmp_path, path)
@@ -113,3 +138,113 @@ def sha256(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
         while block := fh.read(chunk):
             h.update(block)
     return h.hexdigest()
+
+
+# --- what the entry points use: stale temporaries, where they may write --------------------------
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists (on this machine; one of another user's counts)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OverflowError:
+        return False
+    return True
+
+
+def sweep_stale(folder: str | os.PathLike, recursive: bool = False) -> list[Path]:
+    """Remove the temporary files of atomic writes in ``folder`` whose writer is dead.
+
+    A temporary file is one named as :func:`atomic_path` names them (:data:`TEMP_NAME`); its
+    writer is the process whose id the name holds. Files of live processes, files named
+    otherwise and sub-folders (unless ``recursive``) are left alone; a missing folder is
+    nothing to sweep. Returns the removed paths, sorted.
+
+    The liveness check is local: a folder shared by several machines (a network disk) should
+    be swept only where no other machine writes into it.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    for p in sorted(folder.rglob(".*") if recursive else folder.glob(".*")):
+        m = TEMP_NAME.match(p.name)
+        if m is None or not p.is_file() or p.is_symlink() or _alive(int(m.group("pid"))):
+            continue
+        try:
+            p.unlink()
+        except FileNotFoundError:  # swept by another process just now
+            continue
+        removed.append(p)
+    return removed
+
+
+class TargetError(ValueError):
+    """An output path the command cannot write (see :func:`check_target`)."""
+
+
+def check_target(path: str | os.PathLike, option: str, folder: bool = False, remedy: str | None = None) -> Path:
+    """Check, before anything is written, that ``path`` can be written: as a file, or as a folder
+    (``folder=True``) that the command fills. Returns the resolved path.
+
+    Raises :class:`TargetError` naming ``option`` (how the user gave the path, e.g. ``--out``),
+    the culprit and the remedy (``remedy``, default "choose another <option>"), when ``path`` is
+    a folder where a file belongs or a file where a folder belongs, when one of the folders
+    above it is a file, or when the nearest existing folder above it cannot be written into.
+    """
+    from sfaloc.paths import shown
+
+    remedy = remedy or f"choose another {option}"
+    path = Path(path).resolve()
+    if folder and path.exists() and not path.is_dir():
+        raise TargetError(f"{option} {shown(path)} is a file, not a folder; {remedy} or move that file away")
+    if not folder and path.is_dir():
+        raise TargetError(f"{option} {shown(path)} is a folder; give the path of a file in it")
+    existing = path if folder and path.is_dir() else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise TargetError(f"{option} {shown(path)}: {shown(existing)} is a file, not a folder; "
+                          f"{remedy} or move that file away")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise TargetError(f"{option} {shown(path)}: the folder {shown(existing)} is not writable; "
+                          f"{remedy} or make the folder writable")
+    return path
+
+
+def make_dirs(folder: str | os.PathLike) -> list[Path]:
+    """Create ``folder`` and its missing parents; returns those it created, outermost first, for
+    :func:`remove_empty` to take back if the command fails."""
+    folder = Path(folder)
+    missing = []
+    p = folder
+    while not p.exists():
+        missing.append(p)
+        p = p.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    return missing[::-1]
+
+
+def remove_empty(folders: Iterable[Path]) -> None:
+    """Remove the folders of :func:`make_dirs` that are empty, innermost first (a folder another
+    writer has put a file into in the meantime stays)."""
+    for p in sorted(folders, key=lambda q: len(Path(q).parts), reverse=True):
+        with contextlib.suppress(OSError):
+            Path(p).rmdir()
+
+
+def one_line(err: BaseException) -> str:
+    """The first line of an exception's message (its class name if it has none), for the
+    ``error: ...`` line of a command; an :class:`OSError` names its file."""
+    if isinstance(err, OSError) and err.strerror:
+        from sfaloc.paths import shown
+
+        where = f"{shown(err.filename)}: " if err.filename else ""
+        return f"{where}{err.strerror}"
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__

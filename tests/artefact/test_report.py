@@ -237,6 +237,34 @@ def test_check_report_finds_broken_links_and_main_fails_on_them(tmp_path, monkey
     assert any("'nowhere'" in p for p in problems)
     assert any("outside the report" in p for p in problems)
     assert check_report(tmp_path / "nothing") == [f"{tmp_path / 'nothing'}: no index.html"]
-    monkeypatch.setattr(report, "build_report", lambda profile: tmp_path / "index.html")
+    monkeypatch.setattr(report, "build_report", lambda profile, build=None, figures=None: tmp_path / "index.html")
     assert report.main(["--profile", "quick"]) == 1
     assert "missing.html" in capsys.readouterr().err
+
+
+def test_main_takes_the_build_and_figures_folders_and_sweeps_stale_temporaries(tmp_path):
+    import subprocess
+    import sys
+
+    build, figures = make_build(tmp_path)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    (build / "report").mkdir()
+    stale = build / "report" / f".index.abcd1234.{dead}.tmp.html"
+    stale.write_text("<html")
+    assert report.main(["--profile", "quick", "--build", str(build), "--figures", str(figures)]) == 0
+    assert (build / "report" / "index.html").is_file() and (figures / "claims.md").is_file()
+    assert not stale.exists()
+
+
+def test_a_damaged_input_writes_nothing(tmp_path):
+    build, figures = make_build(tmp_path)
+    (figures / "results-07-timing.json").write_text('{"exec_ratio": 80.0,')
+    before = sorted(tmp_path.rglob("*"))
+    with pytest.raises(ValueError, match=r"results-07-timing\.json is damaged \(not valid JSON"):
+        build_report("quick", build=build, figures=figures)
+    (figures / "results-07-timing.json").unlink()
+    (build / "01-data.ipynb").write_text('{"cells": [')
+    with pytest.raises(ValueError, match=r"notebook .*01-data\.ipynb is not valid JSON"):
+        build_report("quick", build=build, figures=figures)
+    assert sorted(tmp_path.rglob("*")) == [p for p in before if p.name != "results-07-timing.json"]

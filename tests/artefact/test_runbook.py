@@ -1,5 +1,6 @@
 """The notebook runner: a failure names the cell, keeps the failed notebook, leaves no output."""
 import nbformat
+import pytest
 from nbformat.v4 import new_code_cell, new_notebook
 
 from sfaloc.artefact import runbook
@@ -83,3 +84,99 @@ def test_profile_parameters_are_defaults_plus_profile():
     assert quick["profile"] == "quick" and paper["profile"] == "paper"
     assert isinstance(quick["methods"], list) and paper["hier_ns"] == [1, 3, 5, 7, 9]
     assert paper["methods"] == quick["methods"]  # not set by the paper profile: the default
+
+
+def _profile_folder(tmp_path):
+    params = tmp_path / "params"
+    params.mkdir()
+    (params / "mine.yaml").write_text("dataset:\n  name: tiny\n")
+    return params
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_run_and_leaves_nothing(tmp_path):
+    """A cancelled CI job sends SIGTERM: the run ends (exit 143) with one error line, and neither the
+    executed notebook, nor its temporary file, nor the folders the run made remain, nor its kernel."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    params = _profile_folder(tmp_path)
+    nb = _notebook(tmp_path / "95-sleeps.ipynb", "print('sleeping', flush=True)\nimport os, time\n"
+                   "open(os.environ['KERNEL_PID_FILE'], 'w').write(str(os.getpid()))\ntime.sleep(120)")
+    out = tmp_path / "out" / "deep" / "95-sleeps.ipynb"
+    kernel_pid_file = tmp_path / "kernel.pid"
+    before = sorted(tmp_path.rglob("*"))
+    proc = subprocess.Popen([sys.executable, "-m", "sfaloc.artefact.runbook", str(nb), "--profile", "mine",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "SFALOC_PARAMS": str(params), "KERNEL_PID_FILE": str(kernel_pid_file)})
+    try:
+        deadline = time.time() + 90
+        while time.time() < deadline and not (kernel_pid_file.exists() and kernel_pid_file.read_text()):
+            time.sleep(0.1)
+        assert kernel_pid_file.exists(), "the notebook never started"
+        assert list(out.parent.glob(".*.tmp.ipynb")), "no temporary notebook while running"
+        kernel = int(kernel_pid_file.read_text())
+        kernel_pid_file.unlink()
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    deadline = time.time() + 20
+    while time.time() < deadline and _alive(kernel):
+        time.sleep(0.1)
+    assert not _alive(kernel), "the notebook's kernel outlived the run"
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr, stderr
+    errors = [line for line in stderr.splitlines() if line.startswith("error: ")]
+    assert errors == [f"error: {nb} stopped by SIGTERM; nothing was written to {out}"], stderr
+    assert not out.exists() and not (tmp_path / "out").exists()
+    assert sorted(tmp_path.rglob("*")) == before
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet reaped, does not)."""
+    import os
+
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+    except OSError:
+        return os.path.exists(f"/proc/{pid}")
+
+
+def test_bad_input_is_refused_before_anything_is_made(tmp_path, monkeypatch):
+    params = _profile_folder(tmp_path)
+    from sfaloc import paths
+
+    monkeypatch.setattr(paths, "PARAMS", params)
+    nb = _notebook(tmp_path / "94-x.ipynb", "pass")
+    (tmp_path / "afile").write_text("")
+    for out, match in [(tmp_path / "afile" / "sub" / "x.ipynb", "afile is a file"),
+                       (tmp_path, "is a folder"), (tmp_path / "o" / "x.txt", "does not end in .ipynb"),
+                       (nb, "the notebook itself")]:
+        with pytest.raises(ValueError, match=match):
+            runbook.run(nb, "mine", out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["94-x.ipynb", "afile", "params"]
+
+
+def test_a_run_sweeps_temporaries_of_killed_runs(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    from sfaloc import paths
+
+    monkeypatch.setattr(paths, "PARAMS", _profile_folder(tmp_path))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    out = tmp_path / "out" / "93-ok.ipynb"
+    out.parent.mkdir()
+    stale = out.parent / f".93-ok.abcd1234.{dead}.tmp.ipynb"
+    stale.write_text("{")
+    assert runbook.run(_notebook(tmp_path / "93-ok.ipynb", "pass"), "mine", out) == 0
+    assert sorted(p.name for p in out.parent.iterdir()) == ["93-ok.ipynb"]

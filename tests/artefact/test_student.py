@@ -59,3 +59,20 @@ def test_check_exercise_not_yet_correct_and_wrong(capsys):
     assert "Exercise 2: correct" in capsys.readouterr().out
     with pytest.raises(AssertionError, match="Exercise 2: not yet - Delta of an alternating"):
         check_exercise(2, {"answer": 2}, check)
+
+
+def test_student_copies_sweep_stale_temporaries_and_refuse_a_file(tmp_path):
+    import subprocess
+    import sys
+
+    from sfaloc import atomic
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    (tmp_path / f".02-sfa.abcd1234.{dead}.tmp.ipynb").write_text("{")  # a run killed mid-write
+    written = write_student_copies(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in written)
+    with pytest.raises(atomic.TargetError, match="is a file, not a folder"):
+        write_student_copies(written[0])
+    with pytest.raises(atomic.TargetError, match="is a file, not a folder"):
+        write_student_copies(written[0] / "sub")

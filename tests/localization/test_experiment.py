@@ -34,36 +34,29 @@ def test_variance_explained_known_answer(rng):
     assert variance_explained(noise, labels)[0] < 0.15
 
 
-@pytest.fixture(scope="module")
-def quick_ds():
-    from sfaloc.world.dataset import ensure_dataset
-
-    return ensure_dataset("quick", "quick")
-
-
-def test_run_method_rejects_bad_splits(quick_ds):
+def test_run_method_rejects_bad_splits(world):
     with pytest.raises(ValueError, match="unseen"):
-        run_method("fourier-position", quick_ds, (0, 1), 1, use_cache=False)
+        run_method("fourier-position", world, (0, 1), 1, use_cache=False)
     with pytest.raises(ValueError, match="unknown method"):
-        run_method("magic", quick_ds, (0,), 1, use_cache=False)
+        run_method("magic", world, (0,), 1, use_cache=False)
 
 
 @pytest.mark.slow
-def test_reordering_localizes_on_unseen_condition(quick_ds):
-    """Issue 4's end-to-end claim on the quick dataset, with margins chosen from measured runs."""
+def test_reordering_localizes_on_unseen_condition(world):
+    """The paper's end-to-end claim on the session world, with margins chosen from measured runs."""
     from sfaloc.localization.regression import chance_error
 
     params = ModelParams(linear_dim=10, n_rows=10)  # the quick profile's model (params/quick.yaml)
-    # Train on conditions 0, 1, test on 2. Measured (quick profile, seed 0): position 1.8 m,
-    # concatenated 4.4 m, chance 7.2 m. With only 2-3 training conditions the concatenated
-    # model has spare outputs for position, so the gap is smaller than with many conditions.
+    # Train on conditions 0, 1, test on 2. On the session world (tests/conftest.py; 2026-12-16):
+    # position 1.8 m, concatenated 6.5 m, chance 7.2 m. With only 2 training conditions the
+    # concatenated model has spare outputs for position, so the gap is smaller than with many.
     train, test = (0, 1), 2
-    pos = run_method("fourier-position", quick_ds, train, test, params=params, use_cache=False)
-    cat = run_method("fourier-concatenated", quick_ds, train, test, params=params, use_cache=False)
-    chance = chance_error(quick_ds.positions, quick_ds.positions)
+    pos = run_method("fourier-position", world, train, test, params=params, use_cache=False)
+    cat = run_method("fourier-concatenated", world, train, test, params=params, use_cache=False)
+    chance = chance_error(world.positions, world.positions)
     print(f"position {pos.mean:.2f} m, concatenated {cat.mean:.2f} m, chance {chance:.2f} m")
     assert pos.mean < 0.5 * chance
     assert pos.mean < cat.mean - 1.0
     # Same inputs, same numbers.
-    again = run_method("fourier-position", quick_ds, train, test, params=params, use_cache=False)
+    again = run_method("fourier-position", world, train, test, params=params, use_cache=False)
     np.testing.assert_array_equal(again.pred, pos.pred)

@@ -6,42 +6,35 @@ from sfaloc.localization.localizer import make_localizer, prediction_agreement
 
 
 @pytest.fixture(scope="module")
-def quick_ds():
-    from sfaloc.world.dataset import ensure_dataset
-
-    return ensure_dataset("quick", "quick")
-
-
-@pytest.fixture(scope="module")
-def trained(quick_ds):
+def trained(world):
     from sfaloc.localization.experiment import ModelParams, run_method
     from sfaloc.localization.regression import fit_regression
 
     params = ModelParams(linear_dim=10, n_rows=10)
-    res = {k: run_method(f"{k}-position", quick_ds, (0, 1), 2, params=params, use_cache=False)
+    res = {k: run_method(f"{k}-position", world, (0, 1), 2, params=params, use_cache=False)
            for k in ("fourier", "hierarchical")}
     regs = {k: fit_regression(r.train_outputs, r.train_positions) for k, r in res.items()}
     return params, res, regs
 
 
-def test_hierarchical_localizer_is_the_experiment(quick_ds, trained):
+def test_hierarchical_localizer_is_the_experiment(world, trained):
     _, res, regs = trained
-    loc = make_localizer("hierarchical", res["hierarchical"].model, regs["hierarchical"], quick_ds.spec.resolution)
-    rec = quick_ds.recordings[2]
+    loc = make_localizer("hierarchical", res["hierarchical"].model, regs["hierarchical"], world.spec.resolution)
+    rec = world.recordings[2]
     for f in (0, 63):
         stages = dict(loc._stages(rec.omni(f)))
         np.testing.assert_array_equal(stages["unwrap"], rec.panoramas[f])  # same panorama bytes
         np.testing.assert_allclose(loc.localize(rec.omni(f)), res["hierarchical"].pred[f], rtol=0, atol=1e-9)
 
 
-def test_fourier_robot_path_agrees_with_the_experiment(quick_ds, trained):
+def test_fourier_robot_path_agrees_with_the_experiment(world, trained):
     """The robot path samples the features' grid directly (not bit-identical, see sfaloc.localization.localizer):
     on the quick renders it moved positions by a median 0.06 m (at most 0.3 m) and left the mean
     error within 2 % of the experiment's (measured); the margins below leave room for that."""
     params, res, regs = trained
     r = res["fourier"]
-    loc = make_localizer("fourier", r.model, regs["fourier"], quick_ds.spec.resolution, n_rows=params.n_rows)
-    rec = quick_ds.recordings[2]
+    loc = make_localizer("fourier", r.model, regs["fourier"], world.spec.resolution, n_rows=params.n_rows)
+    rec = world.recordings[2]
     pred = loc.localize_many(rec.omni(f) for f in range(len(rec)))
     agree = prediction_agreement(pred, r.pred, r.true)
     assert agree["median_diff_m"] < 0.2, agree
@@ -72,10 +65,10 @@ def test_transform_one_equals_transform(trained):
         m.transform_one(bad)
 
 
-def test_localizer_rejects_bad_input(quick_ds, trained):
+def test_localizer_rejects_bad_input(world, trained):
     params, res, regs = trained
-    loc = make_localizer("fourier", res["fourier"].model, regs["fourier"], quick_ds.spec.resolution, n_rows=10)
-    with pytest.raises(ValueError, match="expected a 128 x 128"):
+    loc = make_localizer("fourier", res["fourier"].model, regs["fourier"], world.spec.resolution, n_rows=10)
+    with pytest.raises(ValueError, match=f"expected a {world.spec.resolution} x {world.spec.resolution}"):
         loc.localize(np.zeros((64, 64, 3), np.uint8))
     with pytest.raises(ValueError, match="n_rows"):
         make_localizer("fourier", res["fourier"].model, regs["fourier"], 128, n_rows=31)

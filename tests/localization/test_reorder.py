@@ -168,12 +168,45 @@ def test_gather_values():
 def test_gather_errors():
     p = loop(n=20)
     seq = build_sequence([p, p], "concatenated")
-    with pytest.raises(ValueError, match="only 1 arrays"):
+    with pytest.raises(ValueError, match="1 arrays given for a sequence of 2 recordings"):
         gather(seq, [np.zeros((20, 3))])
-    with pytest.raises(ValueError, match="has 10 frames"):
+    with pytest.raises(ValueError, match="3 arrays given for a sequence of 2 recordings"):
+        gather(seq, [np.zeros((20, 3))] * 3)
+    with pytest.raises(ValueError, match=r"arrays\[1\] has 10 rows, expected 20"):
         gather(seq, [np.zeros((20, 3)), np.zeros((10, 3))])
     with pytest.raises(ValueError, match="all recordings need shape"):
         gather(seq, [np.zeros((20, 3)), np.zeros((20, 4))])
+    # raw chunks carry no lengths: a short array is caught by the frame it lacks
+    with pytest.raises(ValueError, match="only 1 arrays"):
+        gather(seq.chunks, [np.zeros((20, 3))])
+    with pytest.raises(ValueError, match="has 10 frames"):
+        gather(seq.chunks, [np.zeros((20, 3)), np.zeros((10, 3))])
+
+
+@pytest.mark.parametrize("ordering", ORDERINGS)
+def test_gather_refuses_arrays_longer_than_the_odometries(ordering):
+    """An array of another, longer recording would be gathered silently: only its first frames."""
+    p = loop(n=20)
+    seq = build_sequence([p, p[:15]], ordering)
+    with pytest.raises(ValueError, match=r"arrays\[1\] has 20 rows, expected 15: recording 1's odometry had 15 poses"):
+        gather(seq, [np.zeros((20, 3)), np.zeros((20, 3))])
+    with pytest.raises(ValueError, match=r"arrays\[0\] has 21 rows, expected 20"):
+        gather(seq, [np.zeros((21, 3)), np.zeros((15, 3))])
+    assert [len(d) for d in gather(seq, [np.zeros((20, 3)), np.zeros((15, 3))])] == [len(c) for c in seq.chunks]
+
+
+@pytest.mark.parametrize("bad, match", [
+    (np.zeros((20, 3)), "got one array of shape"),  # one array, not a list: its rows would be the recordings
+    (5, "got int"),
+    ([np.zeros((20, 3)), None], r"arrays\[1\] is not a numeric array .*NoneType"),
+    ([np.zeros((20, 3)), "features"], r"arrays\[1\] is not a numeric array .*str"),
+    ([np.zeros((20, 3)), 7.0], r"arrays\[1\] is not a numeric array .*shape \(\)"),
+    ([], "arrays is empty"),
+])
+def test_gather_refuses_what_is_not_a_list_of_arrays(bad, match):
+    p = loop(n=20)
+    with pytest.raises(ValueError, match=match):
+        gather(build_sequence([p, p], "concatenated"), bad)
 
 
 def test_errors():

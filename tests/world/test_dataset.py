@@ -10,16 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sfaloc.world import dataset as dsmod
-from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset, load_dataset, verify_dataset
+from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset, load_dataset, store, verify_dataset
 
 TINY = DatasetSpec(seed=3, n_conditions=2, n_poses=3, resolution=96, spp=1)
 
 
 @pytest.fixture
-def data_root(tmp_path, monkeypatch):
-    """Point every dataset folder at a temporary data/ root."""
-    monkeypatch.setattr(dsmod, "dataset_dir", lambda name: tmp_path / name)
+def data_root(tmp_path):
+    """A temporary data folder (passed as ``root=``)."""
     return tmp_path
 
 
@@ -31,13 +29,8 @@ def _files(folder: Path) -> dict:
 def reference(tmp_path_factory):
     """One uninterrupted tiny dataset, rendered once for the module."""
     root = tmp_path_factory.mktemp("ref")
-    mp = pytest.MonkeyPatch()
-    mp.setattr(dsmod, "dataset_dir", lambda name: root / name)
-    generate_dataset("tiny", TINY, show_progress=False)
-    files = _files(root / "tiny")
-    ds = load_dataset("tiny")
-    mp.undo()
-    return root / "tiny", files, ds
+    generate_dataset("tiny", TINY, show_progress=False, root=root)
+    return root / "tiny", _files(root / "tiny"), load_dataset("tiny", root=root)
 
 
 @pytest.mark.slow
@@ -61,38 +54,38 @@ def test_complete_dataset_layout_and_manifest(reference):
 @pytest.mark.slow
 def test_deterministic_and_resume_is_bit_identical(reference, data_root):
     _, ref_files, _ = reference
-    generate_dataset("tiny", TINY, max_new_frames=2, show_progress=False)  # "interrupted" after 2 frames
+    generate_dataset("tiny", TINY, max_new_frames=2, show_progress=False, root=data_root)  # "interrupted" after 2 frames
     assert not (data_root / "tiny" / "manifest.json").exists()
-    assert verify_dataset("tiny")  # incomplete is reported, not silently usable
+    assert verify_dataset("tiny", root=data_root)  # incomplete is reported, not silently usable
     with pytest.raises(DatasetError):
-        load_dataset("tiny")
-    generate_dataset("tiny", TINY, show_progress=False)  # resume
+        load_dataset("tiny", root=data_root)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)  # resume
     assert _files(data_root / "tiny") == ref_files
 
 
 @pytest.mark.slow
 def test_damaged_file_is_detected_and_redone(reference, data_root):
     _, ref_files, _ = reference
-    generate_dataset("tiny", TINY, show_progress=False)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     png = data_root / "tiny" / "omni" / "c01" / "f001.png"
     png.write_bytes(png.read_bytes()[:100])  # truncated
     npz = data_root / "tiny" / "recording-00.npz"
     npz.write_bytes(npz.read_bytes()[:-10] + b"0123456789")  # damaged
-    problems = verify_dataset("tiny")
+    problems = verify_dataset("tiny", root=data_root)
     assert any("recording-00.npz" in p for p in problems)
     with pytest.raises(DatasetError, match="not usable"):
-        load_dataset("tiny")
-    generate_dataset("tiny", TINY, show_progress=False)
+        load_dataset("tiny", root=data_root)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     assert _files(data_root / "tiny") == ref_files
 
 
 @pytest.mark.slow
 def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
-    generate_dataset("tiny", TINY, show_progress=False)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     before = _files(data_root / "tiny")
     other = DatasetSpec(**{**TINY.to_dict(), "n_poses": 4})
     with pytest.raises(DatasetError, match="different dataset.*n_poses"):
-        generate_dataset("tiny", other, show_progress=False)
+        generate_dataset("tiny", other, show_progress=False, root=data_root)
     assert _files(data_root / "tiny") == before
 
 
@@ -103,7 +96,7 @@ def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
 def test_bad_spec_rejected_writing_nothing(data_root, change, match):
     spec = DatasetSpec(**{**TINY.to_dict(), **change})
     with pytest.raises(ValueError, match=match):
-        generate_dataset("bad", spec, show_progress=False)
+        generate_dataset("bad", spec, show_progress=False, root=data_root)
     assert not (data_root / "bad").exists()
 
 
@@ -140,6 +133,7 @@ def test_cli_help_explains_options():
 
 
 @pytest.mark.slow
+@pytest.mark.blender
 def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch):
     """SIGKILL mid-render (no chance to clean up): no manifest, only journalled frames count."""
     import yaml
@@ -149,7 +143,6 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch)
     spec = {"name": name, "seed": 3, "n_conditions": 2, "n_poses": 40, "resolution": 96, "spp": 1}
     (tmp_path / "params" / "mine.yaml").write_text(yaml.safe_dump({"dataset": spec}))
     folder = tmp_path / "data" / name
-    monkeypatch.setattr(dsmod, "dataset_dir", lambda n: tmp_path / "data" / n)
     proc = subprocess.Popen([sys.executable, "-m", "sfaloc.world.dataset", "--profile", "mine"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "SFALOC_PARAMS": str(tmp_path / "params"),
@@ -162,8 +155,8 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
         assert not (folder / "manifest.json").exists()
-        assert verify_dataset(name)
-        valid = dsmod._valid_frames(folder / "omni" / "c00")
+        assert verify_dataset(name, root=tmp_path / "data")
+        valid = store.valid_frames(folder / "omni" / "c00")
         assert len(valid) >= 3
         # No temporary file is mistaken for a frame: only journalled frames count.
         assert all(not p.name.startswith(".") or ".tmp" in p.name for p in (folder / "omni" / "c00").iterdir())
@@ -174,19 +167,22 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch)
 
 @pytest.mark.slow
 def test_assembly_change_reassembles_without_rendering(reference, data_root, monkeypatch):
-    generate_dataset("tiny", TINY, show_progress=False)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     frames = sorted((data_root / "tiny" / "omni").rglob("f*.png"))
     stamps = [p.stat().st_mtime_ns for p in frames]
-    monkeypatch.setattr(dsmod, "assembly_hash", lambda: "changed")
-    assert any("assembled by a different version" in p for p in verify_dataset("tiny"))
+    from sfaloc.world.dataset import assemble
+
+    for module in (store, assemble):  # as if the assembling code had changed what it does
+        monkeypatch.setattr(module, "assembly_identity", lambda: "changed")
+    assert any("assembled by a different version" in p for p in verify_dataset("tiny", root=data_root))
 
     def no_render(*a, **k):
         raise AssertionError("frames were rendered again")
 
     import sfaloc.world.render
     monkeypatch.setattr(sfaloc.world.render, "Renderer", no_render)
-    generate_dataset("tiny", TINY, show_progress=False)
-    assert verify_dataset("tiny") == []
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    assert verify_dataset("tiny", root=data_root) == []
     assert [p.stat().st_mtime_ns for p in frames] == stamps
 
 
@@ -194,15 +190,15 @@ def test_assembly_change_reassembles_without_rendering(reference, data_root, mon
 def test_a_damaged_view_is_reported_and_rendered_again(reference, data_root):
     """verify checks the rendered views too (against their journals), and a rerun restores them."""
     _, ref_files, _ = reference
-    generate_dataset("tiny", TINY, show_progress=False)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     view = data_root / "tiny" / "omni" / "c00" / "f002.png"
     view.write_bytes(view.read_bytes()[:-8] + b"garbage!")  # same size, other bytes
     (data_root / "tiny" / "omni" / "c01" / "f000.png").unlink()
-    problems = verify_dataset("tiny")
+    problems = verify_dataset("tiny", root=data_root)
     assert any("omni/c00" in p and "f002.png" in p for p in problems)
     assert any("omni/c01" in p and "f000.png" in p for p in problems)
-    generate_dataset("tiny", TINY, show_progress=False)
-    assert not verify_dataset("tiny") and _files(data_root / "tiny") == ref_files
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    assert not verify_dataset("tiny", root=data_root) and _files(data_root / "tiny") == ref_files
 
 
 @pytest.mark.parametrize("change, match", [
@@ -213,5 +209,210 @@ def test_a_damaged_view_is_reported_and_rendered_again(reference, data_root):
 def test_wrongly_typed_spec_rejected_writing_nothing(data_root, change, match):
     spec = DatasetSpec(**{**TINY.to_dict(), **change})
     with pytest.raises(ValueError, match=match):
-        generate_dataset("bad", spec, show_progress=False)
+        generate_dataset("bad", spec, show_progress=False, root=data_root)
     assert not (data_root / "bad").exists()
+
+
+# --- identity: what a folder holds, and what makes it stale ---------------------------------
+@pytest.mark.slow
+def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_root):
+    """A dataset made before render versions were recorded (a source hash instead) is read as the
+    version whose pixels that code made: no render, and spec.json is brought to today's form."""
+    import shutil
+
+    from sfaloc.world.dataset.spec import LEGACY_RENDER_VERSIONS, identity
+
+    folder, ref_files, _ = reference
+    shutil.copytree(folder, data_root / "tiny")
+    legacy = {k: v for k, v in identity(TINY).items() if k != "render_version"}
+    legacy["code_hash"] = next(h for h, v in LEGACY_RENDER_VERSIONS.items() if v == 1)
+    (data_root / "tiny" / "spec.json").write_text(json.dumps(legacy))
+    assert verify_dataset("tiny", root=data_root) == []
+    frames = sorted((data_root / "tiny" / "omni").rglob("f*.png"))
+    stamps = [p.stat().st_mtime_ns for p in frames]
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    assert [p.stat().st_mtime_ns for p in frames] == stamps
+    assert json.loads((data_root / "tiny" / "spec.json").read_text()) == identity(TINY)
+    # an unknown source hash is not trusted: the folder is another dataset
+    legacy["code_hash"] = "0" * 64
+    (data_root / "tiny" / "spec.json").write_text(json.dumps(legacy))
+    with pytest.raises(DatasetError, match="renderer version unknown"):
+        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+
+
+@pytest.mark.slow
+def test_a_render_version_bump_makes_a_dataset_stale(reference, data_root, monkeypatch):
+    import shutil
+
+    import sfaloc.world.render
+
+    folder, _, _ = reference
+    shutil.copytree(folder, data_root / "tiny")
+    monkeypatch.setattr(sfaloc.world.render, "RENDER_VERSION", sfaloc.world.render.RENDER_VERSION + 1)
+    problems = verify_dataset("tiny", root=data_root)
+    assert any("renderer version" in p and "stale" in p for p in problems), problems
+    with pytest.raises(DatasetError, match="renderer version") as err:
+        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    assert "n_poses" not in str(err.value)  # the parameters are the same: only the renderer is blamed
+
+
+@pytest.mark.slow
+def test_a_parameter_change_is_blamed_on_the_parameters_not_the_code(reference, data_root):
+    import shutil
+
+    folder, _, _ = reference
+    shutil.copytree(folder, data_root / "tiny")
+    other = DatasetSpec(**{**TINY.to_dict(), "spp": 2})
+    with pytest.raises(DatasetError) as err:
+        generate_dataset("tiny", other, show_progress=False, root=data_root)
+    msg = str(err.value)
+    assert "spp: 1 there, 2 asked" in msg and "version" not in msg and "code" not in msg
+
+
+@pytest.mark.slow
+def test_a_comment_edit_in_every_module_re_renders_nothing_and_keeps_the_cache(world, tmp_path):
+    """Edit a comment and the first docstring of every module of the package (in a copy of src/),
+    then, in a fresh process on that copy: the session dataset is valid, generating it renders
+    nothing, and the cached experiment result is found (nothing is trained again)."""
+    import shutil
+
+    from sfaloc.localization.experiment import ModelParams, run_method
+    from sfaloc import paths
+
+    params = ModelParams(linear_dim=6, n_rows=4)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(paths, "DATA", world.path.parent)  # the cache goes beside the session world
+    try:
+        first = run_method("fourier-position", world, (0, 1), 2, params=params, profile="quick", use_cache=True)
+    finally:
+        mp.undo()
+    src = tmp_path / "src"
+    shutil.copytree(paths.ROOT / "src" / "sfaloc", src / "sfaloc", ignore=shutil.ignore_patterns("__pycache__"))
+    edited = 0
+    for f in sorted((src / "sfaloc").rglob("*.py")):
+        text = f.read_text()
+        if text.startswith('"""'):
+            text = '"""Edited. ' + text[3:]
+        f.write_text(text + "\n# an edited comment\n")
+        edited += 1
+    assert edited > 25
+    script = f"""
+import sys, json
+import numpy as np
+import sfaloc
+assert sfaloc.__file__.startswith({str(src)!r}), sfaloc.__file__
+from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset, verify_dataset
+import sfaloc.world.render as render
+import sfaloc.localization.experiment as ex
+root = {str(world.path.parent)!r}
+assert verify_dataset("world", root=root) == [], verify_dataset("world", root=root)
+def no(*a, **k):
+    raise SystemExit("rendered or trained again")
+render.Renderer = no
+ex._fit_predict = no
+spec = DatasetSpec(**{json.dumps(world.spec.to_dict())})
+generate_dataset("world", spec, root=root, show_progress=False)
+ds = load_dataset("world", root=root)
+res = ex.run_method("fourier-position", ds, (0, 1), 2, params=ex.ModelParams(linear_dim=6, n_rows=4),
+                    profile="quick", use_cache=True)
+np.save(sys.argv[1], res.pred)
+print("OK")
+"""
+    out = tmp_path / "pred.npy"
+    env = {**os.environ, "PYTHONPATH": str(src), "SFALOC_DATA": str(world.path.parent),
+           "SFALOC_PARAMS": str(paths.PARAMS)}
+    proc = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, text=True, env=env,
+                          cwd=tmp_path)
+    assert proc.returncode == 0 and "OK" in proc.stdout, proc.stdout + proc.stderr
+    np.testing.assert_array_equal(np.load(out), first.pred)
+
+
+# --- the battery: bad input at the dataset's doors -------------------------------------------
+def test_a_file_where_the_dataset_folder_belongs(data_root):
+    (data_root / "tiny").write_text("not a folder")
+    with pytest.raises(DatasetError, match="is a file"):
+        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    assert (data_root / "tiny").read_text() == "not a folder"
+    assert "is a file" in verify_dataset("tiny", root=data_root)[0]
+
+
+def test_a_file_where_the_data_folder_belongs(tmp_path):
+    (tmp_path / "data").write_text("not a folder")
+    with pytest.raises(DatasetError, match="is a file where a folder belongs"):
+        generate_dataset("tiny", TINY, show_progress=False, root=tmp_path / "data")
+    assert (tmp_path / "data").read_text() == "not a folder"
+
+
+def test_an_unwritable_data_folder(data_root, monkeypatch):
+    # Tests run as root in CI, where chmod does not stop a write: the refusal is simulated.
+    from pathlib import Path as P
+
+    def refuse(self, *a, **k):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(P, "mkdir", refuse)
+    with pytest.raises(DatasetError, match="permission denied.*SFALOC_DATA"):
+        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+
+
+@pytest.mark.parametrize("name", ["", ".hidden", "a/b", "..", None, 3])
+def test_bad_dataset_names(data_root, name):
+    with pytest.raises(ValueError, match="plain folder name"):
+        generate_dataset(name, TINY, show_progress=False, root=data_root)
+    assert list(data_root.iterdir()) == []
+
+
+@pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])
+def test_bad_thread_counts(data_root, threads):
+    with pytest.raises(ValueError, match="threads"):
+        generate_dataset("tiny", TINY, threads=threads, show_progress=False, root=data_root)
+    assert list(data_root.iterdir()) == []
+
+
+def _profile(tmp_path, text):
+    (tmp_path / "params").mkdir(exist_ok=True)
+    (tmp_path / "params" / "mine.yaml").write_text(text)
+    return {"SFALOC_PARAMS": str(tmp_path / "params"), "SFALOC_DATA": str(tmp_path / "data")}
+
+
+@pytest.mark.parametrize("text, match", [
+    ("dataset: {name: x, seed: 1\n", "not valid YAML at line"),
+    ("- a\n- b\n", "expected a mapping of sections"),
+    ("dataset: 3\n", "section 'dataset' must be a mapping"),
+    ("datasets: {a: {seed: 1}}\n", "has no `dataset:` section"),
+    ("dataset: {seed: 1}\n", "dataset: name must be a folder name"),
+    ("dataset: {name: ../x}\n", "dataset: name must be a folder name"),
+    ("dataset: {name: x, colour: red}\n", "unknown dataset parameter(s) colour"),
+    ("dataset: {name: x}\n99-nothing: {a: 1}\n", "names no notebook"),
+    ("common: {dataset: x}\ndataset: {name: x}\n", "'common' is gone"),
+    ("dataset: {name: x}\ndatasets: {x: {seed: 2}}\n", "used twice"),
+    ("dataset: {name: x, seed: 1.5}\n", "seed must be a non-negative integer"),
+    ("dataset: {name: x, odometry_noise: lots}\n", "odometry_noise must be a number"),
+    ("dataset: {name: x, camera_height: null}\n", "camera_height must be a number"),
+    ("dataset: {name: x, resolution: 1000000}\n", "at most 2048"),
+])
+def test_cli_bad_profiles(tmp_path, text, match):
+    proc = _cli("--profile", "mine", env=_profile(tmp_path, text))
+    err = proc.stderr.strip()
+    assert proc.returncode == 2 and err.startswith("error: ") and match in err, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "data").exists()
+
+
+def test_cli_refuses_dataset_with_all(tmp_path):
+    proc = _cli("--profile", "mine", "--all", "--dataset", "x", env=_profile(tmp_path, "dataset: {name: x}\n"))
+    assert proc.returncode == 2 and "not both" in proc.stderr and not (tmp_path / "data").exists()
+
+
+def test_cli_a_file_where_data_belongs(tmp_path):
+    env = _profile(tmp_path, "dataset: {name: x, n_conditions: 1, n_poses: 3, resolution: 96, spp: 1}\n")
+    (tmp_path / "data").write_text("a file")
+    proc = _cli("--profile", "mine", env=env)
+    assert proc.returncode == 2 and "is a file where a folder belongs" in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and (tmp_path / "data").read_text() == "a file"
+
+
+def test_cli_verify_of_a_missing_dataset(tmp_path):
+    proc = _cli("--profile", "mine", "--verify", env=_profile(tmp_path, "dataset: {name: x}\n"))
+    assert proc.returncode == 1 and "manifest.json missing" in proc.stderr and "NOT OK" in proc.stdout
+    assert not (tmp_path / "data").exists()

@@ -1,7 +1,8 @@
 """Real (tiny) Blender renders: determinism, conditions, yaw = circular shift, camera geometry.
 
-The Blender scene is built once per module (bpy has one global scene per process). The test that
-creates a second Renderer comes last, because it invalidates the module's renderer.
+The Blender scene is built once per module (bpy has one global scene per process); the test of a
+second Renderer superseding the first runs in a subprocess of its own, so the order of the tests
+does not matter.
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ CONDS = [Condition(light_energy=3.0, light_y=-10.0, red=0.5), Condition(light_en
 def renderer():
     from sfaloc.world.render import Renderer
 
-    r = Renderer(make_scene(0), resolution=RES, spp=SPP, threads=2, seed=0)
+    r = Renderer(make_scene(0), resolution=RES, spp=SPP, threads=2, seed=0, camera_height=0.4)
     yield r
     r.close()
 
@@ -69,7 +70,7 @@ def test_identical_across_processes_and_threads(views):
         "from sfaloc.world.scene import make_scene\n"
         "from sfaloc.world.render import Renderer\n"
         "from sfaloc.world.conditions import Condition\n"
-        f"r = Renderer(make_scene(0), resolution={RES}, spp={SPP}, threads=1, seed=0)\n"
+        f"r = Renderer(make_scene(0), resolution={RES}, spp={SPP}, threads=1, seed=0, camera_height=0.4)\n"
         f"r.apply_condition(Condition(**{CONDS[1].to_dict()!r}))\n"
         f"img = r.render_view(*{POSES[1]!r})\n"
         "print('SHA', hashlib.sha256(img.tobytes()).hexdigest())\n")
@@ -193,30 +194,80 @@ def test_bad_arguments():
     from sfaloc.world.render import Renderer
 
     s = make_scene(0)
+    ok = dict(resolution=RES, spp=1, seed=0, camera_height=0.4)
     with pytest.raises(ValueError, match=f"minimum resolution {min_omni_size()}"):
-        Renderer(s, resolution=min_omni_size() - 1)
+        Renderer(s, **{**ok, "resolution": min_omni_size() - 1})
     with pytest.raises(ValueError, match="spp"):
-        Renderer(s, resolution=RES, spp=0)
+        Renderer(s, **{**ok, "spp": 0})
+    with pytest.raises(ValueError, match="camera_height"):
+        Renderer(s, **{**ok, "camera_height": 0.0})
+    for name in ok:  # the dataset spec decides them: no defaults
+        with pytest.raises(TypeError, match=name):
+            Renderer(s, **{k: v for k, v in ok.items() if k != name})
+    with pytest.raises(TypeError):
+        Renderer(s, RES, 1, 0, 0.4)  # keywords only
 
 
 def test_missing_bpy_message(monkeypatch):
-    from sfaloc.world import render
+    from sfaloc.world.render import BpyMissingError, Renderer
 
     monkeypatch.setitem(sys.modules, "bpy", None)
-    with pytest.raises(render.BpyMissingError) as info:
-        render._import_bpy()
+    with pytest.raises(BpyMissingError) as info:
+        Renderer(make_scene(0), resolution=RES, spp=1, seed=0, camera_height=0.4)
     for words in ("make venv", "bpy==5.0.1", "requirements.lock", "Python 3.11"):
         assert words in str(info.value)
 
 
-def test_zz_second_renderer_supersedes_first(renderer):
-    """Last in the module: a second Renderer resets bpy, the first then refuses to render."""
-    from sfaloc.world.render import Renderer
+def test_every_kind_and_material_has_a_builder():
+    from sfaloc.world.render import meshes, shaders
+    from sfaloc.world.scene import KINDS, MATERIALS
 
-    with Renderer(make_scene(1), resolution=min_omni_size(), spp=1) as r2:
-        img = r2.render_view(0.0, 0.0, 0.0)
-        assert img.shape == (min_omni_size(),) * 2 + (3,)
-        with pytest.raises(RuntimeError, match="newer Renderer"):
-            renderer.render_view(0.0, 0.0, 0.0)
-    with pytest.raises(RuntimeError, match="closed"):
-        r2.render_view(0.0, 0.0, 0.0)
+    assert set(meshes.BUILDERS) == set(KINDS)
+    assert set(MATERIALS) | {"lawn", "meadow", "glass"} == set(shaders.BASES)
+
+
+@pytest.mark.blender
+def test_second_renderer_supersedes_first():
+    """A second Renderer resets bpy's one scene; the first then refuses to render, and a closed
+    one refuses too (in a subprocess: it would invalidate the module's renderer)."""
+    code = (
+        "import pytest\n"
+        "from sfaloc.world.scene import make_scene\n"
+        "from sfaloc.world.render import Renderer\n"
+        "from sfaloc.world.unwrap import min_omni_size\n"
+        "kw = dict(resolution=min_omni_size(), spp=1, seed=0, camera_height=0.4)\n"
+        "r1 = Renderer(make_scene(0), **kw)\n"
+        "with Renderer(make_scene(1), **kw) as r2:\n"
+        "    img = r2.render_view(0.0, 0.0, 0.0)\n"
+        "    assert img.shape == (min_omni_size(),) * 2 + (3,)\n"
+        "    with pytest.raises(RuntimeError, match='newer Renderer'):\n"
+        "        r1.render_view(0.0, 0.0, 0.0)\n"
+        "    r1.close()  # closing the superseded one leaves the newer scene alone\n"
+        "    assert r2.render_view(0.0, 0.0, 0.0).tobytes() == img.tobytes()\n"
+        "with pytest.raises(RuntimeError, match='closed'):\n"
+        "    r2.render_view(0.0, 0.0, 0.0)\n"
+        "print('OK')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "OK" in out.stdout, out.stderr[-2000:]
+
+
+def test_other_code_imports_the_renderer_only_through_its_facade():
+    """Outside src/sfaloc/world/render/, code imports `sfaloc.world.render` (the facade), never its
+    modules: the split by vocabulary stays free to change."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    package = root / "src" / "sfaloc" / "world" / "render"
+    files = [p for d in ("src", "benchmarks", "tools") for p in (root / d).rglob("*.py")
+             if package not in p.parents]
+    bad = []
+    for p in files:
+        for node in ast.walk(ast.parse(p.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if isinstance(node, ast.ImportFrom) and node.module == "sfaloc.world.render":
+                names += [f"sfaloc.world.render.{a.name}" for a in node.names
+                          if (package / f"{a.name}.py").is_file()]
+            bad += [f"{p.relative_to(root)}: {n}" for n in names if n.startswith("sfaloc.world.render.")]
+    assert not bad, "import the renderer via sfaloc.world.render only:\n" + "\n".join(bad)

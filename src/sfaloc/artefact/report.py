@@ -1,6 +1,7 @@
 """The report: executed notebooks as HTML with an index page, and the claims table.
 
     python -m sfaloc.artefact.report --profile paper     (prints the report's broken links, if any; exit 1)
+    python -m sfaloc.artefact.report --profile quick --build DIR --figures DIR    (another build)
 
 - ``build/<profile>/report/``, self-contained: ``NN-name.html`` from every executed notebook in
   ``build/<profile>/`` (nbconvert's lab template extended by a navigation bar and CSS for wide
@@ -17,10 +18,14 @@
 Why nbconvert and a template rather than a book tool: Jupyter Book 2 needs Node.js and Jupyter
 Book 1 pulls in the whole Sphinx stack, while nbconvert (with jinja2, mistune and bs4) is already
 installed for the notebooks. Every file is written atomically and is the same bytes for the same inputs.
+
+Every input is read and checked before the first file is written: a missing build folder, an
+executed notebook or a result file that is damaged (truncated, not JSON, not a notebook) stops
+the command with one line ``error: ...`` naming the file, exit 2, and nothing written.
 """
 from __future__ import annotations
 
-import argparse
+import json
 import re
 import sys
 from pathlib import Path
@@ -181,23 +186,61 @@ def seeds_check(verdict: str, evidence: str, seeds: dict) -> tuple[str, str]:
     return verdict, evidence
 
 
+#: How a damaged result file is remade.
+_RERUN = ("run notebook {nb} again (delete build/{profile}/{nb}.ipynb so that make reruns it, "
+          "or run it with python -m sfaloc.artefact.runbook)")
+
+
+def read_results(path: Path, profile: str = "<profile>") -> dict | None:
+    """The result file ``path`` a notebook writes (``results-NN-name.json``): ``None`` if it is
+    missing (its claims are "not testable here"); ValueError naming it, and how to remake it
+    with ``profile``, if it is damaged (unreadable, truncated, not JSON, not a JSON object)."""
+    nb = path.stem.removeprefix("results-")
+    rerun = _RERUN.format(nb=nb, profile=profile)
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{shown(path)} is damaged (not valid JSON: {err.msg}, line {err.lineno} column "
+                         f"{err.colno}); {rerun}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{shown(path)} cannot be read ({atomic.one_line(err)}); {rerun}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{shown(path)} holds a JSON {type(data).__name__}, not the results object notebook {nb} "
+                         f"writes; {rerun}")
+    return data
+
+
 def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
     """The claims table of ``profile`` as Markdown, from the result files in ``figures`` (by
-    default the profile's figures folder)."""
+    default the profile's figures folder). A missing result file makes its claims "not testable
+    here"; a damaged one, or one without the fields the verdicts read, raises ValueError naming it."""
     out = Path(figures) if figures is not None else figures_dir(profile)
-    inc = atomic.read_json(out / "results-06-incremental.json")
-    tim = atomic.read_json(out / "results-07-timing.json")
-    seeds = atomic.read_json(out / "results-08-dataset-seeds.json")
+    files = {name: out / f"results-{name}.json" for name in ("06-incremental", "07-timing", "08-dataset-seeds")}
+    inc, tim, seeds = (read_results(path, profile) for path in files.values())
     for name, res in (("06-incremental", inc), ("08-dataset-seeds", seeds)):
-        if res and any("better" not in c for c in res.get("comparisons", [])):
-            raise ValueError(f"{out / f'results-{name}.json'} was written by an older version of notebook {name} "
+        if res and not isinstance(res.get("comparisons", []), list):
+            raise ValueError(f"{shown(files[name])}: its comparisons are not a list; "
+                             f"{_RERUN.format(nb=name, profile=profile)}")
+        if res and any(not isinstance(c, dict) or "better" not in c for c in res.get("comparisons", [])):
+            raise ValueError(f"{shown(files[name])} was written by an older version of notebook {name} "
                              "(its comparisons have no 'better' column); run the notebook again (make reruns it)")
-    verdicts = {c: (v, e) for c, v, e in (_incremental_claims(inc) if inc else
+
+    def verdict_of(name: str, compute):
+        try:
+            return compute()
+        except (KeyError, TypeError, AttributeError, IndexError, ValueError) as err:
+            what = f"has no {err.args[0]!r}" if isinstance(err, KeyError) else f"has an unexpected form ({err})"
+            raise ValueError(f"{shown(files[name])} {what}: not what notebook {name} writes; "
+                             f"{_RERUN.format(nb=name, profile=profile)}") from None
+
+    verdicts = {c: (v, e) for c, v, e in (verdict_of("06-incremental", lambda: _incremental_claims(inc)) if inc else
                                           [(c, "not testable here", "results-06-incremental.json missing")
                                            for c in ("C1", "C2", "C3", "C4")])}
     if seeds and "C3" in verdicts:
-        verdicts["C3"] = seeds_check(*verdicts["C3"], seeds)
-    c5 = timing_claim(tim)
+        verdicts["C3"] = verdict_of("08-dataset-seeds", lambda: seeds_check(*verdicts["C3"], seeds))
+    c5 = verdict_of("07-timing", lambda: timing_claim(tim))
     verdicts[c5[0]] = (c5[1], c5[2])
     lines = [f"# The paper's claims and our evidence ({profile} profile)", "",
              "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07 and 08; "
@@ -237,15 +280,14 @@ def _sections(page: str) -> list[dict]:
 _NB_LINK = re.compile(r'(href=")(\d\d-[^"#/]*)\.ipynb((?:#[^"]*)?")')
 
 
-def _notebook_pages(notebooks: list[Path], report: Path) -> list[dict]:
-    """Render every executed notebook to ``report/NN-name.html``; returns, in order, each page's
-    href, title and second-level sections."""
-    import nbformat
+def _notebook_pages(notebooks: list[Path], nbs: list) -> list[dict]:
+    """Render every executed notebook (``nbs``, read from ``notebooks``) as the HTML of
+    ``report/NN-name.html``; returns, in order, each page's href, title, second-level sections
+    and ``html`` (written by :func:`build_report`). ValueError names a notebook nbconvert cannot render."""
     from nbconvert import HTMLExporter
 
     exporter = HTMLExporter(template_name="lab")
     exporter.raw_template = NOTEBOOK
-    nbs = [nbformat.read(p, as_version=4) for p in notebooks]
     titles = [next((line.lstrip("#").strip().replace("`", "") for c in nb.cells if c.cell_type == "markdown"
                     for line in c.source.splitlines() if line.startswith("# ")), p.stem)
               for p, nb in zip(notebooks, nbs)]
@@ -255,10 +297,14 @@ def _notebook_pages(notebooks: list[Path], report: Path) -> list[dict]:
         resources = {"metadata": {"name": titles[i]},
                      "sfaloc": {"index": "index.html", "figures": "figures.html", "prev": link(i - 1),
                                 "next": link(i + 1), "css": NOTEBOOK_CSS}}
-        body, _ = exporter.from_notebook_node(nb, resources=resources)
+        try:
+            body, _ = exporter.from_notebook_node(nb, resources=resources)
+        except Exception as err:  # nbconvert and its filters raise many kinds
+            raise ValueError(f"{shown(path)} cannot be rendered as HTML ({type(err).__name__}: "
+                             f"{atomic.one_line(err)}); run the notebook again or delete it") from None
         body = _NB_LINK.sub(r"\1\2.html\3", body)
-        atomic.write_text(report / f"{path.stem}.html", body)
-        pages.append({"stem": path.stem, "href": f"{path.stem}.html", "title": titles[i], "sections": _sections(body)})
+        pages.append({"stem": path.stem, "href": f"{path.stem}.html", "title": titles[i], "sections": _sections(body),
+                      "html": body})
     return pages
 
 
@@ -335,18 +381,53 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
     ``figures``, copied into ``report/figures/``), and ``claims.md`` in ``figures``.
 
     ``build`` defaults to ``build/<profile>/``, ``figures`` to the profile's figures folder. Every
-    file is written atomically and is the same bytes for the same inputs. Returns the index path.
+    input is read and checked first: ValueError, naming the culprit, for a missing build or
+    figures folder, a damaged executed notebook or result file, or a folder that cannot be
+    written, and then nothing is written. Every file is written atomically and is the same
+    bytes for the same inputs. Returns the index path.
     """
+    from sfaloc.artefact.runbook import read_notebook
+
     check_profile(profile)
-    build = Path(build) if build is not None else BUILD / profile
+    make = f"make {'reproduce' if profile == 'paper' else 'quick'}"
+    build = (Path(build) if build is not None else BUILD / profile).resolve()
+    if not build.is_dir():
+        what = "is a file, not a folder" if build.exists() else "does not exist"
+        raise ValueError(f"the build folder {shown(build)} {what}; run `{make}` first (it executes the notebooks "
+                         "into it), or give the folder of the executed notebooks with --build")
     notebooks = sorted(build.glob("[0-9][0-9]-*.ipynb"))
     if not notebooks:
-        raise ValueError(f"no executed notebooks in {build}; run `make {'reproduce' if profile == 'paper' else 'quick'}`")
-    figures = Path(figures) if figures is not None else figures_dir(profile)
-    report = build / "report"
+        raise ValueError(f"no executed notebooks in {shown(build)}; run `{make}`")
+    if figures is not None:
+        figures = Path(figures).resolve()
+        if not figures.is_dir():
+            what = "is a file, not a folder" if figures.exists() else "does not exist"
+            raise ValueError(f"the figures folder {shown(figures)} {what}; give the folder the notebooks wrote "
+                             "their figures and result files to (--figures)")
+    report = atomic.check_target(build / "report", "the report folder", folder=True,
+                                 remedy="give another --build")
+    nbs = [read_notebook(path, remedy=f"delete it and run `{make}` to execute it again") for path in notebooks]
+    figures = figures if figures is not None else figures_dir(profile)
+    atomic.check_target(figures / "claims.md", "the figures folder's claims.md")
     claims = claims_markdown(profile, figures)
+    pages = _notebook_pages(notebooks, nbs)
+    # Everything is read and rendered: from here on only writes.
+    made = atomic.make_dirs(report) + ([] if (report / "figures").exists() else [report / "figures"])
+    try:
+        atomic.sweep_stale(report, recursive=True)
+        atomic.sweep_stale(figures)
+        index = _write_report(profile, build, figures, report, claims, pages)
+    except BaseException:
+        atomic.remove_empty(made)
+        raise
+    return index
+
+
+def _write_report(profile: str, build: Path, figures: Path, report: Path, claims: str, pages: list[dict]) -> Path:
+    """The writing half of :func:`build_report`."""
     claims_path = atomic.write_text(figures / "claims.md", claims)
-    pages = _notebook_pages(notebooks, report)
+    for page in pages:
+        atomic.write_text(report / f"{page['stem']}.html", page["html"])
     listing = _figure_files(figures, report, pages)
     atomic.copy_file(claims_path, report / "figures" / "claims.md")
     by_name = {f["name"]: f for f in listing["figs"]}
@@ -421,14 +502,24 @@ def check_report(folder: str | Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sfaloc.artefact.report", description=__doc__.split("\n\n")[0])
+    from sfaloc.artefact.runbook import ArgumentParser
+
+    ap = ArgumentParser(prog="python -m sfaloc.artefact.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("--profile", required=True, help="a profile: params/<profile>.yaml (quick, paper)")
+    ap.add_argument("--build", type=Path, default=None,
+                    help="folder of the executed notebooks; the report goes to its report/ (default build/<profile>/)")
+    ap.add_argument("--figures", type=Path, default=None,
+                    help="folder of the profile's figures and result files; claims.md is written there "
+                         "(default: figures/ for paper, build/<profile>/figures/ otherwise)")
     args = ap.parse_args(argv)
     try:
-        index = build_report(args.profile)
+        index = build_report(args.profile, build=args.build, figures=args.figures)
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
+    except OSError as err:  # a write that failed after the checks (disk full, ...)
+        print(f"error: {atomic.one_line(err)}; the report is incomplete, run again", file=sys.stderr)
+        return 1
     problems = check_report(index.parent)
     for line in problems:
         print(f"report problem: {line}", file=sys.stderr)

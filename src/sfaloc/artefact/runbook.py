@@ -10,19 +10,85 @@ ignored parameter is how a run ends up reproducing the wrong thing.
 
 The executed notebook is written to a temporary file and renamed onto ``--out`` only when
 every cell succeeded. On failure the partly executed notebook is kept under
-``build/<profile>/failed/`` for inspection, the failing cell is named, and the exit is non-zero.
+``build/<profile>/failed/`` for inspection, the failing cell is named, and the exit is 1.
+
+Bad input (a missing or damaged notebook, one without a ``parameters`` cell, an unknown or
+malformed profile, an ``--out`` that cannot be written) is refused before anything runs, with
+one line ``error: ...`` that names the culprit, and exit 2. SIGTERM (a cancelled CI job, ``make``
+stopped) ends the run like an error: the temporary notebook and the folders the run made are
+removed, and the exit is 143. Temporary files of runs killed outright are swept from the
+``--out`` folder by the next run (:func:`sfaloc.atomic.sweep_stale`).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
+import signal
 import sys
 import time
 from pathlib import Path
 
+from sfaloc import atomic
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 from sfaloc.profiles import dataset_names, notebook_section
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, with the house's one-line errors: ``error: <what>; see <prog> --help`` and exit 2
+    (argparse prints its usage first). The artefact's commands and tools use it."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {message}; see {self.prog} --help\n")
+
+
+class Terminated(SystemExit):
+    """Raised by the SIGTERM handler of a command (:func:`exit_on_sigterm`): exit status 143."""
+
+    def __init__(self):
+        super().__init__(143)
+
+
+def exit_on_sigterm():
+    """Make SIGTERM end the process as an exception (:class:`Terminated`, exit 143), so that
+    ``finally`` blocks and context managers clean up; a second SIGTERM kills at once. Returns
+    the handler it replaced (for ``signal.signal(signal.SIGTERM, old)``)."""
+
+    def handler(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give another notebook"):
+    """The notebook at ``path`` (nbformat 4 node); raises ValueError naming the file, what is
+    wrong with it (missing, a folder, not UTF-8, not JSON, not a Jupyter notebook) and ``remedy``."""
+    import nbformat
+
+    where = f"notebook {shown(path)}"
+    if not path.exists():
+        raise ValueError(f"{where} does not exist; give the path of a .ipynb file, e.g. notebooks/01-dataset.ipynb")
+    if path.is_dir():
+        raise ValueError(f"{where} is a folder; give the path of a .ipynb file in it")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{where} is not a text file (not UTF-8): damaged; {remedy}") from None
+    except OSError as err:
+        raise ValueError(f"{where} cannot be read ({err.strerror}); {remedy}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{where} is not valid JSON ({err.msg}, line {err.lineno} column {err.colno}): "
+                         f"damaged or truncated; {remedy}") from None
+    if not isinstance(data, dict) or "nbformat" not in data:
+        raise ValueError(f"{where} is JSON but not a Jupyter notebook (no 'nbformat' version); {remedy}")
+    try:
+        return nbformat.reads(text, as_version=4)
+    except Exception as err:  # nbformat raises several kinds (ValidationError, NBFormatError, KeyError...)
+        raise ValueError(f"{where} is not a valid Jupyter notebook ({atomic.one_line(err)}); {remedy}") from None
 
 
 def notebook_parameters(notebook: Path, profile: str) -> dict:
@@ -32,7 +98,8 @@ def notebook_parameters(notebook: Path, profile: str) -> dict:
 
     declared = papermill.inspect_notebook(str(notebook))
     if not declared:
-        raise ValueError(f"{notebook} has no cell tagged 'parameters'")
+        raise ValueError(f"notebook {shown(notebook)} has no cell tagged 'parameters' (or declares nothing in "
+                         "it); tag the cell of its parameters 'parameters', one `name: type = default` per line")
     section = notebook_section(profile, notebook.stem)
     params = {}
     if "profile" in declared:  # every notebook learns which profile runs it (where its files go)
@@ -67,16 +134,39 @@ def profile_parameters(notebook: str, profile: str) -> dict:
     return values
 
 
+def check_run(notebook: Path, profile: str, out: Path) -> dict:
+    """Everything :func:`run` checks before it runs: the notebook (readable, a notebook, with a
+    ``parameters`` cell), the profile (known, valid, its section declared by the notebook) and
+    ``out`` (an ``.ipynb`` path that can be written, not the notebook itself). Returns the
+    parameters; raises ValueError naming the culprit."""
+    read_notebook(notebook)
+    params = notebook_parameters(notebook, profile)
+    atomic.check_target(out, "--out")
+    if out.suffix != ".ipynb":
+        raise ValueError(f"--out {shown(out)} does not end in .ipynb; the executed notebook is a notebook "
+                         f"(e.g. build/{profile}/{notebook.name})")
+    if out == notebook:
+        raise ValueError(f"--out {shown(out)} is the notebook itself; notebooks stay without outputs, "
+                         f"write the executed copy elsewhere (e.g. build/{profile}/{notebook.name})")
+    return params
+
+
+class _CellFailed(Exception):
+    """A cell raised; the partly executed notebook has been moved to ``failed``."""
+
+
 def run(notebook: Path, profile: str, out: Path) -> int:
-    """Execute ``notebook`` with ``profile`` into ``out``; returns a process exit code."""
+    """Execute ``notebook`` with ``profile`` into ``out``; returns a process exit code.
+
+    Raises ValueError (before anything is written) for bad input, see :func:`check_run`."""
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
     notebook = Path(notebook).resolve()
     out = Path(out).resolve()
-    params = notebook_parameters(notebook, profile)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.running.ipynb")
+    params = check_run(notebook, profile, out)
+    made = atomic.make_dirs(out.parent)
+    atomic.sweep_stale(out.parent)  # temporaries of runs killed outright
     # papermill forwards the notebook's printed output through the `papermill` logger.
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
     pm_log = logging.getLogger("papermill")
@@ -89,40 +179,58 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     print(f"[run] {rel} ({profile}) ...", flush=True)
     t0 = time.perf_counter()
     try:
-        papermill.execute_notebook(
-            str(notebook), str(tmp), parameters=params, kernel_name="python3",
-            cwd=str(NOTEBOOKS), progress_bar=False, log_output=True,
-        )
-    except PapermillExecutionError as err:
-        failed = BUILD / profile / "failed" / notebook.name
-        failed.parent.mkdir(parents=True, exist_ok=True)
-        if tmp.exists():
-            os.replace(tmp, failed)
-        print(
-            f"[FAILED] {rel} ({profile}): cell {err.exec_count} raised {err.ename}: {err.evalue}\n"
-            f"         the partly executed notebook is kept at {shown(failed)}",
-            file=sys.stderr, flush=True,
-        )
+        with atomic.atomic_path(out) as tmp:  # renamed onto `out` only if every cell succeeded
+            try:
+                papermill.execute_notebook(
+                    str(notebook), str(tmp), parameters=params, kernel_name="python3",
+                    cwd=str(NOTEBOOKS), progress_bar=False, log_output=True,
+                    # Stop the kernel at once when done or stopped (SIGTERM): a graceful shutdown of a
+                    # kernel busy in a cell makes it print a traceback, and there is nothing to wait for.
+                    shutdown_kernel="immediate",
+                )
+            except PapermillExecutionError as err:
+                failed = BUILD / profile / "failed" / notebook.name
+                failed.parent.mkdir(parents=True, exist_ok=True)
+                if tmp.exists():
+                    os.replace(tmp, failed)
+                raise _CellFailed(
+                    f"[FAILED] {rel} ({profile}): cell {err.exec_count} raised {err.ename}: {err.evalue}\n"
+                    f"         the partly executed notebook is kept at {shown(failed)}") from None
+    except _CellFailed as err:
+        atomic.remove_empty(made)
+        print(err, file=sys.stderr, flush=True)
         return 1
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        atomic.remove_empty(made)
         raise
-    os.replace(tmp, out)
     print(f"[done] {rel} ({profile}) in {time.perf_counter() - t0:.0f} s -> {shown(out)}", flush=True)
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sfaloc.artefact.runbook", description=__doc__.split("\n\n")[0])
+    ap = ArgumentParser(prog="python -m sfaloc.artefact.runbook", description=__doc__.split("\n\n")[0])
     ap.add_argument("notebook", type=Path, help="notebook to execute, e.g. notebooks/01-dataset.ipynb")
     ap.add_argument("--profile", required=True, help="parameter profile: quick or paper (params/<profile>.yaml)")
     ap.add_argument("--out", type=Path, required=True, help="where the executed notebook goes (under build/)")
     args = ap.parse_args(argv)
+    previous = exit_on_sigterm()
     try:
         return run(args.notebook, args.profile, args.out)
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
+    except OSError as err:  # a write that failed after the checks (disk full, a folder removed)
+        print(f"error: {atomic.one_line(err)}; nothing was written to {shown(args.out)}", file=sys.stderr)
+        return 1
+    except Terminated:
+        print(f"error: {shown(args.notebook)} stopped by SIGTERM; nothing was written to {shown(args.out)}",
+              file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print(f"error: {shown(args.notebook)} interrupted; nothing was written to {shown(args.out)}", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

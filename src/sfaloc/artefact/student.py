@@ -12,7 +12,6 @@ are right.
 """
 from __future__ import annotations
 
-import argparse
 import inspect
 import re
 import sys
@@ -93,23 +92,46 @@ def student_copy(nb):
 
 
 def write_student_copies(out_dir: Path) -> list[Path]:
-    """Write a student copy of every numbered notebook into ``out_dir``; returns the paths."""
+    """Write a student copy of every numbered notebook into ``out_dir``; returns the paths.
+
+    Every copy is made before the first is written, and ``out_dir`` is checked first
+    (:func:`sfaloc.atomic.check_target`), so that a damaged notebook or an unwritable folder
+    writes nothing (ValueError naming it); a folder this call made is removed if writing fails.
+    Leftover temporary files of a killed earlier run are swept from ``out_dir``."""
     import nbformat
 
-    paths = []
-    for src in sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb")):
-        nb = nbformat.read(src, as_version=4)
-        dest = Path(out_dir) / src.name
-        atomic.write_text(dest, nbformat.writes(student_copy(nb)))
-        paths.append(dest)
-    return paths
+    from sfaloc.artefact.runbook import read_notebook
+
+    out_dir = atomic.check_target(out_dir, "--out", folder=True)
+    copies = [(out_dir / src.name, nbformat.writes(student_copy(read_notebook(src))))
+              for src in sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb"))]
+    made = atomic.make_dirs(out_dir)
+    try:
+        atomic.sweep_stale(out_dir)
+        for dest, text in copies:
+            atomic.write_text(dest, text)
+    except BaseException:
+        atomic.remove_empty(made)
+        raise
+    return [dest for dest, _ in copies]
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sfaloc.artefact.student", description=__doc__.split("\n\n")[0])
+    from sfaloc.artefact.runbook import ArgumentParser
+
+    ap = ArgumentParser(prog="python -m sfaloc.artefact.student", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=BUILD / "student", help="output folder")
     args = ap.parse_args(argv)
-    for p in write_student_copies(args.out):
+    try:
+        written = write_student_copies(args.out)
+    except ValueError as err:
+        print(f"error: {atomic.one_line(err)}", file=sys.stderr)
+        return 2
+    except OSError as err:  # a write that failed after the checks (disk full, ...)
+        print(f"error: {atomic.one_line(err)}; the student copies in {shown(args.out)} are incomplete, "
+              "run again", file=sys.stderr)
+        return 1
+    for p in written:
         print(shown(p))
     return 0
 

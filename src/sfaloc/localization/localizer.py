@@ -18,7 +18,7 @@ the centres of the 2 x 2 blocks (shifted by half a 600-px column, which changes 
 magnitudes), so its features are the experiment's up to the difference between one bilinear
 sample and the mean of four (about 0.5 % of the feature norm on the paper's renders). That is
 our choice for the robot, made for speed; its effect on the positions is measured, not assumed:
-:func:`prediction_agreement` (reported by notebook 07 and checked in tests/test_pipeline.py).
+:func:`prediction_agreement` (reported by notebook 07 and checked in tests/localization/test_localizer.py).
 """
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ class Localizer:
             if small.shape != self.feature_shape:  # fewer rows than H/2: average them as the features do
                 small = cv2.resize(small, self.feature_shape[::-1], interpolation=cv2.INTER_AREA)
             yield "unwrap", small
-            # float32 product (half the time of float64 here), float64 out: the SFA weights are
+            # float32 product (faster than float64: make bench), float64 out: the SFA weights are
             # float64 and a mixed-dtype product would skip BLAS.
             feat = row_magnitudes(small.astype(np.float32), self.basis).astype(np.float64).ravel()
             yield "features", feat
@@ -109,7 +109,7 @@ def _prefetch(img: np.ndarray) -> None:
 
     A fresh camera frame is not in cache. Read in address order, the hardware prefetcher
     streams it in; remap's ring-shaped reads would otherwise wait on the cache misses one by
-    one (measured on 300 px frames: unwrap into 300 x 30 took 124 us without, 91 us with).
+    one (notebook 07 times the unwrap stage).
     """
     if img.flags.c_contiguous:
         img.reshape(-1)[::64].max()

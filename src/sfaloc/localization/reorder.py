@@ -336,17 +336,58 @@ def gather(chunks, arrays: Sequence[np.ndarray]) -> list[np.ndarray]:
     chunks : list of (L_k, 2) int, or a :class:`TrainingSequence`
         ``(recording, frame)`` rows.
     arrays : list of per-recording arrays ``(N_r, ...)`` with equal trailing shapes
-        (e.g. Fourier features ``(N_r, 450)``).
+        (e.g. Fourier features ``(N_r, 450)``). Given a :class:`TrainingSequence`, there must be
+        one per recording and each must have as many rows as that recording's odometry had
+        poses (``seq.lengths``): an array of another recording, or of a longer one, would
+        otherwise be gathered without a word.
 
     Returns
     -------
     list of ``(L_k, ...)`` arrays, ready for ``LinearSFA.fit(list_of_chunks)``.
+
+    Raises
+    ------
+    ValueError
+        ``arrays`` is one array instead of a list, is empty, or holds something that is not an
+        array; the number or lengths of the arrays do not match the sequence (naming the
+        array, its length and the expected one); trailing shapes differ; a chunk is malformed
+        or refers to a recording or frame that ``arrays`` lacks.
     """
+    lengths = None
     if isinstance(chunks, TrainingSequence):
+        lengths = tuple(chunks.lengths) or None
+        n_rec = chunks.n_recordings
         chunks = chunks.chunks
-    arrays = [np.asarray(a) for a in arrays]
+    if isinstance(arrays, np.ndarray):
+        raise ValueError(f"arrays must be a list with one (N_r, ...) array per recording, got one array of shape "
+                         f"{arrays.shape}; wrap a single recording's array in [ ]")
+    try:
+        arrays = list(arrays)
+    except TypeError:
+        raise ValueError(f"arrays must be a list with one (N_r, ...) array per recording, got "
+                         f"{type(arrays).__name__}") from None
     if not arrays:
         raise ValueError("arrays is empty; pass one (N_r, ...) array per recording")
+    given, arrays = arrays, []
+    for r, a in enumerate(given):
+        try:
+            arr = np.asarray(a)
+        except (TypeError, ValueError):  # e.g. a ragged list
+            arr = None
+        if arr is None or arr.ndim == 0 or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+            raise ValueError(f"arrays[{r}] is not a numeric array of one row per frame (got {type(a).__name__}"
+                             f"{'' if arr is None else f' of dtype {arr.dtype}, shape {arr.shape}'}); "
+                             "pass one (N_r, ...) array per recording")
+        arrays.append(arr)
+    if lengths is not None:
+        if len(arrays) != n_rec:
+            raise ValueError(f"{len(arrays)} arrays given for a sequence of {n_rec} recordings; pass one array per "
+                             "recording, in the order of the odometries given to build_sequence")
+        for r, (a, n) in enumerate(zip(arrays, lengths)):
+            if a.ndim >= 1 and len(a) != n:
+                raise ValueError(f"arrays[{r}] has {len(a)} rows, expected {n}: recording {r}'s odometry had {n} "
+                                 "poses when the sequence was built; pass the arrays in the same order and length "
+                                 "as the odometries given to build_sequence")
     trail = arrays[0].shape[1:]
     for r, a in enumerate(arrays):
         if a.ndim < 1 or a.shape[1:] != trail:

@@ -49,7 +49,7 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
         res = run_method(f"{kind}-position", ds, train, test.index, params=p, seed=seed, use_cache=False)
         reg = fit_regression(res.train_outputs, res.train_positions)
         loc = make_localizer(kind, res.model, reg, out["omni_size"], p.n_rows, p.n_coeffs)
-        # The hierarchical model is ~100x slower per image: time it on a quarter of the images once.
+        # The hierarchical model is much slower per image: time it on a quarter of the images once.
         imgs, reps = (omni, repeats) if kind == "fourier" else (omni[: max(3, len(omni) // 4)], 1)
         out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(imgs, reps)}
         if kind == "fourier":  # its robot path samples the features' grid directly: how close is it?

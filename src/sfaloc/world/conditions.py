@@ -13,7 +13,7 @@ those. The paper does not say which kind of lamp; our choice (made in :mod:`sfal
 * colour ``(red, 1, 1)``;
 * a dim sky (world background light, strength ``SKY_STRENGTH``) so shadows are not black;
 * film exposure ``EXPOSURE`` with the AgX view transform, chosen so that images are neither
-  dark at energy 3 nor saturated at energy 8 (checked in ``tests/test_render.py``).
+  dark at energy 3 nor saturated at energy 8 (checked in ``tests/world/test_render.py``).
 
 The real robot of the paper recorded over a whole year (day time, weather, seasons, moved
 objects). The remaining fields are stand-ins for that, all honoured by the same renderer, with

@@ -1,7 +1,7 @@
 """Unwrapping the omnidirectional (fisheye) view into a 600 x 60 panorama with OpenCV.
 
 Geometry of the omnidirectional image (as rendered by :mod:`sfaloc.world.render`, verified against
-real Blender renders in ``tests/test_render.py::test_marker_lands_at_predicted_pixel``):
+real Blender renders in ``tests/world/test_render.py::test_marker_lands_at_predicted_pixel``):
 
 * an equidistant fisheye of field of view ``fov_deg`` (240 deg) looking straight up (+z); its
   image circle fills the square image: centre ``c = (N - 1) / 2`` in OpenCV pixel coordinates

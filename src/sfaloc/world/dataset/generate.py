@@ -1,0 +1,203 @@
+"""Generating a dataset: claim its folder, render every missing view (resuming from the journal),
+then assemble the recordings (:mod:`sfaloc.world.dataset.assemble`)."""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.paths import shown
+from sfaloc.progress import progress
+from sfaloc.world.dataset.assemble import assemble
+from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
+from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, valid_frames, verify_dataset,
+                                        write_png)
+
+
+def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
+    """Make ``path`` hold (part of) exactly this dataset, or refuse (DatasetError, nothing touched)."""
+    ident = identity(spec)
+    spec_file = path / "spec.json"
+    if path.exists() and not path.is_dir():
+        raise DatasetError(f"{path} is a file, not a dataset folder; move it away or choose another dataset name")
+    if path.exists() and any(path.iterdir()):
+        old = atomic.read_json(spec_file)
+        if recorded_identity(old) != ident:
+            if not overwrite:
+                what = "an unreadable or foreign folder" if old is None else _describe_difference(old, ident)
+                raise DatasetError(
+                    f"{path} already holds a different dataset ({what}). Pass --overwrite "
+                    f"(overwrite=True) to replace it, or give this one another name in the profile.")
+            shutil.rmtree(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if atomic.read_json(spec_file) != ident:  # also turns a legacy record into today's form
+            atomic.write_json(spec_file, ident)
+    except (FileExistsError, NotADirectoryError) as err:
+        raise DatasetError(f"cannot make the dataset folder {path}: {err.filename or path} is a file where a folder "
+                           "belongs; move it away (or set SFALOC_DATA to another data folder)") from None
+    except PermissionError as err:
+        raise DatasetError(f"cannot write the dataset folder {path}: permission denied on {err.filename or path}; "
+                           "make it writable (or set SFALOC_DATA to a writable data folder)") from None
+
+
+def _describe_difference(old: dict, new: dict) -> str:
+    """What differs between a folder's recorded identity and the one asked for, in words: the
+    parameters first; the code is blamed only where the parameters are the same."""
+    old = recorded_identity(old) or {}
+    diffs = [f"{k}: {old.get('spec', {}).get(k)!r} there, {v!r} asked"
+             for k, v in new["spec"].items() if old.get("spec", {}).get(k) != v]
+    if not diffs:
+        if old.get("render_version") != new["render_version"]:
+            diffs.append(f"rendered by renderer version {old.get('render_version', 'unknown')}, this code renders "
+                         f"version {new['render_version']}")
+        if old.get("plan_hash") != new["plan_hash"]:
+            diffs.append("the same parameters now draw another scene, route or conditions (generator code changed)")
+    if old.get("format_version") != new["format_version"]:
+        diffs.append("another storage format")
+    return "; ".join(diffs) or "different identity"
+
+
+def seconds_per_view(resolution: int, spp: int, threads: int = 2) -> float:
+    """A rough render time per view (s) for the start-of-render message: a line through two
+    timings of ``make bench`` on the 2-core development machine (fixed cost + pixels x samples),
+    scaled by the thread count. Only for telling a user what to expect, never for a result."""
+    return (0.08 + 1.56e-6 * resolution ** 2 * spp) * 2 / max(1, min(threads, 2))
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
+def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, threads: int = 2,
+                     max_new_frames: int | None = None, show_progress: bool = True,
+                     root: Path | str | None = None) -> Path:
+    """Render (or finish rendering) dataset ``name`` under ``data/`` (or ``<root>/``) and return
+    its folder.
+
+    A complete dataset with this identity (spec, plan, render version) is left as it is
+    (returns at once). An incomplete one resumes where it stopped; one whose recordings were
+    assembled by other assembling code is re-assembled from its kept frames. ``max_new_frames``
+    stops after that many new renders (the dataset stays incomplete: used to test resumption).
+    Raises ValueError for a bad spec or name and DatasetError when the folder holds a different
+    dataset or cannot be written.
+    """
+    spec.validate()
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    path = dataset_folder(name, root)
+    if not (path.is_dir() and is_complete(path)
+            and recorded_identity(atomic.read_json(path / "spec.json")) == identity(spec)):
+        import importlib.util
+
+        if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
+            from sfaloc.world.render import BpyMissingError
+
+            raise BpyMissingError("bpy (Blender as a Python module) is not installed, so the dataset cannot be "
+                                  "rendered. Run `make venv` (installs bpy==5.0.1 from requirements.lock; needs "
+                                  "Python 3.11) and use .venv/bin/python.")
+    _claim_folder(path, spec, overwrite)
+    if is_complete(path):
+        return path
+    for folder in [path, *sorted((path / "omni").glob("c*"))]:  # temp files of a run killed mid-write
+        atomic.sweep_stale(folder)
+    scene, traj, conditions, odometry = make_plan(spec)
+
+    todo = []
+    for c in range(spec.n_conditions):
+        folder = path / "omni" / f"c{c:02d}"
+        folder.mkdir(parents=True, exist_ok=True)
+        valid = valid_frames(folder)
+        todo += [(c, f) for f in range(spec.n_poses) if f"f{f:03d}.png" not in valid]
+    need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json") is None
+    if todo:  # say so before a render that may take half an hour starts
+        total = spec.n_conditions * spec.n_poses
+        state = "missing" if len(todo) == total else f"incomplete ({total - len(todo)} of {total} views on disk)"
+        print(f"dataset {name!r} {state}: rendering {len(todo)} views at {spec.resolution} px, {spec.spp} spp, "
+              f"roughly {_duration(len(todo) * seconds_per_view(spec.resolution, spec.spp, threads))}; "
+              "an interrupted render resumes where it stopped", flush=True)
+    renderer = None
+    try:
+        if todo or need_top:
+            from sfaloc.world.render import Renderer
+
+            renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
+                                seed=spec.seed, camera_height=spec.camera_height)
+        if need_top:
+            renderer.apply_condition(conditions[0])
+            img, extent = renderer.render_top_view()
+            write_png(path / "top_view.png", img)
+            atomic.write_json(path / "top_view.json", {"extent": [float(e) for e in extent],
+                                                       "sha256": atomic.sha256(path / "top_view.png")})
+        current = None
+        rendered = 0
+        iterator = progress(todo, total=len(todo), desc=f"rendering {name}") if show_progress else todo
+        for c, f in iterator:
+            if max_new_frames is not None and rendered >= max_new_frames:
+                return path
+            if current != c:
+                renderer.apply_condition(conditions[c])
+                current = c
+            x, y, yaw = traj.poses[f]
+            img = renderer.render_view(float(x), float(y), float(yaw))
+            folder = path / "omni" / f"c{c:02d}"
+            digest = write_png(folder / f"f{f:03d}.png", img)
+            journal = atomic.read_json(folder / "frames.json") or {}
+            journal[f"f{f:03d}.png"] = digest
+            atomic.write_json(folder / "frames.json", journal)
+            rendered += 1
+    finally:
+        if renderer is not None:
+            renderer.close()
+    assemble(path, spec, scene, traj, conditions, odometry)
+    return path
+
+
+def render_extra_views(ds: Dataset, poses: np.ndarray, condition: int = 0, threads: int = 2) -> np.ndarray:
+    """Omnidirectional views of ``ds``'s scene at arbitrary ``poses`` (K, 3) under one condition.
+
+    For measurements the route does not contain (e.g. one place seen at several headings). The
+    renders use the dataset's own scene, resolution, samples and seed, and are cached in
+    ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity.
+    Returns (K, R, R, 3) uint8 RGB.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    key = hashlib.sha256(json.dumps({"poses": np.round(poses, 6).tolist(), "condition": int(condition),
+                                     "identity": identity(ds.spec)}, sort_keys=True).encode()).hexdigest()[:20]
+    path = ds.path / "extra" / f"views-{key}.npz"
+    if path.exists():
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return z["views"]
+        except (OSError, ValueError, KeyError):
+            path.unlink(missing_ok=True)  # damaged: render again
+    from sfaloc.world.render import Renderer
+
+    scene, _, conditions, _ = make_plan(ds.spec)
+    with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
+                  camera_height=ds.spec.camera_height) as r:
+        r.apply_condition(conditions[condition])
+        views = np.stack([r.render_view(float(x), float(y), float(yaw)) for x, y, yaw in poses])
+    atomic.write_npz(path, views=views)
+    return views
+
+
+def ensure_dataset(name: str, profile: str = "quick", threads: int = 2, root: Path | str | None = None) -> Dataset:
+    """Load dataset ``name``; if it is missing or incomplete, generate it with ``profile``'s spec
+    for that name.
+
+    Notebooks after 01 call this, so that each can be opened on its own; under ``make`` the
+    dataset already exists and this only loads it.
+    """
+    path = dataset_folder(name, root)
+    m = atomic.read_json(path / "manifest.json")
+    if m is None or verify_dataset(name, views=False, root=root):
+        # An existing dataset is redone with its own spec (damaged: only the damaged files; made
+        # by another renderer version: replaced whole); a missing one is made with the profile's.
+        spec = DatasetSpec.from_dict(m["spec"]) if m is not None else profile_spec(profile, name)[1]
+        generate_dataset(name, spec, threads=threads, overwrite=m is not None, root=root)
+    return load_dataset(name, root=root)

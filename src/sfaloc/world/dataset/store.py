@@ -1,0 +1,202 @@
+"""The dataset on disk: the loaded types, the files' helpers, the resume journal, verifying and
+loading a folder under ``data/`` (or under any ``root``, the seam the tests use)."""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.paths import dataset_dir
+from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, assembly_identity, identity, recorded_identity
+
+
+def dataset_folder(name: str, root: Path | str | None = None) -> Path:
+    """Folder of dataset ``name``: ``<root>/<name>``, by default under ``data/``
+    (:func:`sfaloc.paths.dataset_dir`). Raises ValueError for a name that is no plain folder name."""
+    if not isinstance(name, str) or not name or "/" in name or "\\" in name or name.startswith("."):
+        raise ValueError(f"dataset name must be a plain folder name, got {name!r}")
+    return Path(root) / name if root is not None else dataset_dir(name)
+
+
+@dataclass
+class Recording:
+    """One traversal of the route under one condition.
+
+    Attributes:
+        index: recording number (0-based).
+        condition: the :class:`sfaloc.world.conditions.Condition` it was rendered under.
+        panoramas: (N, 60, 600) uint8 grey panoramas.
+        panoramas_rgb: (N, 60, 600, 3) uint8 RGB panoramas.
+        poses: (N, 3) true (x [m], y [m], yaw [rad]).
+        odometry: (N, 3) odometry (x, y, yaw); equals ``poses`` when the noise is 0.
+        omni_dir: folder of the omnidirectional PNGs of this recording.
+    """
+
+    index: int
+    condition: object
+    panoramas: np.ndarray
+    panoramas_rgb: np.ndarray
+    poses: np.ndarray
+    odometry: np.ndarray
+    omni_dir: Path
+
+    def omni(self, frame: int) -> np.ndarray:
+        """The omnidirectional view of ``frame`` as (R, R, 3) uint8 RGB."""
+        return read_png(self.omni_dir / f"f{frame:03d}.png")
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+
+@dataclass
+class Dataset:
+    """A complete, verified dataset as loaded by :func:`load_dataset`."""
+
+    name: str
+    path: Path
+    spec: DatasetSpec
+    manifest: dict
+    recordings: list[Recording] = field(default_factory=list)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) true positions of the route (the same in every recording)."""
+        return self.recordings[0].poses[:, :2]
+
+    def top_view(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """(image (H, W, 3) uint8, extent (xmin, xmax, ymin, ymax) in metres) of the scene."""
+        info = self.manifest["top_view"]
+        return read_png(self.path / "top_view.png"), tuple(info["extent"])
+
+
+def write_png(path: Path, rgb: np.ndarray) -> str:
+    import cv2
+
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]))
+    if not ok:
+        raise DatasetError(f"could not encode {path}")
+    data = buf.tobytes()
+    with atomic.atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def read_png(path: Path) -> np.ndarray:
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise DatasetError(f"cannot read image {path}: missing or damaged; regenerate the dataset")
+    return img[..., ::-1].copy()
+
+
+def valid_frames(folder: Path) -> dict:
+    """The journal of finished frames whose PNG still matches its checksum."""
+    journal = atomic.read_json(folder / "frames.json") or {}
+    valid = {}
+    for name, digest in journal.items():
+        f = folder / name
+        if f.exists() and atomic.sha256(f) == digest:
+            valid[name] = digest
+    return valid
+
+
+def view_problems(path: Path, manifest: dict) -> list[str]:
+    """The rendered views of a dataset that are missing or do not match their recording's journal
+    (``omni/cNN/frames.json``), one line per recording that has any."""
+    spec = manifest.get("spec", {})
+    problems = []
+    for c in range(int(spec.get("n_conditions", 0))):
+        valid = valid_frames(path / "omni" / f"c{c:02d}")
+        bad = [f"f{f:03d}.png" for f in range(int(spec.get("n_poses", 0))) if f"f{f:03d}.png" not in valid]
+        if bad:
+            shown = ", ".join(bad[:3]) + (f" and {len(bad) - 3} more" if len(bad) > 3 else "")
+            problems.append(f"omni/c{c:02d}: view(s) {shown} missing or damaged (checksum against frames.json)")
+    return problems
+
+
+def is_complete(path: Path) -> bool:
+    """True when ``path`` holds a finished dataset whose every file and view is intact and whose
+    recordings were assembled by today's assembling code (the spec is not compared here)."""
+    m = atomic.read_json(path / "manifest.json")
+    return (bool(m) and m.get("assembly_hash") == assembly_identity()
+            and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
+            and not view_problems(path, m))
+
+
+def identity_problems(manifest: dict) -> list[str]:
+    """Why a finished dataset no longer is what its own spec makes today (empty: it still is)."""
+    spec = manifest.get("spec")
+    try:
+        want = identity(DatasetSpec.from_dict(spec).validate())
+    except (TypeError, ValueError) as err:
+        return [f"its spec.json/manifest records a spec this code cannot read ({err})"]
+    have = recorded_identity(manifest) or {}
+    problems = []
+    if have.get("format_version") != want["format_version"]:
+        problems.append(f"stored in format {have.get('format_version')}, this code reads format {want['format_version']}")
+    if have.get("render_version") != want["render_version"]:
+        problems.append(f"rendered by renderer version {have.get('render_version', 'unknown')}, this code renders "
+                        f"version {want['render_version']} (stale: regenerate it)")
+    if have.get("plan_hash") != want["plan_hash"]:
+        problems.append("the scene, route or conditions its spec draws have changed in the code since (stale: "
+                        "regenerate it)")
+    return problems
+
+
+def verify_dataset(name: str, views: bool = True, root: Path | str | None = None) -> list[str]:
+    """The list of problems with dataset ``name`` (empty when complete and intact).
+
+    ``views``: also check every rendered view against its recording's journal (a few seconds for
+    the paper's 2 790 views). Loading for an experiment skips that: it reads the recordings'
+    panoramas, whose checksums are always checked; the CLI's ``--verify`` and a render check all.
+    """
+    path = dataset_folder(name, root)
+    if path.exists() and not path.is_dir():
+        return [f"{path} is a file, not a dataset folder; move it away"]
+    m = atomic.read_json(path / "manifest.json")
+    if m is None:
+        return [f"{path}/manifest.json missing or unreadable: the dataset is incomplete"]
+    problems = identity_problems(m)
+    if not problems and m.get("assembly_hash") != assembly_identity():
+        problems.append("assembled by a different version of the unwrap/storage code (stale; "
+                        "regenerating re-assembles it from the kept frames)")
+    for f, d in m.get("checksums", {}).items():
+        p = path / f
+        if not p.exists():
+            problems.append(f"{f} missing")
+        elif atomic.sha256(p) != d:
+            problems.append(f"{f} damaged (checksum mismatch)")
+    return problems + (view_problems(path, m) if views else [])
+
+
+def load_dataset(name: str, check: bool = True, root: Path | str | None = None) -> Dataset:
+    """Load the complete dataset ``name`` from ``data/<name>/`` (or ``<root>/<name>``), verifying
+    every checksum.
+
+    Raises DatasetError with the reason and the command that fixes it.
+    """
+    from sfaloc.world.conditions import Condition
+
+    path = dataset_folder(name, root)
+    if check:
+        problems = verify_dataset(name, views=False, root=root)
+        if problems:
+            raise DatasetError(f"dataset {name!r} in {path} is not usable: " + "; ".join(problems)
+                               + f". Regenerate it: python -m sfaloc.world.dataset --profile <profile> --dataset {name} "
+                                 "(or run notebook 01)")
+    m = atomic.read_json(path / "manifest.json")
+    if m is None:
+        raise DatasetError(f"dataset {name!r} in {path} has no manifest; generate it first")
+    recs = []
+    for c in range(m["n_recordings"]):
+        with np.load(path / f"recording-{c:02d}.npz", allow_pickle=False) as z:
+            recs.append(Recording(
+                index=c, condition=Condition.from_dict(json.loads(str(z["condition"]))),
+                panoramas=z["panoramas"], panoramas_rgb=z["panoramas_rgb"], poses=z["poses"],
+                odometry=z["odometry"], omni_dir=path / "omni" / f"c{c:02d}"))
+    return Dataset(name=name, path=path, spec=DatasetSpec.from_dict(m["spec"]), manifest=m, recordings=recs)

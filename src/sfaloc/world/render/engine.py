@@ -1,0 +1,248 @@
+"""Blender itself: importing ``bpy``, its one global scene, the Cycles settings, the render call,
+quiet output and the temporary folders.
+
+* ``bpy`` has ONE global scene per process. :class:`SceneClaim` numbers the renderers of a process:
+  only the newest may touch bpy; an older one refuses instead of rendering the wrong world.
+* Cycles on the CPU, deterministic for a fixed seed (no animated seed): bit for bit across
+  processes and thread counts. Light paths: at most 2 bounces (1 diffuse). OpenImageDenoise at
+  FAST quality and prefilter (Blender's default HIGH costs much more per frame; ``make bench``
+  measures the render cost).
+* Temporary folders: every renderer works in its own ``$TMPDIR/sfaloc-render-<pid>-XXXXXXXX``
+  and points Blender's temporary directory (``preferences.filepaths.temporary_directory``; bpy
+  then makes its session folder ``blender_XXXXXX`` inside) into it. The folder is removed on
+  close, at normal interpreter exit (atexit) and on SIGTERM (turned into ``SystemExit(143)`` so
+  that ``finally`` blocks and atexit run; installed only while the default handler is in place,
+  and put back when the last renderer closes). A new renderer first sweeps the folders left by
+  processes that are no longer alive (SIGKILL, power loss). Folders named without a pid (made
+  by versions before the pid was in the name) are swept once they are a day old.
+"""
+from __future__ import annotations
+
+import atexit
+import contextlib
+import os
+import re
+import shutil
+import signal
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+
+TEMP_PREFIX = "sfaloc-render-"
+_PID_FOLDER = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
+LEGACY_MAX_AGE_S = 24 * 3600  # pid-less folders of older versions: swept when older than this
+
+
+class BpyMissingError(ImportError):
+    """Blender's Python module ``bpy`` is not importable."""
+
+
+def import_bpy():
+    try:
+        import bpy  # noqa: F401
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise BpyMissingError(
+            "Rendering needs Blender as a Python module (bpy 5.0.1), which is not importable "
+            f"here ({e}). Run `make venv` in the repository root: it creates .venv with Python "
+            "3.11 (bpy 5.0.1 is built for Python 3.11 only) and installs bpy==5.0.1 from "
+            "requirements.lock; then use .venv/bin/python or the notebook kernel 'python3' of "
+            "that environment.") from e
+    return bpy
+
+
+# --- one scene per process -----------------------------------------------------------------------
+
+class SceneClaim:
+    """A renderer's claim on bpy's global scene; a newer claim supersedes it."""
+
+    _newest = 0  # incremented by every claim; only the newest may touch bpy
+
+    def __init__(self) -> None:
+        SceneClaim._newest += 1
+        self._number = SceneClaim._newest
+
+    @property
+    def current(self) -> bool:
+        return self._number == SceneClaim._newest
+
+
+# --- quiet output --------------------------------------------------------------------------------
+
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
+    """Silence Blender's C-level prints (fd 1 and 2) while rendering."""
+    saved = []
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+    except OSError:  # pragma: no cover
+        yield
+        return
+    try:
+        for fd in (1, 2):
+            try:
+                saved.append((fd, os.dup(fd)))
+                os.dup2(devnull, fd)
+            except OSError:  # pragma: no cover
+                pass
+        yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+
+
+# --- temporary folders ---------------------------------------------------------------------------
+
+_live: dict[str, int] = {}  # temp folder -> pid of the process that made it (a fork inherits this)
+_lock = threading.Lock()
+_atexit_registered = False
+_saved_sigterm = None  # the handler ours replaced (SIG_DFL), while ours is installed
+
+
+def _on_sigterm(signum, frame):  # pragma: no cover - exercised in a subprocess by the tests
+    raise SystemExit(128 + signum)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    except OverflowError:
+        return False
+    return True
+
+
+def sweep_stale_folders(base: str | os.PathLike | None = None) -> list[Path]:
+    """Remove the ``sfaloc-render-*`` folders in ``base`` (default: the temp folder) whose process
+    is gone. Returns what was removed."""
+    base = Path(base if base is not None else tempfile.gettempdir())
+    removed = []
+    try:
+        entries = list(base.glob(TEMP_PREFIX + "*"))
+    except OSError:  # pragma: no cover
+        return removed
+    for p in entries:
+        try:
+            if not p.is_dir() or p.is_symlink():
+                continue
+            m = _PID_FOLDER.match(p.name)
+            if m:
+                stale = int(m.group(1)) != os.getpid() and not _pid_alive(int(m.group(1)))
+            else:
+                stale = time.time() - p.stat().st_mtime > LEGACY_MAX_AGE_S
+        except OSError:
+            continue
+        if stale and str(p) not in _live:
+            shutil.rmtree(p, ignore_errors=True)
+            if not p.exists():
+                removed.append(p)
+    return removed
+
+
+def _remove_all_at_exit() -> None:
+    for path in list(_live):
+        remove_temp_folder(path)
+
+
+def make_temp_folder() -> str:
+    """A fresh ``sfaloc-render-<pid>-*`` folder, removed at exit and on SIGTERM unless removed
+    before with :func:`remove_temp_folder`. Sweeps stale ones first."""
+    global _atexit_registered, _saved_sigterm
+    sweep_stale_folders()
+    path = tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-")
+    with _lock:
+        _live[path] = os.getpid()
+        if not _atexit_registered:
+            atexit.register(_remove_all_at_exit)
+            _atexit_registered = True
+        if (_saved_sigterm is None and threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL):
+            _saved_sigterm = signal.signal(signal.SIGTERM, _on_sigterm)
+    return path
+
+
+def remove_temp_folder(path: str) -> None:
+    """Remove a folder made by :func:`make_temp_folder` (only in the process that made it); the
+    SIGTERM handler is put back when no folder is left. Idempotent."""
+    global _saved_sigterm
+    with _lock:
+        owner = _live.pop(path, None)
+        if owner is not None and owner == os.getpid():
+            shutil.rmtree(path, ignore_errors=True)
+        if (not _live and _saved_sigterm is not None
+                and threading.current_thread() is threading.main_thread()):
+            if signal.getsignal(signal.SIGTERM) is _on_sigterm:  # unless someone replaced ours
+                signal.signal(signal.SIGTERM, _saved_sigterm)
+            _saved_sigterm = None
+
+
+# --- bpy's scene and the engine ------------------------------------------------------------------
+
+def reset_bpy(bpy, tempdir: str | None = None) -> None:
+    """An empty factory-settings file; Blender's temporary directory inside ``tempdir`` if given
+    (the factory settings point it back to the system's)."""
+    with quiet():
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        if tempdir is not None:
+            # setting it makes bpy remove its old session folder and make a new one in tempdir
+            bpy.context.preferences.filepaths.temporary_directory = tempdir
+
+
+def configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
+    """Cycles on the CPU, fixed seed, denoised, few bounces, 8-bit RGB PNG output."""
+    sc.render.engine = "CYCLES"
+    cy = sc.cycles
+    cy.device = "CPU"
+    cy.samples = spp
+    cy.seed = seed
+    cy.use_animated_seed = False
+    cy.use_adaptive_sampling = False
+    cy.use_denoising = True
+    cy.denoiser = "OPENIMAGEDENOISE"
+    cy.denoising_quality = "FAST"  # HIGH (the default) costs much more per frame
+    cy.denoising_prefilter = "FAST"
+    cy.denoising_use_gpu = False
+    cy.max_bounces = 2
+    cy.diffuse_bounces = 1
+    cy.glossy_bounces = 1
+    cy.transmission_bounces = 0
+    cy.volume_bounces = 0
+    cy.transparent_max_bounces = 2
+    cy.caustics_reflective = False
+    cy.caustics_refractive = False
+    sc.render.threads_mode = "FIXED"
+    sc.render.threads = threads
+    sc.render.resolution_percentage = 100
+    sc.render.use_persistent_data = True
+    sc.render.image_settings.file_format = "PNG"
+    sc.render.image_settings.color_mode = "RGB"
+    sc.render.image_settings.color_depth = "8"
+    sc.render.image_settings.compression = 0
+
+
+def render_still(bpy, sc, camera, size: int, folder: str) -> np.ndarray:
+    """Render ``camera`` at ``size`` x ``size`` px through a PNG in ``folder``: uint8 RGB."""
+    sc.camera = camera
+    sc.render.resolution_x = size
+    sc.render.resolution_y = size
+    path = os.path.join(folder, "frame.png")
+    sc.render.filepath = path
+    with quiet():
+        bpy.ops.render.render(write_still=True)
+    img = cv2.imread(path, cv2.IMREAD_COLOR)
+    try:
+        os.remove(path)
+    except OSError:
+        pass
+    if img is None or img.shape[:2] != (size, size):
+        raise RuntimeError(f"Blender did not write the expected {size} x {size} image to {path}")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)

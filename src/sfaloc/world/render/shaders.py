@@ -1,0 +1,227 @@
+"""The surfaces: procedural material node graphs, one base colour builder per material.
+
+Every material is the same chain: a base colour (``{material: builder}`` in :data:`BASES`:
+noise-varied colour, bricks, wood grain; grass and foliage follow the season), then snow on
+upward-facing surfaces, a diffuse (or, for glass, a glossy principled) BSDF, and a fog mix
+towards a haze emission with ``1 - exp(-density * distance)``. What a condition changes (season,
+snow, fog) is read from ONE shader node group shared by all materials (:class:`Shaders`), so a
+condition is applied by setting four numbers.
+
+No bump mapping: it costs render time and is invisible at the paper's resolution.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from sfaloc.world.render.lighting import FOG_COLOUR
+
+AUTUMN_GRASS = (0.30, 0.24, 0.08)
+AUTUMN_LEAVES = (0.45, 0.20, 0.04)
+SNOW_COLOUR = (0.85, 0.87, 0.90)
+CONDITION_INPUTS = ("season", "snow", "fog_density", "fog_strength")
+
+Colour = tuple[float, float, float]
+
+
+class _Graph:
+    """A material's node tree being built, with the small helpers the base colours use."""
+
+    def __init__(self, material, cond_group):
+        nt = material.node_tree
+        for n in list(nt.nodes):
+            nt.nodes.remove(n)
+        self.new, self.link = nt.nodes.new, nt.links.new
+        self.out = self.new("ShaderNodeOutputMaterial")
+        self.cond = self.new("ShaderNodeGroup")
+        self.cond.node_tree = cond_group
+        tc = self.new("ShaderNodeTexCoord")
+        self.coords = tc.outputs["Object"]
+
+    def noise(self, scale, detail=4.0, rough=0.55):
+        t = self.new("ShaderNodeTexNoise")
+        t.inputs["Scale"].default_value = scale
+        t.inputs["Detail"].default_value = detail
+        t.inputs["Roughness"].default_value = rough
+        self.link(self.coords, t.inputs["Vector"])
+        return t.outputs["Fac"]
+
+    def mix_col(self, fac, a, b):
+        mx = self.new("ShaderNodeMix")
+        mx.data_type = "RGBA"
+        if isinstance(fac, float):
+            mx.inputs["Factor"].default_value = fac
+        else:
+            self.link(fac, mx.inputs["Factor"])
+        for sock, v in ((mx.inputs[6], a), (mx.inputs[7], b)):
+            if isinstance(v, tuple):
+                sock.default_value = (*v, 1.0)
+            else:
+                self.link(v, sock)
+        return mx.outputs[2]
+
+    @staticmethod
+    def scaled(c, k):
+        return tuple(min(1.0, x * k) for x in c)
+
+    def varied(self, c, fac, lo=0.6, hi=1.4):
+        return self.mix_col(fac, self.scaled(c, lo), self.scaled(c, hi))
+
+    def seasonal(self, col_socket, autumn_socket):
+        return self.mix_col(self.cond.outputs["season"], col_socket, autumn_socket)
+
+
+# --- base colours, one per material ----------------------------------------------------------------
+
+def _grass(scale: float):
+    def base(g: _Graph, c: Colour, foliage: bool):
+        fine = g.noise(scale, 3.0, 0.7)
+        patch = g.noise(0.35, 2.0, 0.5)
+        mixf = g.new("ShaderNodeMath")
+        mixf.operation = "MULTIPLY_ADD"
+        g.link(fine, mixf.inputs[0]); mixf.inputs[1].default_value = 0.6; g.link(patch, mixf.inputs[2])
+        mixf2 = g.new("ShaderNodeMath"); mixf2.operation = "SUBTRACT"
+        g.link(mixf.outputs[0], mixf2.inputs[0]); mixf2.inputs[1].default_value = 0.3
+        fac = mixf2.outputs[0]
+        return g.seasonal(g.varied(c, fac, 0.45, 1.5), g.varied(AUTUMN_GRASS, fac, 0.5, 1.5))
+    return base
+
+
+def _leaves(g: _Graph, c: Colour, foliage: bool):
+    fac = g.noise(5.0, 4.0, 0.65)
+    if foliage:
+        return g.seasonal(g.varied(c, fac, 0.3, 1.8), g.varied(AUTUMN_LEAVES, fac, 0.4, 1.6))
+    return g.varied(c, fac, 0.3, 1.8)
+
+
+def _brick(g: _Graph, c: Colour, foliage: bool):
+    b = g.new("ShaderNodeTexBrick")
+    b.inputs["Color1"].default_value = (*g.scaled(c, 0.8), 1.0)
+    b.inputs["Color2"].default_value = (*g.scaled(c, 1.15), 1.0)
+    b.inputs["Mortar"].default_value = (0.55, 0.53, 0.5, 1.0)
+    b.inputs["Scale"].default_value = 4.0
+    b.inputs["Mortar Size"].default_value = 0.015
+    g.link(g.coords, b.inputs["Vector"])
+    return b.outputs["Color"]
+
+
+def _wood(g: _Graph, c: Colour, foliage: bool):
+    w = g.new("ShaderNodeTexWave")
+    w.inputs["Scale"].default_value = 3.0
+    w.inputs["Distortion"].default_value = 4.0
+    g.link(g.coords, w.inputs["Vector"])
+    return g.varied(c, w.outputs["Fac"], 0.7, 1.2)
+
+
+def _stony(scale: float):
+    def base(g: _Graph, c: Colour, foliage: bool):
+        return g.varied(c, g.noise(scale, 4.0, 0.7), 0.55, 1.4)
+    return base
+
+
+def _plaster(g: _Graph, c: Colour, foliage: bool):
+    return g.varied(c, g.noise(3.0, 3.0, 0.6), 0.85, 1.1)
+
+
+def _glass(g: _Graph, c: Colour, foliage: bool):
+    return g.mix_col(0.0, c, c)
+
+
+def _painted(g: _Graph, c: Colour, foliage: bool):
+    return g.varied(c, g.noise(8.0, 2.0, 0.5), 0.85, 1.1)
+
+
+#: Base colour builder of each material: ``builder(graph, colour, foliage) -> colour socket``.
+#: ``lawn``, ``meadow`` and ``glass`` are the renderer's own; the rest are
+#: :data:`sfaloc.world.scene.MATERIALS`.
+BASES: dict[str, Callable] = {
+    "lawn": _grass(60.0),
+    "meadow": _grass(35.0),
+    "leaves": _leaves,
+    "brick": _brick,
+    "wood": _wood,
+    "stone": _stony(6.0),
+    "gravel": _stony(25.0),
+    "plaster": _plaster,
+    "glass": _glass,
+    "paint": _painted,
+    "metal": _painted,
+}
+
+
+class Shaders:
+    """The condition node group and the materials of one Blender scene (each made once)."""
+
+    def __init__(self, bpy):
+        self._bpy = bpy
+        self._materials: dict[tuple, object] = {}
+        g = bpy.data.node_groups.new("condition", "ShaderNodeTree")
+        out = g.nodes.new("NodeGroupOutput")
+        self._values = {}
+        for i, name in enumerate(CONDITION_INPUTS):
+            g.interface.new_socket(name, in_out="OUTPUT", socket_type="NodeSocketFloat")
+            v = g.nodes.new("ShaderNodeValue")
+            v.outputs[0].default_value = 0.0
+            g.links.new(v.outputs[0], out.inputs[i])
+            self._values[name] = v
+        self._group = g
+
+    def set_condition(self, **values: float) -> None:
+        """Set the shared inputs (``season``, ``snow``, ``fog_density``, ``fog_strength``)."""
+        for name, value in values.items():
+            self._values[name].outputs[0].default_value = value
+
+    def material(self, kind: str, colour: Colour, foliage: bool = False):
+        """The material ``kind`` (a key of :data:`BASES`) in ``colour``; made on first use."""
+        key = (kind, tuple(round(c, 4) for c in colour), foliage)
+        if key in self._materials:
+            return self._materials[key]
+        if kind not in BASES:
+            raise ValueError(f"no material graph for {kind!r}; known: {', '.join(BASES)}")
+        m = self._bpy.data.materials.new(f"{kind}{len(self._materials)}")
+        g = _Graph(m, self._group)
+        N, L, cond = g.new, g.link, g.cond
+        base = BASES[kind](g, tuple(colour), foliage)
+
+        # snow on upward-facing surfaces, patchy, amount from the condition group
+        geo = N("ShaderNodeNewGeometry")
+        sep = N("ShaderNodeSeparateXYZ")
+        L(geo.outputs["Normal"], sep.inputs[0])
+        up = N("ShaderNodeMapRange")
+        L(sep.outputs["Z"], up.inputs["Value"])
+        up.inputs["From Min"].default_value = 0.45
+        up.inputs["From Max"].default_value = 0.85
+        patchy = N("ShaderNodeMath"); patchy.operation = "MULTIPLY_ADD"  # snow*1.6 - 0.6*noise
+        L(cond.outputs["snow"], patchy.inputs[0]); patchy.inputs[1].default_value = 1.6
+        neg = N("ShaderNodeMath"); neg.operation = "MULTIPLY"
+        L(g.noise(1.5, 3.0, 0.5), neg.inputs[0]); neg.inputs[1].default_value = -0.6
+        L(neg.outputs[0], patchy.inputs[2])
+        amount = N("ShaderNodeMath"); amount.operation = "MULTIPLY"; amount.use_clamp = True
+        L(up.outputs["Result"], amount.inputs[0]); L(patchy.outputs[0], amount.inputs[1])
+        col = g.mix_col(amount.outputs[0], base, SNOW_COLOUR)
+
+        if kind == "glass":
+            bsdf = N("ShaderNodeBsdfPrincipled")
+            bsdf.inputs["Roughness"].default_value = 0.15
+            L(col, bsdf.inputs["Base Color"])
+        else:
+            bsdf = N("ShaderNodeBsdfDiffuse")
+            L(col, bsdf.inputs["Color"])
+
+        # fog: mix towards a haze emission with 1 - exp(-density * distance)
+        cam = N("ShaderNodeCameraData")
+        m1 = N("ShaderNodeMath"); m1.operation = "MULTIPLY"
+        L(cam.outputs["View Distance"], m1.inputs[0]); L(cond.outputs["fog_density"], m1.inputs[1])
+        m2 = N("ShaderNodeMath"); m2.operation = "MULTIPLY"
+        L(m1.outputs[0], m2.inputs[0]); m2.inputs[1].default_value = -1.0
+        e = N("ShaderNodeMath"); e.operation = "EXPONENT"
+        L(m2.outputs[0], e.inputs[0])
+        f = N("ShaderNodeMath"); f.operation = "SUBTRACT"
+        f.inputs[0].default_value = 1.0; L(e.outputs[0], f.inputs[1])
+        em = N("ShaderNodeEmission")
+        em.inputs["Color"].default_value = (*FOG_COLOUR, 1.0)
+        L(cond.outputs["fog_strength"], em.inputs["Strength"])
+        ms = N("ShaderNodeMixShader")
+        L(f.outputs[0], ms.inputs[0]); L(bsdf.outputs[0], ms.inputs[1]); L(em.outputs[0], ms.inputs[2])
+        L(ms.outputs[0], g.out.inputs["Surface"])
+        self._materials[key] = m
+        return m

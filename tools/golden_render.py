@@ -1,0 +1,234 @@
+"""Golden renders: a few tiny views that guard the renderer's hand-kept ``RENDER_VERSION``.
+
+    .venv/bin/python tools/golden_render.py            compare today's renders with the goldens
+    .venv/bin/python tools/golden_render.py --write    (re)write the goldens of this RENDER_VERSION
+
+The goldens of version N live in ``tests/world/golden/vN/``: one small PNG per case (see
+``CASES``: every kind of scene object and each kind of condition is seen at least once) and
+``golden.json`` with each PNG's SHA-256, the RENDER_VERSION, the bpy version and the machine
+they were made on (CPU model and flags from /proc/cpuinfo, OS and architecture). On that
+machine (and bpy) a render must equal its golden pixel for pixel; elsewhere (other CPU
+instruction sets give slightly different floating point in Cycles and OpenImageDenoise) it
+must stay within ``TOLERANCE``. ``tests/world/test_golden_render.py`` runs the comparison;
+``--write`` writes each file atomically (temporary file + rename), the JSON last, and removes
+the goldens of other versions (git keeps them).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import platform
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sfaloc import atomic
+from sfaloc.paths import shown
+from sfaloc.world.conditions import Condition
+from sfaloc.world.render import RENDER_VERSION, Renderer
+from sfaloc.world.scene import make_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "world" / "golden"
+COMMAND = ".venv/bin/python tools/golden_render.py --write"
+
+RESOLUTION, SPP, SEED, CAMERA_HEIGHT, TOP_PX = 72, 1, 0, 0.4, 48
+#: (name, condition, pose (x, y, yaw) or "top"): the garden of make_scene(0); the views see
+#: houses, sheds, walls, hedges, trees, the fence, the path, boxes, rocks and the bench.
+CASES = [
+    ("default", Condition(), (0.0, 0.0, 0.0)),
+    ("overcast", Condition(overcast=1.0), (3.0, -2.0, 1.0)),
+    ("fog", Condition(fog=1.0), (-4.0, 3.5, 2.5)),
+    ("autumn", Condition(season_colour=1.0, light_y=7.0), (5.0, 5.0, -1.2)),
+    ("snow", Condition(snow=1.0, red=0.6), (-6.0, -5.5, 0.4)),
+    ("moved", Condition(objects_seed=3), (-3.8, -6.9, 0.8)),
+    ("low_red_sun", Condition(sun_elevation_deg=15.0, sun_azimuth_deg=-90.0, red=0.5, light_energy=8.0),
+     (6.0, 6.5, -2.0)),
+    ("top", Condition(objects_seed=3), "top"),
+]
+
+#: Off the goldens' machine: the largest mean |difference| (grey levels, over all pixels and
+#: channels) and the largest 99th percentile of the per-pixel difference (max over channels) that
+#: a case may show. Chosen from measurements on these cases (RENDER_VERSION 1): moving the camera
+#: by 1e-5 m / 1e-5 rad, a stand-in for another CPU's floating point, gives at most mean 0.09,
+#: p99 2 (1e-4: 0.27, 5; threads and reruns: identical); a 10 % greener lawn and meadow gives mean
+#: up to 1.7, repainting one box p99 13 in the view that sees it. The mean catches a change
+#: spread over the image, the percentile one confined to an object.
+TOLERANCE = {"mean": 0.4, "p99": 8.0}
+
+
+def golden_dir(version: int = RENDER_VERSION) -> Path:
+    return GOLDEN / f"v{int(version)}"
+
+
+def machine() -> dict:
+    """The CPU model and a hash of its flags (/proc/cpuinfo), OS and architecture."""
+    model, flags = "unknown", ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            key = key.strip()
+            if key in ("model name", "Model", "Hardware") and model == "unknown":
+                model = value.strip()
+            elif key in ("flags", "Features") and not flags:
+                flags = " ".join(sorted(value.split()))
+    except OSError:
+        model = platform.processor() or "unknown"
+    return {"cpu": model, "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16],
+            "platform": f"{platform.system()}-{platform.machine()}"}
+
+
+def bpy_version() -> str:
+    import bpy
+
+    return bpy.app.version_string
+
+
+def render_cases(scene=None, threads: int = 2) -> dict[str, np.ndarray]:
+    """Today's render of every case (uint8 RGB), in ``CASES`` order."""
+    out = {}
+    with Renderer(scene if scene is not None else make_scene(0), resolution=RESOLUTION, spp=SPP,
+                  seed=SEED, camera_height=CAMERA_HEIGHT, threads=threads) as r:
+        for name, cond, pose in CASES:
+            r.apply_condition(cond)
+            out[name] = r.render_top_view(TOP_PX)[0] if pose == "top" else r.render_view(*pose)
+    return out
+
+
+def differences(a: np.ndarray, b: np.ndarray) -> dict:
+    """Mean |a - b| over all values, and the 99th percentile and max of the per-pixel |a - b|."""
+    d = np.abs(a.astype(np.int16) - b.astype(np.int16))
+    per_pixel = d.max(axis=-1)
+    return {"mean": float(d.mean()), "p99": float(np.percentile(per_pixel, 99)), "max": int(per_pixel.max())}
+
+
+def within(diff: dict, tolerance: dict = TOLERANCE) -> bool:
+    return diff["mean"] <= tolerance["mean"] and diff["p99"] <= tolerance["p99"]
+
+
+def read_png(path: Path) -> np.ndarray:
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError(f"cannot read {path}")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+class GoldenError(AssertionError):
+    """The goldens are missing or damaged, or today's renders differ from them."""
+
+
+def _fail(what: str) -> GoldenError:
+    return GoldenError(f"{what}\nrendered pixels changed without a RENDER_VERSION bump: if intended, bump "
+                       f"RENDER_VERSION in src/sfaloc/world/render/__init__.py and run `{COMMAND}` to write "
+                       "new goldens")
+
+
+def load_goldens(version: int = RENDER_VERSION) -> tuple[dict, dict[str, np.ndarray]]:
+    """The golden record and images of ``version``; GoldenError if missing or damaged."""
+    folder = golden_dir(version)
+    record = atomic.read_json(folder / "golden.json")
+    if record is None:
+        raise _fail(f"no goldens for RENDER_VERSION {version} ({shown(folder / 'golden.json')} is missing "
+                    "or unreadable).")
+    if record.get("render_version") != version:
+        raise _fail(f"{shown(folder / 'golden.json')} records RENDER_VERSION {record.get('render_version')}, "
+                    f"not {version}.")
+    wanted = [name for name, _, _ in CASES]
+    if sorted(record.get("images", {})) != sorted(f"{n}.png" for n in wanted):
+        raise _fail(f"the goldens of version {version} hold other cases than tools/golden_render.py's CASES.")
+    images = {}
+    for name in wanted:
+        png = folder / f"{name}.png"
+        if not png.is_file() or atomic.sha256(png) != record["images"][f"{name}.png"]["sha256"]:
+            raise _fail(f"golden {shown(png)} is missing or does not match its SHA-256 in golden.json.")
+        images[name] = read_png(png)
+    return record, images
+
+
+def compare(renders: dict[str, np.ndarray], version: int = RENDER_VERSION) -> tuple[str, list[str]]:
+    """Compare renders with the goldens: ("exact" | "tolerance", one line per differing case).
+    Raises GoldenError if the goldens are missing or damaged."""
+    record, goldens = load_goldens(version)
+    same_machine = record.get("machine") == machine() and record.get("bpy") == bpy_version()
+    mode = "exact" if same_machine else "tolerance"
+    bad = []
+    for name, img in renders.items():
+        ref = goldens[name]
+        if img.shape != ref.shape:
+            bad.append(f"{name}: shape {img.shape}, golden {ref.shape}")
+            continue
+        if same_machine and np.array_equal(img, ref):
+            continue
+        diff = differences(img, ref)
+        if same_machine or not within(diff):
+            bad.append(f"{name}: mean |diff| {diff['mean']:.3f}, p99 {diff['p99']:.1f}, max {diff['max']} "
+                       f"({mode}; tolerance off the goldens' machine: mean {TOLERANCE['mean']}, "
+                       f"p99 {TOLERANCE['p99']})")
+    return mode, bad
+
+
+def check(renders: dict[str, np.ndarray] | None = None) -> str:
+    """Raise GoldenError (with what to do) unless today's renders match the goldens; else the mode."""
+    mode, bad = compare(render_cases() if renders is None else renders)
+    if bad:
+        record = atomic.read_json(golden_dir() / "golden.json") or {}
+        where = ("on the goldens' machine, so pixels must be identical" if mode == "exact" else
+                 f"goldens made on {record.get('machine')} with bpy {record.get('bpy')}; here {machine()} with "
+                 f"bpy {bpy_version()}")
+        raise _fail(f"{len(bad)} of {len(CASES)} golden renders differ ({where}):\n  " + "\n  ".join(bad))
+    return mode
+
+
+def write(renders: dict[str, np.ndarray] | None = None) -> Path:
+    """Write the goldens of this RENDER_VERSION (PNGs, then golden.json); remove other versions'."""
+    renders = render_cases() if renders is None else renders
+    folder = golden_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    images = {}
+    for name, cond, pose in CASES:
+        png = folder / f"{name}.png"
+        with atomic.atomic_path(png) as tmp:
+            if not cv2.imwrite(str(tmp), cv2.cvtColor(renders[name], cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+                raise OSError(f"could not write {tmp}")
+        images[png.name] = {"sha256": atomic.sha256(png), "condition": cond.to_dict(),
+                            "pose": pose if pose == "top" else list(pose)}
+    for stale in folder.glob("*.png"):
+        if stale.name not in images:
+            stale.unlink()
+    atomic.write_json(folder / "golden.json", {
+        "render_version": RENDER_VERSION, "bpy": bpy_version(), "machine": machine(),
+        "settings": {"resolution": RESOLUTION, "spp": SPP, "seed": SEED, "camera_height": CAMERA_HEIGHT,
+                     "top_px": TOP_PX, "scene": "make_scene(0)"},
+        "images": images})
+    for other in GOLDEN.glob("v*"):
+        if other.is_dir() and other != folder:
+            for f in other.iterdir():
+                f.unlink()
+            other.rmdir()
+    return folder
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--write", action="store_true", help="write the goldens of this RENDER_VERSION")
+    a = ap.parse_args(argv)
+    if a.write:
+        folder = write()
+        size = sum(f.stat().st_size for f in folder.iterdir())
+        print(f"goldens of RENDER_VERSION {RENDER_VERSION} -> {shown(folder)} ({len(CASES)} images, "
+              f"{size / 1024:.0f} KiB); commit them with the version bump")
+        return 0
+    try:
+        mode = check()
+    except GoldenError as e:
+        print(e, file=sys.stderr)
+        return 1
+    print(f"all {len(CASES)} golden renders of RENDER_VERSION {RENDER_VERSION} match ({mode})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
