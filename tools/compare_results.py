@@ -383,7 +383,7 @@ def _label(p: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sfaloc.artefact.runbook import ArgumentParser
+    from sfaloc.process import ArgumentParser
 
     ap = ArgumentParser(prog="tools/compare_results.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--figures", type=Path, default=ROOT / "figures", help="folder with the new tables (default figures/)")

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from sfaloc import atomic
-from sfaloc.artefact.runbook import ArgumentParser
+from sfaloc.process import ArgumentParser
 from sfaloc.paths import shown
 from sfaloc.profiles import dataset_fields
 

@@ -26,6 +26,8 @@ from typing import Any, Iterable, Iterator
 
 import numpy as np
 
+from sfaloc.process import pid_alive
+
 #: The name of a temporary file of :func:`atomic_path`: ``.<stem>.<8 random>.<pid>.tmp<suffix>``.
 TEMP_NAME = re.compile(r"^\..*\.[a-z0-9_]{8}\.(?P<pid>[1-9][0-9]*)\.tmp(\.[^.]*)?$")
 
@@ -142,21 +144,6 @@ def sha256(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
 
 # --- what the entry points use: stale temporaries, where they may write --------------------------
 
-def _alive(pid: int) -> bool:
-    """Whether a process ``pid`` exists (on this machine; one of another user's counts)."""
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    except OverflowError:
-        return False
-    return True
-
-
 def sweep_stale(folder: str | os.PathLike, recursive: bool = False) -> list[Path]:
     """Remove the temporary files of atomic writes in ``folder`` whose writer is dead.
 
@@ -174,7 +161,7 @@ def sweep_stale(folder: str | os.PathLike, recursive: bool = False) -> list[Path
     removed = []
     for p in sorted(folder.rglob(".*") if recursive else folder.glob(".*")):
         m = TEMP_NAME.match(p.name)
-        if m is None or not p.is_file() or p.is_symlink() or _alive(int(m.group("pid"))):
+        if m is None or not p.is_file() or p.is_symlink() or pid_alive(int(m.group("pid"))):
             continue
         try:
             p.unlink()

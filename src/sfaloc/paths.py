@@ -34,9 +34,10 @@ def check_profile(profile: str) -> str:
     """Return ``profile`` if ``params/<profile>.yaml`` exists, else raise ``ValueError`` naming
     the known ones and how to add one."""
     if not isinstance(profile, str) or not _PROFILE_NAME.match(profile) or not (PARAMS / f"{profile}.yaml").is_file():
-        raise ValueError(f"unknown profile {profile!r}: there is no params/{profile}.yaml; known: "
-                         f"{', '.join(profiles())} (to add one, copy params/quick.yaml to params/<name>.yaml "
-                         "and edit it)")
+        folder = shown(PARAMS)
+        raise ValueError(f"unknown profile {profile!r}: there is no {folder}/{profile}.yaml; known: "
+                         f"{', '.join(profiles()) or 'none'} (to add one, copy params/quick.yaml to "
+                         f"{folder}/<name>.yaml and edit it)")
     return profile
 
 

@@ -28,7 +28,7 @@ _DATASET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 def _fail(profile: str, what: str) -> ValueError:
-    return ValueError(f"params/{profile}.yaml: {what}")
+    return ValueError(f"{paths.shown(paths.PARAMS / f'{profile}.yaml')}: {what}")
 
 
 def load_profile(profile: str) -> dict:

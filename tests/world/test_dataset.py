@@ -416,3 +416,34 @@ def test_cli_verify_of_a_missing_dataset(tmp_path):
     proc = _cli("--profile", "mine", "--verify", env=_profile(tmp_path, "dataset: {name: x}\n"))
     assert proc.returncode == 1 and "manifest.json missing" in proc.stderr and "NOT OK" in proc.stdout
     assert not (tmp_path / "data").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path):
+    """A CI cancel or `timeout` sends SIGTERM: the CLI stops with 143 and one line, the renderer's
+    and Blender's temporary folders are gone, the finished views stay journalled, and the next
+    run completes the dataset byte-identical to an uninterrupted one."""
+    spec = "dataset: {name: t, seed: 3, n_conditions: 2, n_poses: 12, resolution: 96, spp: 1}\n"
+    env = {**_profile(tmp_path, spec), "TMPDIR": str(tmp_path / "tmp")}
+    (tmp_path / "tmp").mkdir()
+    folder = tmp_path / "data" / "t"
+    proc = subprocess.Popen([sys.executable, "-m", "sfaloc.world.dataset", "--profile", "mine"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, **env})
+    journal = folder / "omni" / "c00" / "frames.json"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (journal.exists() and len(json.loads(journal.read_text() or "{}")) >= 2):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "stopped by SIGTERM" in err and "Traceback" not in err, err
+    assert list((tmp_path / "tmp").iterdir()) == []  # no sfaloc-render-*, no Blender folder inside
+    assert not (folder / "manifest.json").exists()
+    assert [p.name for p in folder.rglob(".*")] == []  # no temp file of an interrupted write
+    done = _cli("--profile", "mine", env=env)
+    assert done.returncode == 0, done.stderr
+    ref = tmp_path / "ref"
+    generate_dataset("t", DatasetSpec(seed=3, n_conditions=2, n_poses=12, resolution=96, spp=1), root=ref,
+                     show_progress=False)
+    assert _files(folder) == _files(ref / "t")

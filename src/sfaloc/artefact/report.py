@@ -502,7 +502,7 @@ def check_report(folder: str | Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sfaloc.artefact.runbook import ArgumentParser
+    from sfaloc.process import ArgumentParser
 
     ap = ArgumentParser(prog="python -m sfaloc.artefact.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("--profile", required=True, help="a profile: params/<profile>.yaml (quick, paper)")

@@ -21,7 +21,6 @@ removed, and the exit is 143. Temporary files of runs killed outright are swept 
 """
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import os
@@ -31,35 +30,9 @@ import time
 from pathlib import Path
 
 from sfaloc import atomic
+from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 from sfaloc.profiles import dataset_names, notebook_section
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """argparse, with the house's one-line errors: ``error: <what>; see <prog> --help`` and exit 2
-    (argparse prints its usage first). The artefact's commands and tools use it."""
-
-    def error(self, message: str):
-        self.exit(2, f"error: {message}; see {self.prog} --help\n")
-
-
-class Terminated(SystemExit):
-    """Raised by the SIGTERM handler of a command (:func:`exit_on_sigterm`): exit status 143."""
-
-    def __init__(self):
-        super().__init__(143)
-
-
-def exit_on_sigterm():
-    """Make SIGTERM end the process as an exception (:class:`Terminated`, exit 143), so that
-    ``finally`` blocks and context managers clean up; a second SIGTERM kills at once. Returns
-    the handler it replaced (for ``signal.signal(signal.SIGTERM, old)``)."""
-
-    def handler(signum, frame):
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        raise Terminated()
-
-    return signal.signal(signal.SIGTERM, handler)
 
 
 def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give another notebook"):

@@ -117,7 +117,7 @@ def write_student_copies(out_dir: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    from sfaloc.artefact.runbook import ArgumentParser
+    from sfaloc.process import ArgumentParser
 
     ap = ArgumentParser(prog="python -m sfaloc.artefact.student", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=BUILD / "student", help="output folder")

@@ -5,11 +5,12 @@ folder that cannot be used (one line saying which and how to fix it), 3 Blender 
 """
 from __future__ import annotations
 
-import argparse
+import signal
 import sys
 
 from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
+from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.profiles import dataset_names
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
@@ -24,7 +25,7 @@ def _note(name: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="python -m sfaloc.world.dataset",
         description="Render the simulated dataset (paper Sec. IV-A): a garden scene in Blender, a closed "
                     "route of omnidirectional views under randomly drawn lighting, unwrapped to 600 x 60 "
@@ -41,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--overwrite", action="store_true", help="replace a different dataset already in the folder")
     ap.add_argument("--verify", action="store_true", help="only check an existing dataset's files and views")
     args = ap.parse_args(argv)
+    previous = exit_on_sigterm()  # a stopped run cleans up (temp files, Blender's folder); the next resumes
     try:
         if args.all and args.dataset:
             raise ValueError("give --dataset NAME or --all, not both")
@@ -68,6 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
+    except Terminated:
+        print("error: stopped by SIGTERM; every finished view is kept, the next run resumes from there",
+              file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return status
 
 

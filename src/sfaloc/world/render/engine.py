@@ -33,6 +33,8 @@ from typing import Iterator
 import cv2
 import numpy as np
 
+from sfaloc.process import exit_on_sigterm, on_sigterm, pid_alive, sigterm_deferred
+
 TEMP_PREFIX = "sfaloc-render-"
 _PID_FOLDER = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
 LEGACY_MAX_AGE_S = 24 * 3600  # pid-less folders of older versions: swept when older than this
@@ -75,26 +77,32 @@ class SceneClaim:
 
 @contextlib.contextmanager
 def quiet() -> Iterator[None]:
-    """Silence Blender's C-level prints (fd 1 and 2) while rendering."""
+    """Silence Blender's C-level prints (fd 1 and 2) while Blender works (renders, resets).
+
+    A SIGTERM meanwhile ends the process as the section ends (:func:`sfaloc.process.sigterm_deferred`):
+    raised inside a Blender operator, its exception would make Blender end the process at once (no
+    clean-up, no message), and raised half-way through the swap back it would leave stderr on
+    /dev/null. A frame takes well under a second, so a stop waits at most that long."""
     saved = []
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-    except OSError:  # pragma: no cover
-        yield
-        return
-    try:
-        for fd in (1, 2):
-            try:
-                saved.append((fd, os.dup(fd)))
-                os.dup2(devnull, fd)
-            except OSError:  # pragma: no cover
-                pass
-        yield
-    finally:
-        for fd, copy in saved:
-            os.dup2(copy, fd)
-            os.close(copy)
-        os.close(devnull)
+    with sigterm_deferred():
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+        except OSError:  # pragma: no cover
+            yield
+            return
+        try:
+            for fd in (1, 2):
+                try:
+                    saved.append((fd, os.dup(fd)))
+                    os.dup2(devnull, fd)
+                except OSError:  # pragma: no cover
+                    pass
+            yield
+        finally:
+            for fd, copy in saved:
+                os.dup2(copy, fd)
+                os.close(copy)
+            os.close(devnull)
 
 
 # --- temporary folders ---------------------------------------------------------------------------
@@ -103,22 +111,6 @@ _live: dict[str, int] = {}  # temp folder -> pid of the process that made it (a 
 _lock = threading.Lock()
 _atexit_registered = False
 _saved_sigterm = None  # the handler ours replaced (SIG_DFL), while ours is installed
-
-
-def _on_sigterm(signum, frame):  # pragma: no cover - exercised in a subprocess by the tests
-    raise SystemExit(128 + signum)
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's live process
-        return True
-    except OverflowError:
-        return False
-    return True
 
 
 def sweep_stale_folders(base: str | os.PathLike | None = None) -> list[Path]:
@@ -136,7 +128,7 @@ def sweep_stale_folders(base: str | os.PathLike | None = None) -> list[Path]:
                 continue
             m = _PID_FOLDER.match(p.name)
             if m:
-                stale = int(m.group(1)) != os.getpid() and not _pid_alive(int(m.group(1)))
+                stale = int(m.group(1)) != os.getpid() and not pid_alive(int(m.group(1)))
             else:
                 stale = time.time() - p.stat().st_mtime > LEGACY_MAX_AGE_S
         except OSError:
@@ -166,7 +158,7 @@ def make_temp_folder() -> str:
             _atexit_registered = True
         if (_saved_sigterm is None and threading.current_thread() is threading.main_thread()
                 and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL):
-            _saved_sigterm = signal.signal(signal.SIGTERM, _on_sigterm)
+            _saved_sigterm = exit_on_sigterm()
     return path
 
 
@@ -180,7 +172,7 @@ def remove_temp_folder(path: str) -> None:
             shutil.rmtree(path, ignore_errors=True)
         if (not _live and _saved_sigterm is not None
                 and threading.current_thread() is threading.main_thread()):
-            if signal.getsignal(signal.SIGTERM) is _on_sigterm:  # unless someone replaced ours
+            if signal.getsignal(signal.SIGTERM) is on_sigterm:  # unless someone replaced ours
                 signal.signal(signal.SIGTERM, _saved_sigterm)
             _saved_sigterm = None
 

@@ -1,0 +1,59 @@
+"""The command's process: one-line argument errors, SIGTERM as an exception, deferred inside a
+library call, and which pids live."""
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, pid_alive, sigterm_deferred
+
+
+def test_argument_errors_are_one_line_with_exit_2(capsys):
+    ap = ArgumentParser(prog="tool")
+    ap.add_argument("--n", type=int, required=True)
+    with pytest.raises(SystemExit) as ex:
+        ap.parse_args(["--n", "x"])
+    assert ex.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("error: argument --n: invalid int value: 'x'") and err.endswith("see tool --help")
+
+
+def test_sigterm_raises_terminated_and_a_second_kills():
+    previous = exit_on_sigterm()
+    try:
+        with pytest.raises(Terminated) as ex:
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler runs between bytecodes
+                pass
+        assert ex.value.code == 143
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # a second one would kill at once
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_sigterm_inside_a_deferred_section_is_raised_as_it_ends():
+    previous = exit_on_sigterm()
+    reached_end_of_section = False
+    try:
+        with pytest.raises(Terminated):
+            with sigterm_deferred():
+                with sigterm_deferred():  # nested: only the outermost end raises
+                    os.kill(os.getpid(), signal.SIGTERM)
+                    for _ in range(1000):
+                        pass
+                reached_end_of_section = True
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert reached_end_of_section
+    with sigterm_deferred():  # nothing pending any more
+        pass
+
+
+def test_pid_alive():
+    assert pid_alive(os.getpid())
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    assert not pid_alive(proc.pid)
+    assert not pid_alive(2 ** 40)
