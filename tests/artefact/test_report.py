@@ -10,6 +10,7 @@ from bs4 import BeautifulSoup
 from nbformat import v4
 
 from sfaloc.artefact import report
+from sfaloc.localization.summary import IncrementalSummary
 from sfaloc.artefact.report import (NO_CLEAR_DIFFERENCE, _incremental_claims, better_side, build_report, check_report,
                            is_clear, paired_comparison, seeds_check, timing_claim)
 
@@ -36,7 +37,7 @@ def summary(fp: dict, concat_diff: float = -1.0, concat_better: str | None = "a"
 
 
 def verdicts(s: dict) -> dict:
-    return {c: v for c, v, _ in _incremental_claims(s)}
+    return {c: v for c, v, _ in _incremental_claims(IncrementalSummary.from_dict(s))}
 
 
 def test_all_supported_when_errors_fall_and_reordering_wins():
@@ -52,12 +53,12 @@ def test_c3_partly_or_not_supported():
 
 def test_c3_evidence_says_which_side_is_better():
     # Concatenation clearly better: C3 loses that half, and the evidence names the winner.
-    claims = {c: (v, e) for c, v, e in _incremental_claims(summary({1: 6.0, 5: 1.0}, concat_diff=+0.4, concat_better="b"))}
+    claims = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(summary({1: 6.0, 5: 1.0}, concat_diff=+0.4, concat_better="b")))}
     verdict, evidence = claims["C3"]
     assert verdict == "partly supported"
     assert "(fourier-concatenated clearly better)" in evidence
     assert "fourier-position n=5 clearly better" in evidence
-    _, evidence = {c: (v, e) for c, v, e in _incremental_claims(summary({1: 6.0, 5: 5.0}, n_better=None))}["C3"]
+    _, evidence = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(summary({1: 6.0, 5: 5.0}, n_better=None)))}["C3"]
     assert "no clear difference" in evidence and "clear: " not in evidence
 
 
@@ -68,7 +69,8 @@ def test_c1_needs_half_chance_and_c4_untestable_without_hierarchy():
 
 
 def test_no_results_is_not_testable():
-    assert set(verdicts({"ns": []}).values()) == {"not testable here"}
+    empty = {"ns": [], "chance_m": 7.0, "mean_error_m": {}, "comparisons": []}
+    assert set(verdicts(empty).values()) == {"not testable here"}
     assert timing_claim(None)[1] == "not testable here"
 
 
@@ -268,3 +270,25 @@ def test_a_damaged_input_writes_nothing(tmp_path):
     with pytest.raises(ValueError, match=r"notebook .*01-data\.ipynb is not valid JSON"):
         build_report("quick", build=build, figures=figures)
     assert sorted(tmp_path.rglob("*")) == [p for p in before if p.name != "results-07-timing.json"]
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"ns": [3, 1]}, "ascending"), ({"chance_m": None}, "chance_m"), ({"mean_error_m": []}, "mean_error_m"),
+    ({"comparisons": [{"a": "x", "b": "y"}]}, "older version"), ({"colour": 1}, "unknown field"),
+])
+def test_the_summary_type_refuses_what_notebook_06_does_not_write(change, match):
+    good = {"ns": [1, 2], "chance_m": 7.0, "mean_error_m": {"m": {"1": 2.0}}, "comparisons": []}
+    IncrementalSummary.from_dict(good)
+    with pytest.raises(ValueError, match=match):
+        IncrementalSummary.from_dict({**good, **change})
+    with pytest.raises(ValueError, match="has no 'chance_m'"):
+        IncrementalSummary.from_dict({k: v for k, v in good.items() if k != "chance_m"})
+
+
+def test_the_summary_round_trips_through_json():
+    import json
+
+    s = IncrementalSummary(ns=[1, 3], chance_m=7.2, mean_error_m={"m": {"1": 2.0, "3": 1.0}}, comparisons=[],
+                           dataset="quick", seed=4)
+    assert IncrementalSummary.from_dict(json.loads(json.dumps(s.to_dict()))) == s
+    assert s.mean("m", 3) == 1.0 and s.mean("m", 2) is None and s.comparison("a", "b") is None

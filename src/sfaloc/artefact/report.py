@@ -35,6 +35,7 @@ import numpy as np
 from sfaloc import atomic
 from sfaloc.paths import BUILD, check_profile, figures_dir, shown
 from sfaloc.artefact.report_templates import FIGURES, INDEX, NOTEBOOK, NOTEBOOK_CSS, render_page
+from sfaloc.localization.summary import IncrementalSummary
 
 CLAIMS = [
     ("C1", "Localization from a single image (SFA outputs of one view -> x, y)."),
@@ -86,30 +87,19 @@ def _direction(row: dict) -> str:
     return f"{row[side]} clearly better" if side else NO_CLEAR_DIFFERENCE
 
 
-def _mean(summary: dict, method: str, n) -> float | None:
-    return summary.get("mean_error_m", {}).get(method, {}).get(str(n))
-
-
-def _comparison(summary: dict, a: str, b: str) -> dict | None:
-    for c in summary.get("comparisons", []):
-        if c["a"] == a and c["b"] == b:
-            return c
-    return None
-
-
-def incremental_verdicts(summary: dict) -> list[str]:
-    """Plain-language verdicts for C1-C4 from the incremental experiment's summary dict."""
+def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
+    """Plain-language verdicts for C1-C4 from the incremental experiment's summary."""
     return [f"{cid}: {verdict} — {evidence}" for cid, verdict, evidence in _incremental_claims(summary)]
 
 
-def _incremental_claims(s: dict) -> list[tuple[str, str, str]]:
+def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
     out = []
-    ns = s.get("ns") or []
+    ns = s.ns
     if not ns:
         return [(c, "not testable here", "no incremental results") for c in ("C1", "C2", "C3", "C4")]
-    chance, first, last = s["chance_m"], ns[0], ns[-1]
-    fp_last, fp_first = _mean(s, "fourier-position", last), _mean(s, "fourier-position", first)
-    hp_last = _mean(s, "hierarchical-position", last)
+    chance, first, last = s.chance_m, ns[0], ns[-1]
+    fp_last, fp_first = s.mean("fourier-position", last), s.mean("fourier-position", first)
+    hp_last = s.mean("hierarchical-position", last)
     best = min(v for v in (fp_last, hp_last) if v is not None) if (fp_last or hp_last) else None
     if best is None:
         out.append(("C1", "not testable here", "neither SFA model was run"))
@@ -124,8 +114,8 @@ def _incremental_claims(s: dict) -> list[tuple[str, str, str]]:
     else:
         out.append(("C2", "not testable here", "fourier-position not run"))
     if fp_last is not None and len(ns) > 1:
-        cmp_n = _comparison(s, f"fourier-position n={last}", f"fourier-position n={first}")
-        cmp_c = _comparison(s, "fourier-position", "fourier-concatenated")
+        cmp_n = s.comparison(f"fourier-position n={last}", f"fourier-position n={first}")
+        cmp_c = s.comparison("fourier-position", "fourier-concatenated")
         improves = cmp_n is not None and better_side(cmp_n) == "a"
         beats = cmp_c is None or better_side(cmp_c) == "a"
         ev = f"Fourier model {fp_first:.2f} m at n={first} -> {fp_last:.2f} m at n={last}"
@@ -219,7 +209,13 @@ def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
     out = Path(figures) if figures is not None else figures_dir(profile)
     files = {name: out / f"results-{name}.json" for name in ("06-incremental", "07-timing", "08-dataset-seeds")}
     inc, tim, seeds = (read_results(path, profile) for path in files.values())
-    for name, res in (("06-incremental", inc), ("08-dataset-seeds", seeds)):
+    if inc is not None:
+        try:
+            inc = IncrementalSummary.from_dict(inc)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{shown(files['06-incremental'])} {err}: not what notebook 06-incremental writes; "
+                             f"{_RERUN.format(nb='06-incremental', profile=profile)}") from None
+    for name, res in (("08-dataset-seeds", seeds),):
         if res and not isinstance(res.get("comparisons", []), list):
             raise ValueError(f"{shown(files[name])}: its comparisons are not a list; "
                              f"{_RERUN.format(nb=name, profile=profile)}")
