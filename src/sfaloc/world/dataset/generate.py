@@ -2,15 +2,13 @@
 then assemble the recordings (:mod:`sfaloc.world.dataset.assemble`)."""
 from __future__ import annotations
 
-import hashlib
-import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.paths import shown
+from sfaloc.cache import digest
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
@@ -166,8 +164,7 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition: int = 0, threa
     Returns (K, R, R, 3) uint8 RGB.
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-    key = hashlib.sha256(json.dumps({"poses": np.round(poses, 6).tolist(), "condition": int(condition),
-                                     "identity": identity(ds.spec)}, sort_keys=True).encode()).hexdigest()[:20]
+    key = digest({"poses": np.round(poses, 6).tolist(), "condition": int(condition), "identity": identity(ds.spec)}, 20)
     path = ds.path / "extra" / f"views-{key}.npz"
     if path.exists():
         try:
