@@ -6,7 +6,7 @@ dataset:               # the world every notebook uses: data/paper/
   n_conditions: 10     # paper: 10 recordings with random lighting
   n_poses: 279         # paper: 279 images per recording
   resolution: 300      # paper: 300 x 300 omnidirectional images
-  spp: 4               # our choice: ~0.7 s/frame here (6 spp: ~0.9 s), so make reproduce fits in an hour; heading-vs-place Fourier distance ratio 5x (6x at 6 spp; make bench)
+  spp: 4               # our choice, so that make reproduce fits in an hour (time per view and heading-vs-place fidelity at 4 and 6 spp: make bench)
   shape: loop
   odometry_noise: 0.0  # simulation: exact odometry
 # Notebook 08 (ours): the spread over rendered worlds, at a size that fits make reproduce: three
@@ -31,7 +31,7 @@ datasets:
   n_rows: 30           # 30 rows x 15 magnitudes = 450
   n_repeats: 10        # ours: natural condition order + 9 seeded permutations
   hier_repeats: 3      # ours: the hierarchical network on the first 3 orders (time)
-  hier_ns: [1, 3, 5, 7, 9] # ours: ...and at every other n (time: it is ~80 % of this notebook)
+  hier_ns: [1, 3, 5, 7, 9] # ours: ...and at every other n (time: the network dominates this notebook)
 07-timing:
   n_train: 3
   frames: 50

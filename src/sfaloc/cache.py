@@ -52,9 +52,23 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
 
 
 @lru_cache(maxsize=None)
-def _file_identity(path: Path, mtime_ns: int) -> str:
-    tree = _strip_docstrings(ast.parse(path.read_text(), filename=str(path)))
+def _tree_identity(source: bytes) -> str:
+    # Cached by the file's bytes: parsing is the slow part, and a file edited while a long run
+    # (a notebook kernel) is open is seen at its next call.
+    tree = _strip_docstrings(ast.parse(source))
     return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+
+
+def _hash_modules(modules: tuple[str, ...], content) -> str:
+    """SHA-256 over (package-relative name, ``content(path)``) of every file of ``modules``."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for module in modules:
+        for f in module_files(module):
+            f = f.resolve()
+            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
+            h.update(name.encode() + b"\0" + content(f))
+    return h.hexdigest()
 
 
 def code_identity(*modules: str) -> str:
@@ -62,23 +76,9 @@ def code_identity(*modules: str) -> str:
 
     Invariant to comments, docstrings, blank lines and formatting; changed by any edit to code.
     ``modules`` are dotted names (``"sfaloc.sfa"`` takes the whole package)."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent.parent
-    for module in modules:
-        for f in module_files(module):
-            f = f.resolve()
-            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
-            h.update(name.encode() + b"\0" + _file_identity(f, f.stat().st_mtime_ns).encode())
-    return h.hexdigest()
+    return _hash_modules(modules, lambda f: _tree_identity(f.read_bytes()).encode())
 
 
 def source_hash(*modules: str) -> str:
     """SHA-256 over the bytes of the given modules' files (provenance, not a cache key)."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent.parent
-    for module in modules:
-        for f in module_files(module):
-            f = f.resolve()
-            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
-            h.update(name.encode() + b"\0" + f.read_bytes())
-    return h.hexdigest()
+    return _hash_modules(modules, lambda f: f.read_bytes())
