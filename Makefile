@@ -27,7 +27,7 @@ help:  ## list the verbs
 	@echo "make quick      the same chain on the quick profile (minutes), into build/quick/"
 	@echo "make run PROFILE=name   the chain on your own params/<name>.yaml, into build/<name>/"
 	@echo "make test       unit tests + every notebook and its student copy on quick defaults (what CI runs)"
-	@echo "make test-fast  the unit tests that need no Blender render (under a minute: the edit-test loop)"
+	@echo "make test-fast  the unit tests that render nothing (a minute or two: the edit-test loop)"
 	@echo "make bench      benchmarks: rendering, unwrap, SFA vs MDP, model timings"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
@@ -76,14 +76,16 @@ GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profil
 
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
-# profile and leaves a complete, current dataset alone; the stamp records that it was checked.
+# profile and leaves a complete, current dataset alone; the stamp records that it was checked. A
+# stale one (same parameters, another renderer version) is rendered again; a folder holding a
+# dataset of other parameters is refused (a profile of your own gives its dataset its own name).
 # An edit to params/$(1).yaml reruns every notebook of the profile (cheaply: the expensive
 # results are cached by their inputs under data/, so only what the edit changes is recomputed).
 build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
 	@mkdir -p $$(@D)
-	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1) --overwrite" && \
-	  $(VPY) -m sfaloc.world.dataset --profile $(1) --overwrite && \
+	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1)" && \
+	  $(VPY) -m sfaloc.world.dataset --profile $(1) && \
 	  echo "[done] dataset ($(1)) in $$$$(( $$$$(date +%s) - t0 )) s"
 	@touch $$@
 

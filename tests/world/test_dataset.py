@@ -215,7 +215,7 @@ def test_wrongly_typed_spec_rejected_writing_nothing(data_root, change, match):
 
 # --- identity: what a folder holds, and what makes it stale ---------------------------------
 @pytest.mark.slow
-def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_root):
+def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_root, capsys):
     """A dataset made before render versions were recorded (a source hash instead) is read as the
     version whose pixels that code made: no render, and spec.json is brought to today's form."""
     import shutil
@@ -233,27 +233,34 @@ def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_ro
     generate_dataset("tiny", TINY, show_progress=False, root=data_root)
     assert [p.stat().st_mtime_ns for p in frames] == stamps
     assert json.loads((data_root / "tiny" / "spec.json").read_text()) == identity(TINY)
-    # an unknown source hash is not trusted: the folder is another dataset
+    # an unknown source hash is not trusted: the dataset is stale, and rendered again
     legacy["code_hash"] = "0" * 64
     (data_root / "tiny" / "spec.json").write_text(json.dumps(legacy))
-    with pytest.raises(DatasetError, match="renderer version unknown"):
-        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)  # rendered again
+    assert "renderer version unknown" in capsys.readouterr().out
+    assert json.loads((data_root / "tiny" / "spec.json").read_text()) == identity(TINY)
 
 
 @pytest.mark.slow
-def test_a_render_version_bump_makes_a_dataset_stale(reference, data_root, monkeypatch):
+def test_a_render_version_bump_makes_a_dataset_stale(reference, data_root, monkeypatch, capsys):
+    """Same parameters, another renderer version: reported stale, and rendered again without being
+    asked (nothing can use it), saying why; the parameters are not blamed."""
     import shutil
 
     import sfaloc.world.render
 
     folder, _, _ = reference
     shutil.copytree(folder, data_root / "tiny")
-    monkeypatch.setattr(sfaloc.world.render, "RENDER_VERSION", sfaloc.world.render.RENDER_VERSION + 1)
+    version = sfaloc.world.render.RENDER_VERSION + 1
+    monkeypatch.setattr(sfaloc.world.render, "RENDER_VERSION", version)
     problems = verify_dataset("tiny", root=data_root)
     assert any("renderer version" in p and "stale" in p for p in problems), problems
-    with pytest.raises(DatasetError, match="renderer version") as err:
-        generate_dataset("tiny", TINY, show_progress=False, root=data_root)
-    assert "n_poses" not in str(err.value)  # the parameters are the same: only the renderer is blamed
+    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    said = capsys.readouterr().out.splitlines()[0]
+    assert said == (f"tiny: rendered by renderer version {version - 1}, this code renders version {version}: "
+                    "rendering it again")
+    assert verify_dataset("tiny", root=data_root) == []
+    assert json.loads((data_root / "tiny" / "spec.json").read_text())["render_version"] == version
 
 
 @pytest.mark.slow

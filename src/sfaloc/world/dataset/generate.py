@@ -17,15 +17,23 @@ from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, lo
 
 
 def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
-    """Make ``path`` hold (part of) exactly this dataset, or refuse (DatasetError, nothing touched)."""
+    """Make ``path`` hold (part of) exactly this dataset, or refuse (DatasetError, nothing touched).
+
+    A folder made with the same parameters by another renderer version (or plan, or storage
+    format) is stale: it is replaced, since nothing can use it. One made with other parameters
+    is another dataset: it is replaced only with ``overwrite``."""
     ident = identity(spec)
     spec_file = path / "spec.json"
     if path.exists() and not path.is_dir():
         raise DatasetError(f"{path} is a file, not a dataset folder; move it away or choose another dataset name")
     if path.exists() and any(path.iterdir()):
         old = atomic.read_json(spec_file)
-        if recorded_identity(old) != ident:
-            if not overwrite:
+        recorded = recorded_identity(old)
+        if recorded != ident:
+            stale = recorded is not None and recorded.get("spec") == ident["spec"]
+            if stale:
+                print(f"{path.name}: {_describe_difference(old, ident)}: rendering it again", flush=True)
+            elif not overwrite:
                 what = "an unreadable or foreign folder" if old is None else _describe_difference(old, ident)
                 raise DatasetError(
                     f"{path} already holds a different dataset ({what}). Pass --overwrite "

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-TOOL = Path(__file__).resolve().parents[1] / "tools" / "compare_results.py"
+TOOL = Path(__file__).resolve().parents[2] / "tools" / "compare_results.py"
 spec = importlib.util.spec_from_file_location("compare_results", TOOL)
 compare_results = importlib.util.module_from_spec(spec)
 sys.modules[spec.name] = compare_results  # dataclasses look their module up there

@@ -4,7 +4,7 @@ import importlib.util
 import pytest
 from pathlib import Path
 
-TOOL = Path(__file__).resolve().parents[1] / "tools" / "update_readme.py"
+TOOL = Path(__file__).resolve().parents[2] / "tools" / "update_readme.py"
 spec = importlib.util.spec_from_file_location("update_readme", TOOL)
 update_readme = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(update_readme)
