@@ -146,7 +146,8 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch)
     proc = subprocess.Popen([sys.executable, "-m", "sfaloc.world.dataset", "--profile", "mine"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "SFALOC_PARAMS": str(tmp_path / "params"),
-                                 "SFALOC_DATA": str(tmp_path / "data")})
+                                 "SFALOC_DATA": str(tmp_path / "data"),
+                                 "TMPDIR": str(tmp_path)})  # a SIGKILL leaves Blender's folder: not in /tmp
     try:
         deadline = time.time() + 120
         journal = folder / "omni" / "c00" / "frames.json"
@@ -454,3 +455,25 @@ def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path):
     generate_dataset("t", DatasetSpec(seed=3, n_conditions=2, n_poses=12, resolution=96, spp=1), root=ref,
                      show_progress=False)
     assert _files(folder) == _files(ref / "t")
+
+
+def test_the_source_hash_is_provenance_only():
+    from sfaloc.world.dataset.spec import provenance_note, world_source_hash
+
+    assert provenance_note({"source_hash": world_source_hash()}) is None
+    assert provenance_note({}) is None  # made before the hash was recorded
+    note = provenance_note({"source_hash": "0" * 64})
+    assert note.startswith("note: ") and "provenance only" in note and "valid" in note
+
+
+@pytest.mark.slow
+def test_cli_verify_notes_other_source_but_passes(reference, tmp_path):
+    import shutil
+
+    folder, _, _ = reference
+    shutil.copytree(folder, tmp_path / "data" / "tiny")
+    m = json.loads((folder / "manifest.json").read_text())
+    (tmp_path / "data" / "tiny" / "manifest.json").write_text(json.dumps({**m, "source_hash": "0" * 64}))
+    text = "dataset: {name: tiny, seed: 3, n_conditions: 2, n_poses: 3, resolution: 96, spp: 1}\n"
+    proc = _cli("--profile", "mine", "--verify", env=_profile(tmp_path, text))
+    assert proc.returncode == 0 and "OK" in proc.stdout and "provenance only" in proc.stderr, proc.stderr
