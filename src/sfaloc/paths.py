@@ -22,6 +22,7 @@ PARAMS: Path = Path(os.environ.get("SFALOC_PARAMS") or ROOT / "params").resolve(
 NOTEBOOKS: Path = ROOT / "notebooks"
 
 _PROFILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+_DATASET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 def profiles() -> list[str]:
@@ -45,6 +46,15 @@ def shown(path) -> str:
     """``path`` as a user should read it: relative to the repository root when it lies inside."""
     path = Path(path).resolve()
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def check_dataset_name(name) -> str:
+    """Return ``name`` if it is a plain folder name for ``data/<name>/`` (letters, digits, ``-``,
+    ``_``, ``.``; not starting with ``.``), else raise ValueError saying so."""
+    if not isinstance(name, str) or not _DATASET_NAME.match(name):
+        raise ValueError(f"a dataset name must be a plain folder name (letters, digits, '-', '_' or '.', "
+                         f"not starting with '.'), got {name!r}")
+    return name
 
 
 def dataset_dir(name: str) -> Path:

@@ -24,7 +24,6 @@ import yaml
 from sfaloc import paths
 
 _NOTEBOOK_SECTION = re.compile(r"^\d\d-[a-z0-9-]+$")
-_DATASET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 def _fail(profile: str, what: str) -> ValueError:
@@ -77,9 +76,10 @@ def load_profile(profile: str) -> dict:
 
 
 def _dataset_name(profile: str, name, where: str) -> str:
-    if not isinstance(name, str) or not _DATASET_NAME.match(name):
-        raise _fail(profile, f"{where} must be a folder name of letters, digits, '-', '_' or '.', got {name!r}")
-    return name
+    try:
+        return paths.check_dataset_name(name)
+    except ValueError as err:
+        raise _fail(profile, f"{where}: {err}") from None
 
 
 def dataset_names(profile: str) -> list[str]:

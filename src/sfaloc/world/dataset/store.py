@@ -10,15 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.paths import dataset_dir
+from sfaloc.paths import check_dataset_name, dataset_dir
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, assembly_identity, identity, recorded_identity
 
 
 def dataset_folder(name: str, root: Path | str | None = None) -> Path:
     """Folder of dataset ``name``: ``<root>/<name>``, by default under ``data/``
     (:func:`sfaloc.paths.dataset_dir`). Raises ValueError for a name that is no plain folder name."""
-    if not isinstance(name, str) or not name or "/" in name or "\\" in name or name.startswith("."):
-        raise ValueError(f"dataset name must be a plain folder name, got {name!r}")
+    check_dataset_name(name)
     return Path(root) / name if root is not None else dataset_dir(name)
 
 
