@@ -12,6 +12,7 @@ dependencies:
       - argon2-cffi==25.1.0
       - argon2-cffi-bindings==26.2.0
       - arrow==1.4.0
+      - astral==3.2
       - asttokens==3.0.2
       - async-lru==2.5.0
       - attrs==26.1.0

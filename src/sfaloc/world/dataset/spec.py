@@ -21,7 +21,9 @@ from sfaloc.profiles import dataset_fields
 
 FORMAT_VERSION = 1
 PANO_SHAPE = (60, 600)  # rows x columns of the paper's panoramas
-CONDITION_SETS = ("lighting",)
+# "lighting": the paper's simulated recordings (random lamp energy, position, red);
+# "year": visits over a year at a site (sun, sky, fog, snow, season, moved furniture; sfaloc.world.year).
+CONDITION_SETS = ("lighting", "year")
 # The modules whose output the renders are made of; hashed as provenance only (see above).
 WORLD_MODULES = ("sfaloc.world.scene", "sfaloc.world.conditions", "sfaloc.world.trajectory", "sfaloc.world.render")
 # The code that turns kept frames into the recording files: a change of what it does re-assembles
@@ -57,7 +59,8 @@ class DatasetSpec:
         shape: trajectory shape, see :mod:`sfaloc.world.trajectory`.
         odometry_noise: odometry error (0 = exact, as in the paper's simulation).
         camera_height: camera height above ground in metres (robot height).
-        conditions: which condition set to draw: ``"lighting"`` = the paper's ranges.
+        conditions: which condition set to draw: ``"lighting"`` = the paper's ranges, ``"year"`` =
+            visits over a year (:mod:`sfaloc.world.year`).
     """
 
     seed: int = 0
@@ -123,12 +126,14 @@ def make_plan(spec: DatasetSpec):
     drawn from the seed (cheap, no rendering). ``odometry`` is a list of (N, 3) arrays, one per
     recording."""
     from sfaloc.world.conditions import draw_lighting_conditions
+    from sfaloc.world.year import draw_year_conditions
     from sfaloc.world.scene import make_scene
     from sfaloc.world.trajectory import make_trajectory, simulate_odometry
 
     scene = make_scene(seed=spec.seed)
     traj = make_trajectory(spec.n_poses, shape=spec.shape)
-    conditions = draw_lighting_conditions(spec.n_conditions, seed=spec.seed)
+    draw = {"lighting": draw_lighting_conditions, "year": draw_year_conditions}[spec.conditions]
+    conditions = draw(spec.n_conditions, seed=spec.seed)
     odometry = [simulate_odometry(traj, spec.odometry_noise, seed=spec.seed * 1000 + c)
                 for c in range(spec.n_conditions)]
     return scene, traj, conditions, odometry

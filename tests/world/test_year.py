@@ -1,0 +1,92 @@
+"""A year of visits: the sun from a well-kept library, seasonal weather, every season visited."""
+import datetime as dt
+from zoneinfo import ZoneInfo
+
+import numpy as np
+import pytest
+
+from sfaloc.world import year
+from sfaloc.world.year import SITE, draw_year, season_colour, sun_position
+
+
+@pytest.mark.parametrize("day, sign", [(dt.date(2019, 6, 21), +1), (dt.date(2019, 12, 21), -1)])
+def test_noon_elevation_at_the_solstices(day, sign):
+    """At solar noon on a solstice the sun stands 90 - latitude +- 23.44 degrees high."""
+    from astral.sun import noon
+
+    tz = ZoneInfo(SITE.timezone)
+    el, az = sun_position(noon(SITE.observer(), day, tzinfo=tz), SITE)
+    assert abs(el - (90 - SITE.latitude + sign * 23.44)) < 0.5
+    assert abs(az - 180.0) < 1.0  # due south at noon in the northern hemisphere
+
+
+def test_sun_position_needs_a_time_zone():
+    with pytest.raises(ValueError, match="time-zone-aware"):
+        sun_position(dt.datetime(2019, 6, 21, 12, 0))
+
+
+def test_a_year_visits_every_season_in_order_within_working_hours():
+    visits = draw_year(24, seed=0)
+    when = [dt.datetime.fromisoformat(v.when) for v in visits]
+    assert when == sorted(when) and (when[-1] - when[0]).days > 330
+    assert {w.month for w in when} == set(range(1, 13))
+    for v, w in zip(visits, when):
+        assert year.WORK_HOURS[0] <= w.hour + w.minute / 60 <= year.WORK_HOURS[1]
+        assert v.sun_elevation_deg >= year.MIN_SUN_ELEVATION_DEG - 0.01
+        if w.month in (5, 6, 7, 8):  # Central European Summer Time
+            assert w.utcoffset() == dt.timedelta(hours=2)
+        if w.month in (12, 1, 2):
+            assert w.utcoffset() == dt.timedelta(hours=1)
+
+
+def test_seeded_and_each_visit_independent_of_the_others():
+    a, b = draw_year(12, seed=3), draw_year(12, seed=3)
+    assert a == b
+    assert draw_year(12, seed=4) != a
+
+
+def test_the_weather_follows_the_season():
+    visits = draw_year(400, seed=1)
+    months = np.array([dt.datetime.fromisoformat(v.when).month for v in visits])
+    hours = np.array([dt.datetime.fromisoformat(v.when).hour for v in visits])
+    snow = np.array([v.snow for v in visits])
+    fog = np.array([v.fog for v in visits])
+    overcast = np.array([v.sky == "overcast" for v in visits])
+    assert snow[np.isin(months, year.SNOW_MONTHS)].max() > 0 and snow[~np.isin(months, year.SNOW_MONTHS)].max() == 0
+    assert fog[(np.isin(months, year.FOG_MONTHS)) & (hours < 11)].max() > 0
+    assert fog[~np.isin(months, year.FOG_MONTHS)].max() == 0 and fog[hours >= 12].max() == 0
+    winter, summer = np.isin(months, (12, 1, 2)), np.isin(months, (6, 7, 8))
+    assert overcast[winter].mean() > overcast[summer].mean() + 0.2
+    # the winter sun is lower than the summer sun
+    el = np.array([v.sun_elevation_deg for v in visits])
+    assert el[summer].mean() > el[winter].mean() + 15
+
+
+def test_season_colour_green_in_may_brown_in_autumn():
+    assert season_colour(dt.date(2019, 5, 5)) < 0.05
+    assert season_colour(dt.date(2019, 10, 25)) > 0.9
+    assert 0.2 < season_colour(dt.date(2019, 1, 15)) < 0.8
+    assert 0.2 < season_colour(dt.date(2019, 8, 25)) < 0.5  # dry, not yet brown
+
+
+def test_conditions_point_the_sun_where_astral_says():
+    """Scene azimuth (counter-clockwise from +x = east) is 90 - the geographic one (clockwise
+    from north): a sun in the south lights the scene from -y."""
+    for v in draw_year(6, seed=2):
+        c = v.condition
+        d = c.sun_direction()
+        az = np.radians(v.sun_azimuth_deg)  # geographic: (east, north) = (sin, cos)
+        east, north = np.sin(az), np.cos(az)
+        horiz = np.hypot(d[0], d[1])
+        assert np.allclose([d[0] / horiz, d[1] / horiz], [east, north], atol=1e-9)
+        assert np.isclose(np.degrees(np.arcsin(d[2])), max(v.sun_elevation_deg, 0.5))
+
+
+def test_a_dataset_spec_can_ask_for_a_year():
+    from sfaloc.world.dataset import DatasetSpec, make_plan
+
+    spec = DatasetSpec(seed=5, n_conditions=4, n_poses=10, conditions="year").validate()
+    _, _, conditions, _ = make_plan(spec)
+    assert conditions == year.draw_year_conditions(4, 5)
+    with pytest.raises(ValueError, match="unknown condition set 'decade'"):
+        DatasetSpec(conditions="decade").validate()
