@@ -16,6 +16,8 @@ datasets:
   paper-seed1: {seed: 1, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
   paper-seed2: {seed: 2, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
   paper-seed3: {seed: 3, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
+  # Notebook 09 (ours): a year of visits (the stand-in for the paper's outdoor recordings), 24 dates.
+  paper-year: {seed: 0, conditions: year, n_conditions: 24, n_poses: 100, resolution: 128, spp: 2}
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
   n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes
@@ -37,4 +39,8 @@ datasets:
   frames: 50
 08-dataset-seeds:
   linear_dim: 10       # the quick profile's model (150 Fourier inputs), which 100 images per condition support
+  n_rows: 10
+09-year:
+  year_dataset: paper-year
+  linear_dim: 10
   n_rows: 10

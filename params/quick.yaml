@@ -18,6 +18,7 @@ dataset:               # `profile` is the file's name; the runner passes it and 
 datasets:              # notebook 08: the same generator, other seeds
   quick-seed1: {seed: 1, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
   quick-seed2: {seed: 2, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
+  quick-year: {seed: 0, conditions: year, n_conditions: 6, n_poses: 60, resolution: 96, spp: 2}  # notebook 09
 03-reordering:
   linear_dim: 10
   n_rows: 10

@@ -576,3 +576,21 @@ def world_views(views: Mapping[int, np.ndarray]) -> "plt.Figure":
         ax.set(title=f"seed {s}", xticks=[], yticks=[])
     fig.tight_layout()
     return fig
+
+
+def year_strip(panoramas: Sequence[np.ndarray], labels: Sequence[str],
+               title: str = "One place across the year") -> "plt.Figure":
+    """The same place seen on every visit of the year, one panorama a row in date order
+    (notebook 09; the analogue of the paper's Fig. 2d). ``panoramas``: (60, 600, 3) uint8 RGB
+    each; ``labels``: one line per row (date, time, sky)."""
+    if len(panoramas) != len(labels) or not len(panoramas):
+        raise ValueError(f"need one label per panorama, got {len(panoramas)} panoramas and {len(labels)} labels")
+    fig, axes = plt.subplots(len(panoramas), 1, figsize=(7.0, 0.78 * len(panoramas) + 0.5), squeeze=False)
+    for ax, img, label in zip(axes[:, 0], panoramas, labels):
+        ax.imshow(img, aspect="auto")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_ylabel(label, rotation=0, ha="right", va="center", fontsize=7)
+    axes[0, 0].set_title(title)
+    fig.tight_layout(h_pad=0.2)
+    return fig
