@@ -9,8 +9,8 @@ importing only those below it (``tests/test_layers.py`` enforces it):
 - :mod:`sfaloc.localization`: features -> training sequence -> SFA -> regression -> metrics;
 - :mod:`sfaloc.artefact`: notebooks with a profile, figures and tables, the report, exercises.
 
-Beside them, used by all: :mod:`sfaloc.paths`, :mod:`sfaloc.profiles`, :mod:`sfaloc.atomic`, :mod:`sfaloc.process`,
-:mod:`sfaloc.cache`, :mod:`sfaloc.progress`.
+Beside them, used by all: :mod:`sfaloc.paths`, :mod:`sfaloc.profiles`, :mod:`sfaloc.atomic`,
+:mod:`sfaloc.cache`, :mod:`sfaloc.process`, :mod:`sfaloc.progress`.
 """
 
 __version__ = "0.1.0"
