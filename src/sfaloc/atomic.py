@@ -196,8 +196,8 @@ def check_target(path: str | os.PathLike, option: str, folder: bool = False, rem
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
-        raise TargetError(f"{option} {shown(path)}: {shown(existing)} is a file, not a folder; "
-                          f"{remedy} or move that file away")
+        raise TargetError(f"{option} {shown(path)}: {shown(existing)} is a file, not a folder (it is a file where a "
+                          f"folder belongs); {remedy} or move that file away")
     if not os.access(existing, os.W_OK | os.X_OK):
         raise TargetError(f"{option} {shown(path)}: the folder {shown(existing)} is not writable; "
                           f"{remedy} or make the folder writable")

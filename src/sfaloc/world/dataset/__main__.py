@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except OSError as err:  # a file-system refusal the checks above did not foresee
-        print(f"error: {err.strerror or err} ({err.filename or 'data folder'})", file=sys.stderr)
+        print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
     except ImportError as err:
         print(f"error: {err}", file=sys.stderr)

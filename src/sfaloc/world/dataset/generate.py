@@ -24,8 +24,11 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
     is another dataset: it is replaced only with ``overwrite``."""
     ident = identity(spec)
     spec_file = path / "spec.json"
-    if path.exists() and not path.is_dir():
-        raise DatasetError(f"{path} is a file, not a dataset folder; move it away or choose another dataset name")
+    try:  # a file where the folder (or one above it) belongs, a folder that cannot be written
+        atomic.check_target(path, "dataset folder", folder=True,
+                            remedy="give the dataset another name in the profile, set SFALOC_DATA to another data folder")
+    except atomic.TargetError as err:
+        raise DatasetError(str(err)) from None
     if path.exists() and any(path.iterdir()):
         old = atomic.read_json(spec_file)
         recorded = recorded_identity(old)
@@ -43,10 +46,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
         path.mkdir(parents=True, exist_ok=True)
         if atomic.read_json(spec_file) != ident:  # also turns a legacy record into today's form
             atomic.write_json(spec_file, ident)
-    except (FileExistsError, NotADirectoryError) as err:
-        raise DatasetError(f"cannot make the dataset folder {path}: {err.filename or path} is a file where a folder "
-                           "belongs; move it away (or set SFALOC_DATA to another data folder)") from None
-    except PermissionError as err:
+    except PermissionError as err:  # what the check cannot foresee (e.g. run as root on a read-only disk)
         raise DatasetError(f"cannot write the dataset folder {path}: permission denied on {err.filename or path}; "
                            "make it writable (or set SFALOC_DATA to a writable data folder)") from None
 
