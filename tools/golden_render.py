@@ -21,12 +21,13 @@ import platform
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from sfaloc import atomic
 from sfaloc.paths import shown
+from sfaloc.process import ArgumentParser
 from sfaloc.world.conditions import Condition
+from sfaloc.world.dataset.store import read_png, write_png
 from sfaloc.world.render import RENDER_VERSION, Renderer
 from sfaloc.world.scene import make_scene
 
@@ -108,13 +109,6 @@ def within(diff: dict, tolerance: dict = TOLERANCE) -> bool:
     return diff["mean"] <= tolerance["mean"] and diff["p99"] <= tolerance["p99"]
 
 
-def read_png(path: Path) -> np.ndarray:
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"cannot read {path}")
-    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
-
-
 class GoldenError(AssertionError):
     """The goldens are missing or damaged, or today's renders differ from them."""
 
@@ -189,11 +183,8 @@ def write(renders: dict[str, np.ndarray] | None = None) -> Path:
     images = {}
     for name, cond, pose in CASES:
         png = folder / f"{name}.png"
-        with atomic.atomic_path(png) as tmp:
-            if not cv2.imwrite(str(tmp), cv2.cvtColor(renders[name], cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_PNG_COMPRESSION, 9]):
-                raise OSError(f"could not write {tmp}")
-        images[png.name] = {"sha256": atomic.sha256(png), "condition": cond.to_dict(),
+        digest = write_png(png, renders[name], compression=9)  # small goldens in git
+        images[png.name] = {"sha256": digest, "condition": cond.to_dict(),
                             "pose": pose if pose == "top" else list(pose)}
     for stale in folder.glob("*.png"):
         if stale.name not in images:
@@ -212,7 +203,7 @@ def write(renders: dict[str, np.ndarray] | None = None) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", action="store_true", help="write the goldens of this RENDER_VERSION")
     a = ap.parse_args(argv)
     if a.write:

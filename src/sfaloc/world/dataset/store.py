@@ -72,10 +72,13 @@ class Dataset:
         return read_png(self.path / "top_view.png"), tuple(info["extent"])
 
 
-def write_png(path: Path, rgb: np.ndarray) -> str:
+def write_png(path: Path, rgb: np.ndarray, compression: int | None = None) -> str:
+    """Write the (H, W, 3) uint8 RGB image ``rgb`` to ``path`` atomically as PNG (``compression``
+    0..9, default OpenCV's); returns the SHA-256 of the file's bytes."""
     import cv2
 
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]))
+    flags = [] if compression is None else [cv2.IMWRITE_PNG_COMPRESSION, int(compression)]
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]), flags)
     if not ok:
         raise DatasetError(f"could not encode {path}")
     data = buf.tobytes()
@@ -85,6 +88,7 @@ def write_png(path: Path, rgb: np.ndarray) -> str:
 
 
 def read_png(path: Path) -> np.ndarray:
+    """The PNG at ``path`` as (H, W, 3) uint8 RGB; DatasetError if it is missing or damaged."""
     import cv2
 
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
