@@ -36,8 +36,13 @@ GOLDEN = ROOT / "tests" / "world" / "golden"
 COMMAND = ".venv/bin/python tools/golden_render.py --write"
 
 RESOLUTION, SPP, SEED, CAMERA_HEIGHT, TOP_PX = 72, 1, 0, 0.4, 48
+#: The transient objects of make_scene(0) (a car, two bicycles, two bins, a pool, a person).
+TRANSIENTS = ("bicycle0", "bicycle1", "bin0", "bin1", "car", "person", "pool")
 #: (name, condition, pose (x, y, yaw) or "top"): the garden of make_scene(0); the views see
-#: houses, sheds, walls, hedges, trees, the fence, the path, boxes, rocks and the bench.
+#: houses, sheds, walls, hedges, trees, the fence, the path, boxes, rocks and the bench, and the
+#: transient objects: the car from beyond the fence ("wet"), the bicycles ("present"), the bins
+#: from behind the shed ("leafless"), the pool ("auto_low_sun") and the person ("budding") close
+#: by, all of them from above ("present_top").
 CASES = [
     ("default", Condition(), (0.0, 0.0, 0.0)),
     ("overcast", Condition(overcast=1.0), (3.0, -2.0, 1.0)),
@@ -48,6 +53,15 @@ CASES = [
     ("low_red_sun", Condition(sun_elevation_deg=15.0, sun_azimuth_deg=-90.0, red=0.5, light_energy=8.0),
      (6.0, 6.5, -2.0)),
     ("top", Condition(objects_seed=3), "top"),
+    ("wet", Condition(wetness=1.0, overcast=0.7, present=("car",)), (-9.2, 2.5, 0.0)),
+    ("leafless", Condition(leaf_cover=0.0, season_colour=0.8, snow=0.4, present=("bin0", "bin1")),
+     (14.6, 13.8, 2.2)),
+    ("present", Condition(present=TRANSIENTS), (-7.4, 1.2, 0.0)),
+    ("auto_low_sun", Condition(light_energy=3.5, sun_elevation_deg=6.0, sun_azimuth_deg=220.0, overcast=1.0,
+                               leaf_cover=0.3, present=("person", "pool"), auto_exposure=True), (6.9, -3.0, 1.0)),
+    ("budding", Condition(light_energy=6.5, sun_elevation_deg=40.0, sun_azimuth_deg=250.0, season_colour=0.3,
+                          leaf_cover=0.5, wetness=0.4, present=("person",)), (1.0, 7.0, -0.5)),
+    ("present_top", Condition(present=TRANSIENTS, light_y=-2.0), "top"),
 ]
 
 #: Off the goldens' machine: the largest mean |difference| (grey levels, over all pixels and

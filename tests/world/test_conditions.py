@@ -39,10 +39,23 @@ def test_bad_inputs_rejected(kwargs, match):
 
 def test_round_trip():
     c = Condition(light_energy=4.0, light_y=3.0, red=0.7, overcast=0.5, fog=0.2, season_colour=1.0,
-                  snow=0.3, objects_seed=7, sun_elevation_deg=20.0, sun_azimuth_deg=135.0)
-    assert Condition.from_dict(json.loads(json.dumps(c.to_dict()))) == c
+                  snow=0.3, objects_seed=7, sun_elevation_deg=20.0, sun_azimuth_deg=135.0, wetness=0.6,
+                  leaf_cover=0.25, present=("person", "car"), auto_exposure=True)
+    back = Condition.from_dict(json.loads(json.dumps(c.to_dict())))
+    assert back == c and back.present == ("car", "person") and isinstance(back.present, tuple)
+    assert hash(back) == hash(c)
     with pytest.raises(ValueError, match="unknown"):
         Condition.from_dict({"light_energy": 3, "colour": 1})
+
+
+def test_new_fields_default_to_what_conditions_meant_before():
+    """A condition written before wetness, leaf cover, present and auto exposure existed reads back
+    as it was: dry, in full leaf, nothing transient there, the fixed exposure."""
+    old = {"light_energy": 4.0, "light_y": 3.0, "red": 0.7, "sun_elevation_deg": None, "sun_azimuth_deg": None,
+           "overcast": 0.0, "fog": 0.0, "season_colour": 0.0, "snow": 0.0, "objects_seed": None}
+    c = Condition.from_dict(old)
+    assert (c.wetness, c.leaf_cover, c.present, c.auto_exposure) == (0.0, 1.0, (), False)
+    assert Condition(present=["car", "bin0"]) == Condition(present=("bin0", "car"))  # a set of names
 
 
 def test_sun_direction():
@@ -54,8 +67,15 @@ def test_sun_direction():
     assert abs(d[0]) < 1e-12 and math.isclose(d[2], 0.5)
 
 
-@pytest.mark.parametrize("kwargs", [dict(fog=1.5), dict(snow=-0.1), dict(red=1.2),
-                                    dict(sun_elevation_deg=30.0), dict(light_energy=-1.0)])
-def test_bad_condition_rejected(kwargs):
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(fog=1.5), "fog"), (dict(snow=-0.1), "snow"), (dict(red=1.2), "red"),
+    (dict(sun_elevation_deg=30.0), "both"), (dict(light_energy=-1.0), "light_energy"),
+    (dict(wetness=1.2), "wetness"), (dict(wetness=-0.5), "wetness"), (dict(wetness=float("nan")), "wetness"),
+    (dict(leaf_cover=-0.1), "leaf_cover"), (dict(leaf_cover=2.0), "leaf_cover"),
+    (dict(present="car"), "tuple of object names"), (dict(present=("car", "car")), "twice"),
+    (dict(present=("car", "")), "non-empty"), (dict(present=(3,)), "non-empty"), (dict(present=None), "tuple"),
+    (dict(auto_exposure=1), "True or False"), (dict(auto_exposure="yes"), "True or False"),
+])
+def test_bad_condition_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
         Condition(**kwargs)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -44,6 +45,56 @@ def test_enough_structure():
     for o in s.objects:  # everything stands on the ground inside the surroundings
         x0, x1, y0, y1 = o.footprint_bounds()
         assert -s.ground_half <= x0 and x1 <= s.ground_half and -s.ground_half <= y0 and y1 <= s.ground_half
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_transient_objects_stand_where_they_belong(seed):
+    """A car beyond the hedges and fence (11-14 m), two bicycles leaning on the fence, two bins
+    beside the shed, a paddling pool and a person between lawn and hedges: none on the lawn
+    (the robot area stays empty), none overlapping anything but what it leans on."""
+    s = make_scene(seed)
+    t = {o.name: o for o in s.objects if o.transient}
+    assert sorted(t) == ["bicycle0", "bicycle1", "bin0", "bin1", "car", "person", "pool"]
+    assert s.objects_in_area() == [] and all(not o.movable for o in t.values())
+    assert s.objects[-len(t):] == list(t.values())  # drawn last
+    out = {n: max(abs(o.position[0]), abs(o.position[1])) for n, o in t.items()}  # from the centre line
+    fence, shed = s.by_name("fence"), s.by_name("shed")
+    assert 11.0 < out["car"] < 14.0
+    for n in ("bicycle0", "bicycle1"):  # across the fence's normal, between lawn and fence
+        assert abs(math.cos(t[n].rotation - fence.rotation)) < 1e-9 and AREA_HALF < out[n] < 8.6
+    for n in ("bin0", "bin1"):
+        assert math.hypot(t[n].position[0] - shed.position[0], t[n].position[1] - shed.position[1]) < 2.5
+    assert 8.3 < out["pool"] < 9.0 and 8.4 < out["person"] < 9.6
+    for o in t.values():
+        lean = {"bicycle": "fence", "bin": "shed"}.get(o.kind)
+        for other in s.objects:
+            if other is not o and other.height > 0.05 and other.name != lean and not (o.kind == other.kind == "bin"):
+                assert not _overlap(o, other), (o.name, other.name)
+
+
+def _overlap(a, b) -> bool:
+    """Whether the rotated footprint rectangles of a and b overlap (separating axis test)."""
+    def corners(o):
+        c, s = math.cos(o.rotation), math.sin(o.rotation)
+        return [(o.position[0] + c * dx * o.size[0] / 2 - s * dy * o.size[1] / 2,
+                 o.position[1] + s * dx * o.size[0] / 2 + c * dy * o.size[1] / 2)
+                for dx, dy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+
+    ca, cb = corners(a), corners(b)
+    for o in (a, b):
+        for ax, ay in ((math.cos(o.rotation), math.sin(o.rotation)), (-math.sin(o.rotation), math.cos(o.rotation))):
+            pa, pb = [x * ax + y * ay for x, y in ca], [x * ax + y * ay for x, y in cb]
+            if max(pa) <= min(pb) or max(pb) <= min(pa):
+                return False
+    return True
+
+
+def test_transients_leave_the_rest_of_the_world_as_it_was():
+    """Drawn after everything else: without the transient objects the world is the same draw."""
+    s = make_scene(0)
+    rest = [o for o in s.objects if not o.transient]
+    assert [o.name for o in rest][:3] == ["path", "fence", "hedge0"]
+    assert all(o.foliage == (o.kind == "tree") for o in rest)  # hedges are evergreen
 
 
 def test_bad_objects_rejected():

@@ -28,7 +28,28 @@ neutral defaults (a default ``Condition()`` is a paper-style lighting condition)
 * ``season_colour`` 0..1: grass and foliage from summer green (0) to autumn brown (1);
 * ``snow`` 0..1: whitening of the ground and upward-facing surfaces;
 * ``objects_seed``: if not None, every ``movable`` object of the scene is displaced by a small
-  seeded offset (up to 0.6 m, and turned by up to 35 deg), staying off the robot area.
+  seeded offset (up to 0.6 m, and turned by up to 35 deg), staying off the robot area;
+* ``wetness`` 0..1: wet ground after rain: the lawn, the meadow and the gravel path get darker
+  (albedo x (1 - 0.45 wetness)) and glossier (a sharp reflection of the sky mixed in with
+  weight 0.5 wetness x the Fresnel reflectance of water: strong towards the horizon, faint
+  near the robot); nothing else changes (``sfaloc.world.render.shaders``, ``WET_*``);
+* ``leaf_cover`` 0..1: how much of their leaves the deciduous trees (scene objects with
+  ``foliage``) carry: 1 in full leaf (the default), 0 bare (trunk and branches), in between
+  budding in spring or thinning in autumn: the crown shows holes where a noise pattern exceeds
+  the cover. Its colour still follows ``season_colour``. Hedges are evergreen (no ``foliage``);
+* ``present``: the names of the scene's ``transient`` objects (a parked car, bicycles, bins, a
+  paddling pool, a person: :func:`sfaloc.world.scene.make_scene`) that are there in this
+  recording; every other transient object is left out of the render. Stored sorted (so equal
+  sets compare equal); a name the scene has no transient object of is refused by the renderer;
+* ``auto_exposure``: the film exposure follows the scene's brightness as a robot's camera does:
+  the renderer meters one small view per condition and sets the exposure so that its mean
+  luminance matches that of the default ``Condition()`` (within a few stops); off (the default),
+  the film keeps the fixed ``EXPOSURE`` (``sfaloc.world.render.lighting``, ``AUTO_EXPOSURE_*``).
+
+When ``sun_elevation_deg`` is given (a year's conditions), the sky and the sun's colour follow the
+elevation too: a low sun gives a dimmer sky with a warmer horizon and a warmer lamp
+(``sfaloc.world.render.lighting``, ``LOW_SUN_*`` and ``SKY_*``); the paper's lighting conditions
+(no elevation given) keep the fixed sky.
 """
 from __future__ import annotations
 
@@ -60,9 +81,13 @@ class Condition:
     season_colour: float = 0.0
     snow: float = 0.0
     objects_seed: int | None = None
+    wetness: float = 0.0
+    leaf_cover: float = 1.0
+    present: tuple[str, ...] = ()
+    auto_exposure: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("overcast", "fog", "season_colour", "snow"):
+        for name in ("overcast", "fog", "season_colour", "snow", "wetness", "leaf_cover"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"Condition.{name} must be in [0, 1], got {v}")
@@ -75,6 +100,10 @@ class Condition:
                              "(neither = the paper's lamp at y = light_y)")
         if self.sun_elevation_deg is not None and not 0.0 < self.sun_elevation_deg <= 90.0:
             raise ValueError(f"sun_elevation_deg must be in (0, 90], got {self.sun_elevation_deg}")
+        if not isinstance(self.auto_exposure, (bool, np.bool_)):
+            raise ValueError(f"Condition.auto_exposure must be True or False, got {self.auto_exposure!r}")
+        object.__setattr__(self, "auto_exposure", bool(self.auto_exposure))
+        object.__setattr__(self, "present", _names(self.present))
 
     def sun_direction(self) -> tuple[float, float, float]:
         """Unit vector pointing FROM the scene TOWARDS the light (world coordinates)."""
@@ -91,11 +120,24 @@ class Condition:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Condition":
+        """The condition of :meth:`to_dict` or its JSON (a list for ``present`` becomes a tuple);
+        fields missing (written before they existed) take their neutral defaults."""
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - names
         if unknown:
             raise ValueError(f"unknown Condition fields {sorted(unknown)}")
         return cls(**d)
+
+
+def _names(present: Any) -> tuple[str, ...]:
+    """``Condition.present`` as a sorted tuple of distinct non-empty names (a list from JSON too)."""
+    if isinstance(present, str) or not isinstance(present, (tuple, list)):
+        raise ValueError(f"Condition.present must be a tuple of object names, got {present!r}")
+    if not all(isinstance(n, str) and n for n in present):
+        raise ValueError(f"Condition.present must hold non-empty names (strings), got {present!r}")
+    if len(set(present)) != len(present):
+        raise ValueError(f"Condition.present names an object twice: {present!r}")
+    return tuple(sorted(present))
 
 
 def _check_range(name: str, r: tuple[float, float]) -> tuple[float, float]:

@@ -13,6 +13,15 @@ path, height ~0) cross it, so a trajectory may go anywhere within ``[-7, 7]^2``.
 several distances, there is structure that makes places distinguishable from a camera 0.4 m
 above the ground: a fence, hedges and low garden objects just outside the lawn (8-10 m), a
 shed, garden walls and trees (10-20 m), and houses of different colours and heights (16-28 m).
+Things that come and go between recordings (``transient``, see below) stay off the lawn too: a
+car parked 11-14 m out (beyond the see-through fence, or a hedge where the trees leave no room),
+two bicycles leaning on the fence, two wheelie bins beside the shed, a paddling pool and a
+person between lawn and hedges (8-9.5 m). Their sizes, colours and places are our choices, named
+constants below (``CAR_*``, ``BICYCLE_*``, ``BIN_*``, ``POOL_*``, ``PERSON_*``); each keeps
+``TRANSIENT_GAP`` from the footprint of everything else (``MOVE_CLEARANCE`` more from movable
+objects, which a condition may shift) and from the robot area, and one that finds no such spot
+in ``PLACE_TRIES`` draws is left out (rare: two seeds in 40 lose their bins, where the shed
+stands in a hedge; one the pool).
 
 Object conventions (:class:`SceneObject`):
 
@@ -23,7 +32,11 @@ Object conventions (:class:`SceneObject`):
 * ``material`` names a procedural material of the renderer (see ``MATERIALS``).
 * ``movable``: the object may be displaced by a "moved objects" condition
   (:attr:`sfaloc.world.conditions.Condition.objects_seed`).
-* ``foliage``: leaves, whose colour follows the season (``Condition.season_colour``).
+* ``foliage``: deciduous leaves: their colour follows the season (``Condition.season_colour``)
+  and they fall in winter (``Condition.leaf_cover``). The trees have them; the hedges are
+  evergreen (``foliage=False``: green all year, always dense).
+* ``transient``: the object comes and goes: it is rendered only in a recording whose
+  ``Condition.present`` names it (a parked car, bicycles, bins, a paddling pool, a person).
 * ``params``: kind-specific extras (e.g. a tree's trunk height, a house's roof colour).
 """
 from __future__ import annotations
@@ -38,7 +51,8 @@ import numpy as np
 AREA_HALF = 7.5  # half side of the 15 x 15 m robot area (paper)
 GROUND_HALF = 30.0  # half side of the surrounding ground (60 x 60 m)
 
-KINDS = ("house", "wall", "hedge", "tree", "fence", "shed", "path", "bench", "box", "rock")
+KINDS = ("house", "wall", "hedge", "tree", "fence", "shed", "path", "bench", "box", "rock",
+         "car", "bicycle", "bin", "pool", "person")
 MATERIALS = ("plaster", "brick", "wood", "leaves", "stone", "gravel", "metal", "paint")
 FLAT_HEIGHT = 0.05  # objects at most this tall (the path) may lie inside the robot area
 
@@ -57,6 +71,7 @@ class SceneObject:
     movable: bool = False
     foliage: bool = False
     params: dict[str, Any] = field(default_factory=dict)
+    transient: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -148,6 +163,22 @@ HOUSE_COLOURS = [  # plaster / brick colours, clearly different from each other
     (0.75, 0.50, 0.25), (0.45, 0.55, 0.40), (0.60, 0.35, 0.45), (0.85, 0.75, 0.30),
 ]
 ROOF_COLOURS = [(0.35, 0.08, 0.05), (0.12, 0.12, 0.14), (0.30, 0.18, 0.10), (0.20, 0.25, 0.30)]
+FENCE_DIST = 8.6  # m from the centre to the fence line
+
+# things that come and go (``transient``; our choices, sizes in metres: (length, width, height))
+CAR_SIZE, CAR_DIST = (4.2, 1.8, 1.5), (11.0, 14.0)  # a small family car beyond the fence
+CAR_COLOURS = [(0.50, 0.04, 0.03), (0.05, 0.10, 0.35), (0.55, 0.56, 0.58), (0.03, 0.03, 0.035),
+               (0.75, 0.75, 0.72)]
+BICYCLE_SIZE, BICYCLE_LEAN_DEG = (1.75, 0.66, 1.05), 10.0  # leaning on the fence, top towards it
+BICYCLE_COLOURS = [(0.05, 0.15, 0.45), (0.55, 0.05, 0.05), (0.15, 0.15, 0.16), (0.60, 0.60, 0.58)]
+BIN_SIZE = (0.6, 0.75, 1.07)  # a 240 l wheelie bin: depth, width, height
+BIN_COLOURS = [(0.04, 0.05, 0.05), (0.05, 0.12, 0.40), (0.30, 0.16, 0.06), (0.06, 0.25, 0.08)]
+POOL_SIZE, POOL_COLOUR, POOL_WATER = (1.6, 1.6, 0.3), (0.10, 0.35, 0.75), (0.30, 0.55, 0.62)
+PERSON_SIZE, PERSON_DIST = (0.3, 0.55, 1.75), (8.5, 9.5)  # depth, shoulders, height; standing
+SHIRT_COLOURS = [(0.55, 0.08, 0.06), (0.70, 0.60, 0.15), (0.10, 0.30, 0.15), (0.75, 0.75, 0.75)]
+TRANSIENT_GAP = 0.15  # m, the least gap between a transient object and anything else
+MOVE_CLEARANCE = 0.7  # m, added towards movable objects (a "moved objects" condition moves them <= 0.6 m)
+PLACE_TRIES = 200  # random spots tried per transient object before it is left out
 
 
 def _free(placed: list[tuple[float, float, float]], x: float, y: float, r: float) -> bool:
@@ -158,6 +189,59 @@ def _outside_area(x: float, y: float, r: float, clearance: float) -> bool:
     return max(abs(x), abs(y)) - r > AREA_HALF + clearance
 
 
+def _side_point(k: int, dist: float, along: float) -> tuple[float, float, float]:
+    """A point at ``dist`` from the centre on side k (0 = +x, 1 = +y, 2 = -x, 3 = -y), ``along``
+    the side; and the side's facing yaw (local x pointing outwards)."""
+    ang = k * math.pi / 2
+    c, s = math.cos(ang), math.sin(ang)
+    return dist * c - along * s, dist * s + along * c, ang
+
+
+def _footprint_circles(o: SceneObject) -> list[tuple[float, float, float]]:
+    """Circles ``(x, y, r)`` that cover ``o``'s rotated footprint rectangle, along its long side."""
+    sx, sy = o.size[0], o.size[1]
+    long_side, short_side = max(sx, sy), min(sx, sy)
+    n = max(1, math.ceil(long_side / short_side))
+    seg = long_side / n
+    r = 0.5 * math.hypot(seg, short_side)
+    c, s = math.cos(o.rotation), math.sin(o.rotation)
+    ax, ay = (c, s) if sx >= sy else (-s, c)
+    x, y = o.position[0], o.position[1]
+    return [(x + t * ax, y + t * ay, r) for t in ((i + 0.5) * seg - long_side / 2 for i in range(n))]
+
+
+def _rect_distance(o: SceneObject, x: float, y: float) -> float:
+    """Distance (m) from the point ``(x, y)`` to ``o``'s rotated footprint rectangle (0 inside)."""
+    dx, dy = x - o.position[0], y - o.position[1]
+    c, s = math.cos(o.rotation), math.sin(o.rotation)
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    return math.hypot(max(abs(lx) - o.size[0] / 2, 0.0), max(abs(ly) - o.size[1] / 2, 0.0))
+
+
+def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()) -> bool:
+    """True if ``new`` keeps ``TRANSIENT_GAP`` from every non-flat object's footprint (plus
+    ``MOVE_CLEARANCE`` from movable ones), except those named in ``skip``, and stays off the
+    robot area and inside the ground.
+
+    The same idea as :func:`_free`, but against each object's exact rectangle: ``placed`` knows
+    only circles of the objects that registered a radius (not the hedges, fence and wall), and a
+    bin stands closer to the shed than the shed's circle.
+    """
+    x0, x1, y0, y1 = new.footprint_bounds()
+    lim = AREA_HALF + TRANSIENT_GAP
+    if x1 > -lim and x0 < lim and y1 > -lim and y0 < lim:
+        return False
+    if min(x0, y0) < -GROUND_HALF + 1.0 or max(x1, y1) > GROUND_HALF - 1.0:
+        return False
+    for o in objs:
+        if o.height <= FLAT_HEIGHT or o.name in skip:
+            continue
+        gap = TRANSIENT_GAP + (MOVE_CLEARANCE if o.movable else 0.0)
+        if any(_rect_distance(o, cx, cy) < r + gap for cx, cy, r in _footprint_circles(new)):
+            return False
+    return True
+
+
 def make_scene(seed: int = 0) -> Scene:
     """A garden-like world, reproducible for ``seed`` (a numpy Generator is the only randomness).
 
@@ -165,7 +249,8 @@ def make_scene(seed: int = 0) -> Scene:
     side and hedge segments with gaps along the others just outside it, garden objects (bench,
     boxes, rocks; movable) between lawn and hedges, a shed, garden walls and trees further out,
     and houses around at 16-28 m. Sides and gaps are chosen from the seed so that the four
-    directions look different.
+    directions look different. Then the transient objects (:func:`_add_transients`), drawn last
+    so that everything before is the same draw as in a world without them.
     """
     rng = np.random.default_rng(seed)
     objs: list[SceneObject] = []
@@ -179,12 +264,7 @@ def make_scene(seed: int = 0) -> Scene:
         if radius is not None:
             placed.append((o.position[0], o.position[1], radius))
 
-    # side k: 0 = +x (east), 1 = +y (north), 2 = -x (west), 3 = -y (south)
-    def side_point(k: int, dist: float, along: float) -> tuple[float, float, float]:
-        """A point at ``dist`` from the centre on side k, ``along`` the side; and the facing yaw."""
-        ang = k * math.pi / 2
-        c, s = math.cos(ang), math.sin(ang)
-        return dist * c - along * s, dist * s + along * c, ang
+    side_point = _side_point  # side k: 0 = +x (east), 1 = +y (north), 2 = -x (west), 3 = -y (south)
 
     sides = [int(v) for v in rng.permutation(4)]
     fence_side, wall_side = sides[0], sides[1]
@@ -198,7 +278,7 @@ def make_scene(seed: int = 0) -> Scene:
                     0.0, (0.55, 0.50, 0.42), "gravel"))
 
     # fence along one side, 8.6 m out, 1.2 m high, with posts (renderer) every ~2 m
-    fx, fy, fyaw = side_point(fence_side, 8.6, u(-2, 2))
+    fx, fy, fyaw = side_point(fence_side, FENCE_DIST, u(-2, 2))
     add(SceneObject("fence", "fence", (fx, fy, 0.0), (0.08, 13.0, 1.2), fyaw,
                     (0.45, 0.30, 0.16), "wood", params={"post_spacing": 2.0}))
 
@@ -213,7 +293,7 @@ def make_scene(seed: int = 0) -> Scene:
                 hx, hy, hyaw = side_point(k, dist, a + seg / 2)
                 add(SceneObject(f"hedge{n_hedge}", "hedge", (hx, hy, 0.0),
                                 (u(0.8, 1.2), seg, u(0.9, 1.8)), hyaw,
-                                (0.06 + u(0, .04), 0.20 + u(0, .08), 0.04), "leaves", foliage=True))
+                                (0.06 + u(0, .04), 0.20 + u(0, .08), 0.04), "leaves"))  # evergreen
                 n_hedge += 1
             a += seg + u(0.8, 2.5)
 
@@ -283,4 +363,103 @@ def make_scene(seed: int = 0) -> Scene:
         add(SceneObject(name, kind, (x, y, 0.0), size, yaw + u(-0.4, 0.4), colour, mat,
                         movable=True), r)
 
+    # things that come and go: drawn last, so that the draws above stay what they were
+    _add_transients(rng, objs, placed, sides)
     return Scene(seed=int(seed), objects=objs)
+
+
+# --- things that come and go (transient) ---------------------------------------------------------
+
+def _add_first_clear(objs: list[SceneObject], placed: list, candidates, skip: tuple[str, ...] = ()) -> bool:
+    """Add the first draw of ``candidates()`` (one object or a list of them, a fresh random draw
+    each of ``PLACE_TRIES`` tries) that is clear of everything (:func:`_clear`; a group's own
+    members stand as the candidate puts them); False if none was."""
+    for _ in range(PLACE_TRIES):
+        group = candidates()
+        group = group if isinstance(group, list) else [group]
+        if all(_clear(objs, o, skip) for o in group):
+            for o in group:
+                objs.append(o)
+                placed.extend(_footprint_circles(o))
+            return True
+    return False
+
+
+def _add_transients(rng: np.random.Generator, objs: list[SceneObject], placed: list, sides: list[int]) -> None:
+    """The transient objects (module docstring), drawn from ``rng`` after everything else: a car
+    parked along a side 11-14 m out (beyond the see-through fence if there is room among the
+    trees, else beyond a hedge), two bicycles leaning on the fence (on the lawn's side), two
+    wheelie bins against a wall of the shed, a paddling pool and a person between the lawn and
+    the hedges. ``sides[0]`` is the fence's side, ``sides[1:]`` the hedges'. An object with no
+    clear spot in ``PLACE_TRIES`` draws is left out (rare: where the shed stands in a hedge)."""
+    def u(a: float, b: float) -> float:
+        return float(rng.uniform(a, b))
+
+    fence_side = sides[0]
+    fence = next(o for o in objs if o.kind == "fence")
+    shed = next(o for o in objs if o.kind == "shed")
+
+    car_colour = CAR_COLOURS[int(rng.integers(len(CAR_COLOURS)))]
+
+    def car(k: int | None = None) -> SceneObject:
+        k = sides[int(rng.integers(4))] if k is None else k
+        x, y, ang = _side_point(k, u(CAR_DIST[0] + CAR_SIZE[1] / 2, CAR_DIST[1] - CAR_SIZE[1] / 2),
+                                u(-11.0, 11.0))
+        return SceneObject("car", "car", (x, y, 0.0), CAR_SIZE, ang + math.pi / 2 + u(-0.15, 0.15),
+                           car_colour, "paint", transient=True)
+    if not _add_first_clear(objs, placed, lambda: car(fence_side)):
+        _add_first_clear(objs, placed, car)
+
+    fx, fy, _ = fence.position
+    fence_along = -fx * math.sin(fence.rotation) + fy * math.cos(fence.rotation)  # its centre, along its side
+    for i, ci in enumerate(rng.permutation(len(BICYCLE_COLOURS))[:2]):
+        def bicycle(i: int = i, ci: int = int(ci)) -> SceneObject:  # local +y towards the fence
+            x, y, ang = _side_point(fence_side, FENCE_DIST - 0.08 - BICYCLE_SIZE[1] / 2,
+                                    fence_along + u(-5.5, 5.5))
+            return SceneObject(f"bicycle{i}", "bicycle", (x, y, 0.0), BICYCLE_SIZE, ang - math.pi / 2,
+                               BICYCLE_COLOURS[ci], "metal", transient=True,
+                               params={"lean_deg": BICYCLE_LEAN_DEG})
+        _add_first_clear(objs, placed, bicycle, skip=("fence",))
+
+    bin_colours = [BIN_COLOURS[int(k)] for k in rng.permutation(len(BIN_COLOURS))[:2]]
+    _add_first_clear(objs, placed, lambda: _wheelie_bins(rng, shed, bin_colours), skip=("shed",))
+
+    def pool() -> SceneObject:
+        r = POOL_SIZE[0] / 2
+        x, y, _ = _side_point(sides[1 + int(rng.integers(3))], AREA_HALF + 0.15 + r + u(0.0, 0.15),
+                              u(-7.0, 7.0))
+        return SceneObject("pool", "pool", (x, y, 0.0), POOL_SIZE, 0.0, POOL_COLOUR, "paint",
+                           transient=True, params={"water_colour": list(POOL_WATER)})
+    _add_first_clear(objs, placed, pool)
+
+    shirt = SHIRT_COLOURS[int(rng.integers(len(SHIRT_COLOURS)))]
+
+    def person() -> SceneObject:  # facing the lawn
+        x, y, ang = _side_point(sides[1 + int(rng.integers(3))], u(*PERSON_DIST), u(-7.0, 7.0))
+        return SceneObject("person", "person", (x, y, 0.0), PERSON_SIZE, ang + math.pi + u(-0.5, 0.5),
+                           shirt, "paint", transient=True,
+                           params={"trousers_colour": [0.08, 0.09, 0.18], "skin_colour": [0.60, 0.42, 0.32]})
+    _add_first_clear(objs, placed, person)
+
+
+def _wheelie_bins(rng: np.random.Generator, shed: SceneObject,
+                  colours: list[tuple[float, float, float]]) -> list[SceneObject]:
+    """Two bins side by side against a side wall (local y = +-sy/2) or the back wall (local +x)
+    of the shed, their fronts (local +x) facing away from it; one random draw."""
+    wall = int(rng.integers(3))
+    hx, hy = shed.size[0] / 2, shed.size[1] / 2
+    depth, width = BIN_SIZE[0], BIN_SIZE[1] + 0.1  # a slot per bin: 0.1 m between the two
+    free = (hx if wall < 2 else hy) - width  # how far the pair's centre may slide along the wall
+    mid = float(rng.uniform(-free, free))
+    c, s = math.cos(shed.rotation), math.sin(shed.rotation)
+    out = []
+    for i, along in enumerate((mid - width / 2, mid + width / 2)):
+        if wall < 2:
+            side = 1.0 - 2.0 * wall
+            lx, ly, yaw = along, side * (hy + 0.05 + depth / 2), shed.rotation + side * math.pi / 2
+        else:
+            lx, ly, yaw = hx + 0.05 + depth / 2, along, shed.rotation
+        x, y = shed.position[0] + c * lx - s * ly, shed.position[1] + s * lx + c * ly
+        out.append(SceneObject(f"bin{i}", "bin", (x, y, 0.0), BIN_SIZE, yaw, colours[i], "paint",
+                               transient=True))
+    return out

@@ -140,6 +140,29 @@ def make_unwrap_maps(omni_size: int, pano_width: int = PANO_WIDTH, pano_height: 
                       float(elev_bottom_deg), float(fov_deg))
 
 
+def pixel_directions(omni_size: int, fov_deg: float = FOV_DEG) -> tuple[np.ndarray, np.ndarray]:
+    """Where each pixel of an ``omni_size`` x ``omni_size`` fisheye image looks: (elevation in
+    degrees, relative azimuth in radians counter-clockwise from the heading), both
+    ``(omni_size, omni_size)`` arrays indexed ``[row, col]``; elevation is NaN outside the image
+    circle. The inverse of the geometry in the module docstring."""
+    n = int(omni_size)
+    c, big_r = (n - 1) / 2.0, n / 2.0
+    rows, cols = np.mgrid[0:n, 0:n].astype(np.float64)
+    r = np.hypot(cols - c, rows - c)
+    elevation = 90.0 - r / big_r * (fov_deg / 2)
+    elevation[r > big_r] = np.nan
+    return elevation, np.arctan2(rows - c, cols - c)
+
+
+def band_mask(omni_size: int, elev_top_deg: float = ELEV_TOP_DEG, elev_bottom_deg: float = ELEV_BOTTOM_DEG,
+              fov_deg: float = FOV_DEG) -> np.ndarray:
+    """Boolean ``(omni_size, omni_size)`` mask of the fisheye pixels whose elevation lies in the
+    panorama's band (what :func:`make_unwrap_maps` reads with the same arguments)."""
+    el, _ = pixel_directions(omni_size, fov_deg)
+    with np.errstate(invalid="ignore"):
+        return (el >= elev_bottom_deg) & (el <= elev_top_deg)
+
+
 def unwrap(img: np.ndarray, maps: UnwrapMaps) -> np.ndarray:
     """The panorama of ``img``: ``(H, W)`` for a grey image, ``(H, W, 3)`` for colour; dtype kept."""
     img = np.asarray(img)

@@ -8,9 +8,12 @@
   the vertical axis (geometry and azimuth convention: :mod:`sfaloc.world.unwrap`);
 * :meth:`Renderer.render_top_view`: an orthographic top view of the whole ground for figures.
 
-:meth:`Renderer.apply_condition` sets lights, sky, materials and movable objects for a
-:class:`sfaloc.world.conditions.Condition`; the lamp choice is documented in
-:mod:`sfaloc.world.render.lighting` and :mod:`sfaloc.world.conditions`.
+:meth:`Renderer.apply_condition` sets lights, sky, materials, movable objects, which transient
+objects are there (``Condition.present``: the others are hidden from the render) and the film
+exposure (fixed, or metered per condition with ``Condition.auto_exposure``:
+:attr:`Renderer.exposure_stops`) for a :class:`sfaloc.world.conditions.Condition`; the lamp
+choice and the metering are documented in :mod:`sfaloc.world.render.lighting` and
+:mod:`sfaloc.world.conditions`.
 
 Why Cycles: EEVEE and Workbench cannot render panoramic cameras. Cycles is deterministic for a
 fixed seed (no animated seed), bit for bit across processes and thread counts. What a frame
@@ -39,13 +42,13 @@ from sfaloc.world.render.engine import BpyMissingError
 from sfaloc.world.render.meshes import Meshes
 from sfaloc.world.render.shaders import Shaders
 from sfaloc.world.scene import Scene, SceneObject
-from sfaloc.world.unwrap import min_omni_size, validate_omni_size
+from sfaloc.world.unwrap import band_mask, min_omni_size, validate_omni_size
 
 #: The version of what the renderer draws. Bump it (by hand) with any change that alters a
 #: rendered pixel (geometry, materials, lights, camera, engine settings, bpy version); a pure
 #: refactor keeps it. The dataset identity uses it, and tests/world/test_golden_render.py fails
 #: when the pixels change without a bump (then: `.venv/bin/python tools/golden_render.py --write`).
-RENDER_VERSION = 1
+RENDER_VERSION = 2
 
 __all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer"]
 
@@ -62,6 +65,10 @@ class Renderer:
     :func:`sfaloc.world.unwrap.min_omni_size`; the paper: 300), ``spp`` Cycles samples per pixel
     (denoised with OpenImageDenoise), ``seed`` the Cycles sampling seed, ``camera_height`` in
     metres, ``threads`` CPU threads (the images do not depend on it).
+
+    After :meth:`apply_condition`, :attr:`condition` is the condition applied and
+    :attr:`exposure_stops` the film exposure it got (``lighting.EXPOSURE`` unless the condition
+    asks for the automatic exposure).
     """
 
     def __init__(self, scene: Scene, *, resolution: int, spp: int, seed: int, camera_height: float,
@@ -90,6 +97,9 @@ class Renderer:
         self.seed = int(seed)
         self.camera_height = float(camera_height)
         self.condition: Condition | None = None
+        self.exposure_stops: float = lighting.EXPOSURE
+        self._meter_target: float | None = None  # metered luminance of Condition(), when needed
+        self._metered: dict[Condition, float] = {}  # exposure chosen per auto-exposed condition
         self._tmpdir = engine.make_temp_folder()
         self._closed = False
         try:
@@ -146,10 +156,13 @@ class Renderer:
         meshes = Meshes(bpy, sc, self._shaders.material, self.scene.seed)
         meshes.ground(self.scene)
         self._movable: dict[str, tuple[object, SceneObject]] = {}
+        self._transient: dict[str, tuple[object, SceneObject]] = {}
         for o in self.scene.objects:
             root = meshes.object(o)
             if o.movable:
                 self._movable[o.name] = (root, o)
+            if o.transient:
+                self._transient[o.name] = (root, o)
         self._sun = lighting.make_sun(bpy, sc)
         self._cam = cameras.make_robot_camera(bpy, sc)
         self._top = cameras.make_top_camera(bpy, sc, self.scene.ground_half)
@@ -157,12 +170,47 @@ class Renderer:
 
     # --- conditions ------------------------------------------------------------------------
     def apply_condition(self, cond: Condition) -> None:
-        """Set lamp, sky, season, snow, fog and movable objects for ``cond``
-        (:mod:`sfaloc.world.render.lighting`)."""
+        """Set lamp, sky, season, snow, fog, wetness, leaf cover, movable and transient objects
+        and the film exposure for ``cond`` (:mod:`sfaloc.world.render.lighting`).
+
+        ``ValueError`` (and nothing changed) if ``cond.present`` names an object that is not a
+        transient object of this scene. With ``cond.auto_exposure`` the first call for a
+        condition renders a small metering view (and, the first time, one of ``Condition()``)."""
         self._check()
+        unknown = sorted(set(cond.present) - set(self._transient))
+        if unknown:
+            known = ", ".join(sorted(self._transient)) or "none"
+            raise ValueError(f"Condition.present names {unknown}, which this scene has no transient "
+                             f"object of; its transient objects: {known}")
+        self._set_scene(cond)
+        self.exposure_stops = self._exposure(cond) if cond.auto_exposure else lighting.EXPOSURE
+        lighting.set_film(self._sc, self.exposure_stops)
+        self.condition = cond
+
+    def _set_scene(self, cond: Condition) -> None:
+        """Everything of ``cond`` but the film exposure."""
         lighting.apply_condition(cond, self._sun, self._sky, self._shaders)
         lighting.place_movables(self._movable, cond.objects_seed, self.scene.area_half)
-        self.condition = cond
+        lighting.place_transients(self._transient, cond.present)
+
+    def _exposure(self, cond: Condition) -> float:
+        """The automatic exposure of ``cond`` (its scene already set): metered once per condition
+        against the metering of ``Condition()`` (once per renderer); module ``lighting``."""
+        if cond not in self._metered:
+            if self._meter_target is None:
+                self._set_scene(Condition())
+                self._meter_target = self._meter()
+                self._set_scene(cond)
+            self._metered[cond] = lighting.exposure_stops(self._meter(), self._meter_target)
+        return self._metered[cond]
+
+    def _meter(self) -> float:
+        """Mean linear luminance of the metering view over the panorama's elevation band."""
+        x, y, yaw = lighting.METER_POSE
+        cameras.pose_robot_camera(self._cam, x, y, yaw, self.camera_height)
+        img = engine.render_linear(self._bpy, self._sc, self._cam, lighting.METER_PX, self._tmpdir,
+                                   lighting.METER_SPP, lighting.METER_EXPOSURE)
+        return lighting.mean_luminance(img, band_mask(lighting.METER_PX))
 
     # --- rendering -------------------------------------------------------------------------
     def render_view(self, x: float, y: float, yaw: float) -> np.ndarray:

@@ -4,9 +4,14 @@ quiet output and the temporary folders.
 * ``bpy`` has ONE global scene per process. :class:`SceneClaim` numbers the renderers of a process:
   only the newest may touch bpy; an older one refuses instead of rendering the wrong world.
 * Cycles on the CPU, deterministic for a fixed seed (no animated seed): bit for bit across
-  processes and thread counts. Light paths: at most 2 bounces (1 diffuse). OpenImageDenoise at
+  processes and thread counts. Light paths: at most 2 bounces (1 diffuse), and up to
+  ``TRANSPARENT_BOUNCES`` transparent surfaces passed (a leafless crown is a closed surface made
+  transparent: a ray through it passes its front and back face, so 8 let it through four crowns
+  in a row; transparent surfaces cost nothing where there are none). OpenImageDenoise at
   FAST quality and prefilter (Blender's default HIGH costs much more per frame; ``make bench``
   measures the render cost).
+* :func:`render_linear`: a small render in linear light (scene-referred values, no view
+  transform) for the automatic exposure's metering, through a 16-bit PNG.
 * Temporary folders: every renderer works in its own ``$TMPDIR/sfaloc-render-<pid>-XXXXXXXX``
   and points Blender's temporary directory (``preferences.filepaths.temporary_directory``; bpy
   then makes its session folder ``blender_XXXXXX`` inside) into it. The folder is removed on
@@ -38,6 +43,7 @@ from sfaloc.process import exit_on_sigterm, on_sigterm, pid_alive, sigterm_defer
 TEMP_PREFIX = "sfaloc-render-"
 _PID_FOLDER = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
 LEGACY_MAX_AGE_S = 24 * 3600  # pid-less folders of older versions: swept when older than this
+TRANSPARENT_BOUNCES = 8  # transparent surfaces a ray may pass (two per bare crown)
 
 
 class BpyMissingError(ImportError):
@@ -208,7 +214,7 @@ def configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     cy.glossy_bounces = 1
     cy.transmission_bounces = 0
     cy.volume_bounces = 0
-    cy.transparent_max_bounces = 2
+    cy.transparent_max_bounces = TRANSPARENT_BOUNCES
     cy.caustics_reflective = False
     cy.caustics_refractive = False
     sc.render.threads_mode = "FIXED"
@@ -238,3 +244,32 @@ def render_still(bpy, sc, camera, size: int, folder: str) -> np.ndarray:
     if img is None or img.shape[:2] != (size, size):
         raise RuntimeError(f"Blender did not write the expected {size} x {size} image to {path}")
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def render_linear(bpy, sc, camera, size: int, folder: str, spp: int, exposure: float) -> np.ndarray:
+    """Render ``camera`` at ``size`` x ``size`` px with ``spp`` samples, not denoised, in linear
+    light: float32 RGB scene-referred values (the Raw view transform at film ``exposure`` stops
+    written as a 16-bit PNG, divided by ``2 ** exposure`` again; values above ``2 ** -exposure``
+    clip). The render settings are put back afterwards."""
+    vs, cy, im = sc.view_settings, sc.cycles, sc.render.image_settings
+    saved = (vs.view_transform, vs.exposure, cy.samples, cy.use_denoising, im.color_depth)
+    try:
+        vs.view_transform, vs.exposure = "Raw", exposure
+        cy.samples, cy.use_denoising, im.color_depth = spp, False, "16"
+        sc.camera = camera
+        sc.render.resolution_x = sc.render.resolution_y = size
+        path = os.path.join(folder, "linear.png")
+        sc.render.filepath = path
+        with quiet():
+            bpy.ops.render.render(write_still=True)
+        img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+    finally:
+        vs.view_transform, vs.exposure, cy.samples, cy.use_denoising, im.color_depth = saved
+    if img is None or img.shape[:2] != (size, size) or img.dtype != np.uint16:
+        raise RuntimeError(f"Blender did not write the expected {size} x {size} 16-bit image to {path}")
+    rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 65535.0
+    return rgb / np.float32(2.0 ** exposure)

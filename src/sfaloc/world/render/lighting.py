@@ -1,12 +1,35 @@
 """The light and what a condition changes: sun lamp, sky, fog, film exposure, moved objects.
 
 Lamp (the paper's lighting, our choice of lamp type; see :mod:`sfaloc.world.conditions`): a SUN
-lamp of strength ``light_energy`` (times ``1 - 0.85 overcast``), colour ``(red, 1, 1)``, shining
+lamp of strength ``light_energy`` (times ``1 - 0.85 overcast``), colour ``(red, 1, 1)`` (warmer
+at a low sun, below), shining
 from ``(0, light_y, LAMP_HEIGHT = 6 m)`` towards the area centre (or from
 ``sun_elevation_deg``/``sun_azimuth_deg`` when given), plus a dim sky light (``SKY_STRENGTH``),
 film exposure ``EXPOSURE`` under AgX. :func:`apply_condition` sets all of it for a
-:class:`~sfaloc.world.conditions.Condition`, the season, snow and fog inputs of the materials
-included (:class:`sfaloc.world.render.shaders.Shaders`), and moves the movable objects.
+:class:`~sfaloc.world.conditions.Condition`, the season, snow, fog, wetness and leaf-cover
+inputs of the materials included (:class:`sfaloc.world.render.shaders.Shaders`), and moves the
+movable objects and puts the transient ones in or out of sight (:func:`place_transients`).
+
+The sun's elevation (only when the condition gives ``sun_elevation_deg``, as a year's conditions
+do; the paper's lamp keeps the fixed sky): the sky's brightness, as seen and as it lights the
+garden, is ``SKY_DIM_MIN + (1 - SKY_DIM_MIN) min(1, sin(el) / sin(SKY_FULL_ELEVATION_DEG))`` of
+the fixed sky's (the lower the sun, the darker the sky: half at 15 deg, a quarter at 5); below
+``LOW_SUN_DEG`` the horizon colour and the lamp warm up linearly towards ``LOW_SUN_HORIZON`` and
+``LOW_SUN_TINT`` (multipliers of the scene's horizon colour and of the lamp's and the clouds'
+colours; reached at elevation 0): the low sun's light crosses more air, which scatters its blue
+and green away (all round the horizon: the glow is not concentrated towards the sun).
+
+Automatic exposure (``Condition.auto_exposure``; :func:`exposure_stops`): a robot's camera
+adapts to the light; ours meters ONE view per condition (``METER_POSE``: the area centre,
+heading +x; ``METER_PX`` px, ``METER_SPP`` sample(s) per pixel, not denoised: the mean over
+~1400 pixels averages the noise out) in linear light (the Raw view transform: no AgX curve to
+undo, so the mean is a mean of scene luminance, Rec. 709 weights ``LUMINANCE``), over the pixels
+of the panorama's elevation band only (-10..+30 deg, :func:`sfaloc.world.unwrap.band_mask`:
+the sky straight up is not what the robot uses). The film exposure is then ``EXPOSURE +
+clamp(log2(target / metered), -AUTO_EXPOSURE_LIMIT, +AUTO_EXPOSURE_LIMIT)`` stops, the target
+being the same metering of the default ``Condition()`` in the same scene (measured once per
+renderer, when first needed): the paper's mid lighting keeps ``EXPOSURE``, a dimmer scene gets
+more exposure, a brighter one less.
 """
 from __future__ import annotations
 
@@ -26,12 +49,57 @@ FOG_DENSITY = 0.06  # 1/m at Condition.fog = 1 (half the contrast gone at 11.5 m
 FOG_COLOUR = (0.75, 0.78, 0.82)
 MOVE_RADIUS = 0.6  # m, largest displacement of a movable object (Condition.objects_seed)
 MOVE_YAW_DEG = 35.0
+HIDDEN_DEPTH = 100.0  # m below the ground where a transient object that is not present waits
+# the sky and the sun follow the sun's elevation (conditions with sun_elevation_deg only)
+SKY_DIM_MIN = 0.1  # sky brightness with the sun at the horizon, relative to the fixed sky
+SKY_FULL_ELEVATION_DEG = 35.0  # from this elevation up the sky is as bright as the fixed sky
+LOW_SUN_DEG = 15.0  # below this elevation the horizon, the clouds and the lamp warm up
+LOW_SUN_HORIZON = (1.4, 0.75, 0.3)  # horizon colour multiplier with the sun at the horizon
+LOW_SUN_TINT = (1.0, 0.7, 0.4)  # lamp and cloud colour multiplier with the sun at the horizon
+CLOUD_COLOUR = (0.85, 0.86, 0.88)
+# automatic exposure (Condition.auto_exposure)
+METER_POSE = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) of the metering view: the area centre
+METER_PX, METER_SPP = 64, 1  # the metering render (not denoised)
+METER_EXPOSURE = -3.0  # stops while metering in linear light: clips only above 8 (sunlit snow ~2)
+LUMINANCE = (0.2126, 0.7152, 0.0722)  # Rec. 709 weights of linear R, G, B (Blender's scene linear)
+AUTO_EXPOSURE_LIMIT = 3.0  # stops the automatic exposure may move away from EXPOSURE either way
 
 
-def set_film(sc) -> None:
-    """AgX view transform at ``EXPOSURE`` (chosen with the lamp: energies 3 and 8 both usable)."""
+def set_film(sc, exposure: float = EXPOSURE) -> None:
+    """AgX view transform at ``exposure`` stops (``EXPOSURE``, chosen with the lamp: energies 3
+    and 8 both usable; or what the automatic exposure chose)."""
     sc.view_settings.view_transform = "AgX"
-    sc.view_settings.exposure = EXPOSURE
+    sc.view_settings.exposure = exposure
+
+
+def sky_brightness(sun_elevation_deg: float | None) -> float:
+    """The sky's brightness relative to the fixed sky (1 without an elevation; module docstring)."""
+    if sun_elevation_deg is None:
+        return 1.0
+    rise = math.sin(math.radians(sun_elevation_deg)) / math.sin(math.radians(SKY_FULL_ELEVATION_DEG))
+    return SKY_DIM_MIN + (1.0 - SKY_DIM_MIN) * min(1.0, rise)
+
+
+def low_sun_tint(sun_elevation_deg: float | None, tint: tuple[float, float, float]) -> tuple[float, float, float]:
+    """RGB multiplier: 1 at and above ``LOW_SUN_DEG`` (or without an elevation), ``tint`` at 0."""
+    if sun_elevation_deg is None:
+        return (1.0, 1.0, 1.0)
+    w = min(1.0, max(0.0, 1.0 - sun_elevation_deg / LOW_SUN_DEG))
+    return tuple(1.0 + (t - 1.0) * w for t in tint)
+
+
+def mean_luminance(linear_rgb: np.ndarray, mask: np.ndarray) -> float:
+    """Mean Rec. 709 luminance of the linear RGB pixels where ``mask`` is True."""
+    y = linear_rgb.astype(np.float64) @ np.asarray(LUMINANCE, dtype=np.float64)
+    return float(y[mask].mean())
+
+
+def exposure_stops(metered: float, target: float) -> float:
+    """The film exposure (stops) that brings a scene metered at ``metered`` to ``target``
+    (module docstring); a black scene gets the most."""
+    if not metered > 0.0:
+        return EXPOSURE + AUTO_EXPOSURE_LIMIT
+    return EXPOSURE + min(AUTO_EXPOSURE_LIMIT, max(-AUTO_EXPOSURE_LIMIT, math.log2(target / metered)))
 
 
 class Sky:
@@ -39,6 +107,7 @@ class Sky:
     fog; the camera sees it at ``SKY_VISIBLE``, surfaces are lit by it at ``SKY_STRENGTH``."""
 
     def __init__(self, bpy, sc, scene: Scene):
+        self.horizon, self.zenith = tuple(scene.sky_horizon), tuple(scene.sky_zenith)
         w = bpy.data.worlds.new("sky")
         sc.world = w
         # the sky is smooth: a small importance map suffices (AUTOMATIC bakes 1024 x 512 on every
@@ -59,6 +128,7 @@ class Sky:
         L(pw.outputs[0], grad.inputs["Factor"])
         grad.inputs[6].default_value = (*scene.sky_horizon, 1.0)
         grad.inputs[7].default_value = (*scene.sky_zenith, 1.0)
+        self.gradient = grad
         # clouds: noise on the view direction, thresholded; cover set per condition
         cl = N("ShaderNodeTexNoise")
         cl.inputs["Scale"].default_value = 2.5
@@ -71,7 +141,8 @@ class Sky:
         sky = N("ShaderNodeMix"); sky.data_type = "RGBA"
         L(ramp.outputs["Result"], sky.inputs["Factor"])
         L(grad.outputs[2], sky.inputs[6])
-        sky.inputs[7].default_value = (0.85, 0.86, 0.88, 1.0)
+        sky.inputs[7].default_value = (*CLOUD_COLOUR, 1.0)
+        self.clouds = sky
         grey = N("ShaderNodeMix"); grey.data_type = "RGBA"  # overcast: towards uniform grey
         L(sky.outputs[2], grey.inputs[6])
         grey.inputs[7].default_value = (0.62, 0.64, 0.67, 1.0)
@@ -108,19 +179,27 @@ def apply_condition(cond: Condition, sun, sky: Sky, shaders) -> None:
     sun.rotation_quaternion = d.to_track_quat("Z", "Y")  # light's -Z points along -d
     lamp = sun.data
     lamp.energy = cond.light_energy * (1.0 - 0.85 * cond.overcast)
-    lamp.color = (cond.red, 1.0, 1.0)
+    el = cond.sun_elevation_deg
+    tr, tg, tb = low_sun_tint(el, LOW_SUN_TINT)
+    lamp.color = (cond.red * tr, tg, tb)
     lamp.angle = math.radians(SUN_ANGLE_DEG + 40.0 * cond.overcast)
 
-    sky.strength.inputs[2].default_value = SKY_STRENGTH * (1.0 + 3.0 * cond.overcast)
-    sky.strength.inputs[3].default_value = SKY_VISIBLE * (1.0 + 0.3 * cond.overcast)
+    bright = sky_brightness(el)
+    horizon = low_sun_tint(el, LOW_SUN_HORIZON)
+    sky.gradient.inputs[6].default_value = (*(min(1.0, c * t) for c, t in zip(sky.horizon, horizon)), 1.0)
+    sky.gradient.inputs[7].default_value = (*sky.zenith, 1.0)
+    sky.clouds.inputs[7].default_value = (*(c * t for c, t in zip(CLOUD_COLOUR, (tr, tg, tb))), 1.0)
+    sky_light = SKY_STRENGTH * (1.0 + 3.0 * cond.overcast) * bright
+    sky.strength.inputs[2].default_value = sky_light
+    sky.strength.inputs[3].default_value = SKY_VISIBLE * (1.0 + 0.3 * cond.overcast) * bright
     sky.grey.inputs["Factor"].default_value = cond.overcast
     sky.cloud_ramp.inputs["From Min"].default_value = 0.5 - 0.35 * cond.overcast
     sky.fog.inputs["Factor"].default_value = cond.fog
 
     # the haze is as bright as a lit surface; lamp.energy as Blender stores it (float32)
-    lit = lamp.energy * max(0.2, d.z) / math.pi + SKY_STRENGTH * (1.0 + 3.0 * cond.overcast)
-    shaders.set_condition(season=cond.season_colour, snow=cond.snow,
-                          fog_density=FOG_DENSITY * cond.fog, fog_strength=0.8 * lit)
+    lit = lamp.energy * max(0.2, d.z) / math.pi + sky_light
+    shaders.set_condition(season=cond.season_colour, snow=cond.snow, fog_density=FOG_DENSITY * cond.fog,
+                          fog_strength=0.8 * lit, wetness=cond.wetness, leaf_cover=cond.leaf_cover)
 
 
 def place_movables(movable: dict[str, tuple[object, SceneObject]], objects_seed: int | None,
@@ -147,3 +226,19 @@ def place_movables(movable: dict[str, tuple[object, SceneObject]], objects_seed:
                     break
         root.location = (x, y, z)
         root.rotation_euler = (0.0, 0.0, yaw)
+
+
+def place_transients(transient: dict[str, tuple[object, SceneObject]], present: tuple[str, ...]) -> None:
+    """Put every transient object (``{name: (Blender root, SceneObject)}``) at its place if its
+    name is in ``present``, else ``HIDDEN_DEPTH`` below it, under the ground.
+
+    Why not ``hide_render``: hiding removes an object from Cycles' scene and showing it adds it
+    back, which reorders Cycles' objects in a way that differs from run to run, and with it the
+    sampling: the same sequence of conditions then rendered one of two different images
+    (measured, bpy 5.0.1). Moved under the ground (the meadow covers every object's footprint,
+    and no ray reaches below it except through it), an absent object is invisible, casts no
+    shadow, and the scene keeps its objects in a fixed order: the images are bit for bit those of
+    a scene without it (measured too) whatever came before."""
+    for name, (root, o) in transient.items():
+        x, y, z = o.position
+        root.location = (x, y, z if name in present else z - HIDDEN_DEPTH)

@@ -4,8 +4,23 @@ Every material is the same chain: a base colour (``{material: builder}`` in :dat
 noise-varied colour, bricks, wood grain; grass and foliage follow the season), then snow on
 upward-facing surfaces, a diffuse (or, for glass, a glossy principled) BSDF, and a fog mix
 towards a haze emission with ``1 - exp(-density * distance)``. What a condition changes (season,
-snow, fog) is read from ONE shader node group shared by all materials (:class:`Shaders`), so a
-condition is applied by setting four numbers.
+snow, fog, wetness, leaf cover) is read from ONE shader node group shared by all materials
+(:class:`Shaders`), so a condition is applied by setting a few numbers (``CONDITION_INPUTS``).
+
+Two parts of the chain belong to some materials only (our choices):
+
+* wet ground (:data:`GROUND_MATERIALS`: lawn, meadow, gravel): the base colour is darkened to
+  ``1 - WET_DARKEN * wetness`` of itself (water fills the pores: wet soil and grass reflect
+  about half as much diffusely) and a sharp, uncoloured glossy reflection of roughness
+  ``WET_ROUGHNESS`` is mixed in with weight ``WET_GLOSS * wetness * F``, F the Fresnel
+  reflectance of water (``WET_IOR``): the water film mirrors the sky where the camera looks
+  along the ground (towards the horizon), hardly at all where it looks down near the robot;
+  ``WET_GLOSS`` < 1 because grass and gravel are no flat film;
+* deciduous leaves (``foliage``): where an object-space noise of ``LEAF_GAP_SCALE`` per metre
+  (remapped from ``LEAF_GAP_RANGE`` to 0..1) exceeds ``leaf_cover``, the surface is a Transparent
+  BSDF (after the fog, so what is seen through the gap gets its own fog): at cover 1 nothing is
+  transparent, at 0 everything, in between the crown has holes (budding, thinning). Rays pass a
+  crown's front and back faces: ``sfaloc.world.render.engine.TRANSPARENT_BOUNCES``.
 
 No bump mapping: it costs render time and is invisible at the paper's resolution.
 """
@@ -18,7 +33,14 @@ from sfaloc.world.render.lighting import FOG_COLOUR
 AUTUMN_GRASS = (0.30, 0.24, 0.08)
 AUTUMN_LEAVES = (0.45, 0.20, 0.04)
 SNOW_COLOUR = (0.85, 0.87, 0.90)
-CONDITION_INPUTS = ("season", "snow", "fog_density", "fog_strength")
+CONDITION_INPUTS = ("season", "snow", "fog_density", "fog_strength", "wetness", "leaf_cover")
+GROUND_MATERIALS = ("lawn", "meadow", "gravel")  # what gets wet after rain
+WET_DARKEN = 0.45  # albedo x (1 - WET_DARKEN) at wetness 1
+WET_GLOSS = 0.5  # weight of the water film's glossy reflection at wetness 1, times its Fresnel
+WET_IOR = 1.33  # water
+WET_ROUGHNESS = 0.12
+LEAF_GAP_SCALE = 3.0  # 1/m: the noise of the gaps in a thinning crown (patches of ~0.2-0.4 m)
+LEAF_GAP_RANGE = (0.3, 0.7)  # the noise's values mapped onto 0..1 (it rarely leaves this range)
 
 Colour = tuple[float, float, float]
 
@@ -148,6 +170,46 @@ BASES: dict[str, Callable] = {
 }
 
 
+def _wet_darker(g: _Graph, base):
+    """The ground's base colour darkened towards black by ``WET_DARKEN * wetness``."""
+    dark = g.new("ShaderNodeMath"); dark.operation = "MULTIPLY"
+    g.link(g.cond.outputs["wetness"], dark.inputs[0]); dark.inputs[1].default_value = WET_DARKEN
+    return g.mix_col(dark.outputs[0], base, (0.0, 0.0, 0.0))
+
+
+def _wet_film(g: _Graph, surface):
+    """``surface`` with a water film's sharp, uncoloured reflection mixed in, of weight
+    ``WET_GLOSS * wetness * Fresnel(WET_IOR)``."""
+    gloss = g.new("ShaderNodeBsdfAnisotropic")  # the Glossy BSDF
+    gloss.distribution = "GGX"
+    gloss.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    gloss.inputs["Roughness"].default_value = WET_ROUGHNESS
+    fresnel = g.new("ShaderNodeFresnel")
+    fresnel.inputs["IOR"].default_value = WET_IOR
+    w0 = g.new("ShaderNodeMath"); w0.operation = "MULTIPLY"
+    g.link(g.cond.outputs["wetness"], w0.inputs[0]); w0.inputs[1].default_value = WET_GLOSS
+    w = g.new("ShaderNodeMath"); w.operation = "MULTIPLY"
+    g.link(w0.outputs[0], w.inputs[0]); g.link(fresnel.outputs[0], w.inputs[1])
+    wet = g.new("ShaderNodeMixShader")
+    g.link(w.outputs[0], wet.inputs[0]); g.link(surface, wet.inputs[1]); g.link(gloss.outputs[0], wet.inputs[2])
+    return wet.outputs[0]
+
+
+def _leaf_gaps(g: _Graph, surface):
+    """``surface`` made transparent where the gap noise exceeds ``leaf_cover`` (module docstring)."""
+    gap = g.new("ShaderNodeMapRange"); gap.clamp = True
+    g.link(g.noise(LEAF_GAP_SCALE, 3.0, 0.5), gap.inputs["Value"])
+    gap.inputs["From Min"].default_value, gap.inputs["From Max"].default_value = LEAF_GAP_RANGE
+    # strictly inside 0..1: cover 1 leaves no gap, cover 0 no leaf
+    gap.inputs["To Min"].default_value, gap.inputs["To Max"].default_value = 0.005, 0.995
+    bare = g.new("ShaderNodeMath"); bare.operation = "GREATER_THAN"  # 1 where noise > cover
+    g.link(gap.outputs["Result"], bare.inputs[0]); g.link(g.cond.outputs["leaf_cover"], bare.inputs[1])
+    holes = g.new("ShaderNodeMixShader")
+    g.link(bare.outputs[0], holes.inputs[0]); g.link(surface, holes.inputs[1])
+    g.link(g.new("ShaderNodeBsdfTransparent").outputs[0], holes.inputs[2])
+    return holes.outputs[0]
+
+
 class Shaders:
     """The condition node group and the materials of one Blender scene (each made once)."""
 
@@ -166,7 +228,7 @@ class Shaders:
         self._group = g
 
     def set_condition(self, **values: float) -> None:
-        """Set the shared inputs (``season``, ``snow``, ``fog_density``, ``fog_strength``)."""
+        """Set the shared inputs (:data:`CONDITION_INPUTS`)."""
         for name, value in values.items():
             self._values[name].outputs[0].default_value = value
 
@@ -181,6 +243,8 @@ class Shaders:
         g = _Graph(m, self._group)
         N, L, cond = g.new, g.link, g.cond
         base = BASES[kind](g, tuple(colour), foliage)
+        if kind in GROUND_MATERIALS:
+            base = _wet_darker(g, base)
 
         # snow on upward-facing surfaces, patchy, amount from the condition group
         geo = N("ShaderNodeNewGeometry")
@@ -206,6 +270,9 @@ class Shaders:
         else:
             bsdf = N("ShaderNodeBsdfDiffuse")
             L(col, bsdf.inputs["Color"])
+        surface = bsdf.outputs[0]
+        if kind in GROUND_MATERIALS:
+            surface = _wet_film(g, surface)
 
         # fog: mix towards a haze emission with 1 - exp(-density * distance)
         cam = N("ShaderNodeCameraData")
@@ -221,7 +288,10 @@ class Shaders:
         em.inputs["Color"].default_value = (*FOG_COLOUR, 1.0)
         L(cond.outputs["fog_strength"], em.inputs["Strength"])
         ms = N("ShaderNodeMixShader")
-        L(f.outputs[0], ms.inputs[0]); L(bsdf.outputs[0], ms.inputs[1]); L(em.outputs[0], ms.inputs[2])
-        L(ms.outputs[0], g.out.inputs["Surface"])
+        L(f.outputs[0], ms.inputs[0]); L(surface, ms.inputs[1]); L(em.outputs[0], ms.inputs[2])
+        surface = ms.outputs[0]
+        if foliage:  # after the fog: what is seen through a gap gets its own
+            surface = _leaf_gaps(g, surface)
+        L(surface, g.out.inputs["Surface"])
         self._materials[key] = m
         return m
