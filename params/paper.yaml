@@ -16,8 +16,11 @@ datasets:
   paper-seed1: {seed: 1, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
   paper-seed2: {seed: 2, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
   paper-seed3: {seed: 3, n_conditions: 10, n_poses: 100, resolution: 128, spp: 2}
-  # Notebook 09 (ours): a year of visits (the stand-in for the paper's outdoor recordings), 24 dates.
-  paper-year: {seed: 0, conditions: year, n_conditions: 24, n_poses: 100, resolution: 128, spp: 2}
+  # Notebook 09 (ours): a year of visits (the stand-in for the paper's outdoor recordings), 24 dates, each
+  # driving its own path along the loop (lateral deviation sd 0.3 m, ~100 views) with drifting wheel odometry
+  # (level 1: sfaloc.world.trajectory.WHEEL_ERRORS); 128 px and 2 spp so that the year renders in minutes.
+  paper-year: {seed: 0, conditions: year, n_conditions: 24, n_poses: 100, resolution: 128, spp: 2, route_noise: 0.3,
+               odometry_noise: 1.0}
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
   n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes

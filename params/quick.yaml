@@ -18,7 +18,8 @@ dataset:               # `profile` is the file's name; the runner passes it and 
 datasets:              # notebook 08: the same generator, other seeds
   quick-seed1: {seed: 1, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
   quick-seed2: {seed: 2, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
-  quick-year: {seed: 0, conditions: year, n_conditions: 6, n_poses: 60, resolution: 96, spp: 2}  # notebook 09
+  # notebook 09: a year of 6 visits, each driving its own path (0.3 m lateral deviation) with drifting wheel odometry
+  quick-year: {seed: 0, conditions: year, n_conditions: 6, n_poses: 60, resolution: 96, spp: 2, route_noise: 0.3, odometry_noise: 1.0}
 03-reordering:
   linear_dim: 10
   n_rows: 10

@@ -47,6 +47,9 @@ def load_profile(profile: str) -> dict:
         raise _fail(profile, f"not valid YAML{where}: {problem}") from None
     except (OSError, UnicodeDecodeError) as err:
         raise _fail(profile, f"cannot be read ({err.__class__.__name__}: {err})") from None
+    except ValueError as err:  # YAML's timestamp constructor on an impossible date (2019-02-30)
+        raise _fail(profile, f"holds a value YAML reads as a date or time that does not exist ({err}); "
+                             "write dates as YYYY-MM-DD with a real day") from None
     if not isinstance(data, dict):
         raise _fail(profile, "expected a mapping of sections (dataset, datasets, <notebook stem>), "
                              f"got {type(data).__name__}")

@@ -244,3 +244,20 @@ def test_different_lengths_fine(rng):
     assert len(c) == 2 * N_POSES
     np.testing.assert_array_equal(c[1::2, 1], 2 * np.arange(N_POSES))
     assert seq.unused[1].size == N_POSES  # the in-between frames are reported as unused
+
+
+def test_match_errors_measure_what_drifting_odometry_joins():
+    from sfaloc.localization.reorder import match_errors
+    from sfaloc.world.trajectory import drive_route, simulate_odometry
+
+    a, b = drive_route(100, 0.3, seed=[0, 0]), drive_route(100, 0.3, seed=[0, 1])
+    exact, err0, best = match_errors(a.xy, b.xy, a.xy, b.xy, tolerance=1.0)
+    # exact odometry joins each pose to the nearest true pose: the error is the best possible
+    np.testing.assert_allclose(err0[exact.matched], best[exact.matched])
+    assert np.nanmean(err0) > 0.1  # own paths: the nearest pose of another drive is not the same place
+    drifted = [np.nanmean(match_errors(simulate_odometry(a, lv, seed=1)[:, :2], simulate_odometry(b, lv, seed=2)[:, :2],
+                                       a.xy, b.xy, tolerance=1.0)[1]) for lv in (0.0, 2.0, 8.0)]
+    print(f"mean true distance of joined poses at drift levels 0, 2, 8: {np.round(drifted, 3)} m")
+    assert drifted[0] < drifted[1] < drifted[2]
+    with pytest.raises(ValueError, match="must be those of the odometry"):
+        match_errors(a.xy, b.xy, a.xy[:10], b.xy)

@@ -92,6 +92,13 @@ def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
 @pytest.mark.parametrize("change, match", [
     ({"n_conditions": 0}, "n_conditions"), ({"n_poses": -1}, "n_poses"), ({"spp": 0}, "spp"),
     ({"resolution": 40}, "too small"), ({"shape": "spiral"}, "shape"), ({"odometry_noise": -1.0}, "odometry_noise"),
+    ({"route_noise": 2.0}, "route_noise must be in"), ({"route_noise": "wide"}, "route_noise must be a number"),
+    ({"conditions": "year", "year": {"timezone": "Nowhere/Land"}}, "unknown time zone"),
+    ({"conditions": "year", "year": {"latitude": -91}}, "latitude must be"),
+    ({"conditions": "year", "year": {"start": "2019-13-01"}}, "is not a date"),
+    ({"conditions": "year", "year": {"sky": "hail"}}, "unknown sky 'hail'"),
+    ({"conditions": "year", "year": {"latitude": 78.2, "longitude": 15.6}}, "the sun stays below"),
+    ({"year": "everywhere"}, "year must be a mapping"),
 ])
 def test_bad_spec_rejected_writing_nothing(data_root, change, match):
     spec = DatasetSpec(**{**TINY.to_dict(), **change})
@@ -216,17 +223,27 @@ def test_wrongly_typed_spec_rejected_writing_nothing(data_root, change, match):
 
 # --- identity: what a folder holds, and what makes it stale ---------------------------------
 @pytest.mark.slow
-def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_root, capsys):
+def test_a_legacy_record_of_known_code_is_this_render_version(reference, data_root, capsys, monkeypatch):
     """A dataset made before render versions were recorded (a source hash instead) is read as the
-    version whose pixels that code made: no render, and spec.json is brought to today's form."""
+    version whose pixels that code made (1): while this code rendered version 1, no render and
+    spec.json brought to today's form; since the renderer is at a later version, stale."""
     import shutil
 
+    import sfaloc.world.render
     from sfaloc.world.dataset.spec import LEGACY_RENDER_VERSIONS, identity
 
     folder, ref_files, _ = reference
     shutil.copytree(folder, data_root / "tiny")
+    legacy_hash = next(h for h, v in LEGACY_RENDER_VERSIONS.items() if v == 1)
+    manifest = json.loads((data_root / "tiny" / "manifest.json").read_text())
+    del manifest["render_version"]
+    (data_root / "tiny" / "manifest.json").write_text(json.dumps({**manifest, "code_hash": legacy_hash}))
+    today = sfaloc.world.render.RENDER_VERSION
+    assert today > 1 and any(f"renderer version 1, this code renders version {today}" in p
+                             for p in verify_dataset("tiny", root=data_root))
+    monkeypatch.setattr(sfaloc.world.render, "RENDER_VERSION", 1)  # the code of version 1's days
     legacy = {k: v for k, v in identity(TINY).items() if k != "render_version"}
-    legacy["code_hash"] = next(h for h, v in LEGACY_RENDER_VERSIONS.items() if v == 1)
+    legacy["code_hash"] = legacy_hash
     (data_root / "tiny" / "spec.json").write_text(json.dumps(legacy))
     assert verify_dataset("tiny", root=data_root) == []
     frames = sorted((data_root / "tiny" / "omni").rglob("f*.png"))
@@ -398,6 +415,12 @@ def _profile(tmp_path, text):
     ("dataset: {name: x, odometry_noise: lots}\n", "odometry_noise must be a number"),
     ("dataset: {name: x, camera_height: null}\n", "camera_height must be a number"),
     ("dataset: {name: x, resolution: 1000000}\n", "at most 2048"),
+    ("dataset: {name: x, conditions: year, year: {timezone: Mars/Olympus}}\n", "unknown time zone 'Mars/Olympus'"),
+    ("dataset: {name: x, conditions: year, year: {latitude: 120}}\n", "latitude must be a number of degrees"),
+    ("dataset: {name: x, conditions: year, year: {start: 2019-02-30}}\n", "date or time that does not exist"),
+    ("dataset: {name: x, conditions: year, year: {start: March}}\n", "year start 'March' is not a date"),
+    ("dataset: {name: x, conditions: year, year: {sky: drizzle}}\n", "unknown sky 'drizzle'"),
+    ("dataset: {name: x, conditions: year, n_conditions: 12, year: {latitude: 78.2}}\n", "the sun stays below 5 deg"),
 ])
 def test_cli_bad_profiles(tmp_path, text, match):
     proc = _cli("--profile", "mine", env=_profile(tmp_path, text))
@@ -477,3 +500,42 @@ def test_cli_verify_notes_other_source_but_passes(reference, tmp_path):
     text = "dataset: {name: tiny, seed: 3, n_conditions: 2, n_poses: 3, resolution: 96, spp: 1}\n"
     proc = _cli("--profile", "mine", "--verify", env=_profile(tmp_path, text))
     assert proc.returncode == 0 and "OK" in proc.stdout and "provenance only" in proc.stderr, proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_recordings_that_drive_their_own_paths(data_root):
+    """A year whose recordings drive their own paths: each its own poses and number of views, its
+    odometry drifting from the truth, every view journaled and checked per recording."""
+    from sfaloc.world.dataset import make_plan
+
+    spec = DatasetSpec(seed=0, n_conditions=3, n_poses=12, resolution=96, spp=1, conditions="year", route_noise=0.3,
+                       odometry_noise=1.0)
+    _, routes, _, _ = make_plan(spec)
+    counts = [len(r) for r in routes]
+    assert len(set(counts)) > 1, counts  # this seed's drives take different numbers of views
+    generate_dataset("own", spec, show_progress=False, root=data_root)
+    ds = load_dataset("own", root=data_root)
+    assert [len(r) for r in ds.recordings] == counts == ds.manifest["n_frames"]
+    for rec, route in zip(ds.recordings, routes):
+        assert rec.panoramas.shape == (len(route), 60, 600)
+        np.testing.assert_array_equal(rec.poses, route.poses)
+        assert 0 < np.abs(rec.odometry[1:, :2] - rec.poses[1:, :2]).max() < 2.0  # drifts, from the true start
+        np.testing.assert_array_equal(rec.odometry[0], rec.poses[0])
+    assert not ds.same_poses
+    with pytest.raises(ValueError, match="drive their own paths"):
+        ds.positions
+    assert verify_dataset("own", root=data_root) == []
+    last = max(range(3), key=lambda c: counts[c])
+    (data_root / "own" / "omni" / f"c{last:02d}" / f"f{counts[last] - 1:03d}.png").unlink()
+    problems = verify_dataset("own", root=data_root)
+    assert any(f"omni/c{last:02d}: view(s) f{counts[last] - 1:03d}.png missing" in p for p in problems), problems
+
+
+def test_a_spec_recorded_before_a_field_existed_reads_as_its_default():
+    from sfaloc.world.dataset.spec import identity, recorded_identity
+
+    ident = identity(TINY)
+    old = json.loads(json.dumps(ident))
+    del old["spec"]["route_noise"], old["spec"]["year"]
+    assert recorded_identity(old) == ident

@@ -86,7 +86,64 @@ def test_a_dataset_spec_can_ask_for_a_year():
     from sfaloc.world.dataset import DatasetSpec, make_plan
 
     spec = DatasetSpec(seed=5, n_conditions=4, n_poses=10, conditions="year").validate()
-    _, _, conditions, _ = make_plan(spec)
-    assert conditions == year.draw_year_conditions(4, 5)
+    scene, _, conditions, _ = make_plan(spec)
+    transients = tuple((o.name, o.kind) for o in scene.objects if o.transient)
+    assert transients  # the scene has things that come and go, and the year draws them
+    assert conditions == year.draw_year_conditions(4, 5, transients=transients)
     with pytest.raises(ValueError, match="unknown condition set 'decade'"):
         DatasetSpec(conditions="decade").validate()
+
+
+def test_leaves_wet_ground_and_visitors_follow_the_season():
+    transients = (("car", "car"), ("pool", "pool"), ("bike", "bicycle"), ("walker", "person"))
+    visits = draw_year(400, seed=2, transients=transients)
+    months = np.array([dt.datetime.fromisoformat(v.when).month for v in visits])
+    leaves = np.array([v.leaf_cover for v in visits])
+    assert leaves[np.isin(months, (12, 1, 2))].max() == 0  # leafless in winter
+    assert leaves[np.isin(months, (6, 7, 8))].min() == 1  # full leaf in summer
+    april = leaves[months == 4]
+    assert 0 < april.mean() < 1  # budding
+    wet = np.array([v.wetness for v in visits])
+    sky = np.array([v.sky for v in visits])
+    assert (wet[sky == "overcast"] > 0).mean() > (wet[sky == "clear"] > 0).mean() + 0.3
+    assert wet[np.array([v.snow for v in visits]) > 0].max() == 0  # snow, not wet ground
+    pool = np.array(["pool" in v.present for v in visits])
+    assert pool[np.isin(months, year.POOL_MONTHS)].mean() > 0.5 and not pool[~np.isin(months, year.POOL_MONTHS)].any()
+    bike = np.array(["bike" in v.present for v in visits])
+    summer = (months >= 4) & (months <= 9)
+    assert bike[summer].mean() > bike[~summer].mean() + 0.2
+    for v in visits[:20]:  # the condition carries what the visit drew, with the camera's auto exposure
+        c = v.condition
+        assert (c.wetness, c.leaf_cover, c.present, c.auto_exposure) == (v.wetness, v.leaf_cover, v.present, True)
+
+
+def test_a_fixed_sky_keeps_the_dates():
+    free, clear = draw_year(12, seed=1), draw_year(12, seed=1, sky="clear")
+    assert [v.when for v in free] == [v.when for v in clear] and {v.sky for v in clear} == {"clear"}
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"latitude": 95}, r"latitude must be a number of degrees in \[-90, 90\]"),
+    ({"longitude": -200}, "longitude must be"),
+    ({"latitude": "north"}, "latitude must be"),
+    ({"timezone": "Mars/Olympus"}, "unknown time zone 'Mars/Olympus'"),
+    ({"start": "2019-02-30"}, "year start '2019-02-30' is not a date"),
+    ({"sky": "drizzle"}, "unknown sky 'drizzle'; choose one of clear, broken, overcast"),
+    ({"altitude": 100}, "unknown year option"),
+])
+def test_bad_year_options_are_named(options, match):
+    with pytest.raises(ValueError, match=match):
+        year.year_options(options)
+
+
+def test_a_schedule_without_daylight_is_refused():
+    # in the polar night the sun never rises above 5 degrees between 9:00 and 19:00
+    opts = year.year_options({"latitude": 78.2, "longitude": 15.6, "timezone": "Arctic/Longyearbyen"})
+    with pytest.raises(ValueError, match="the sun stays below 5 deg"):
+        draw_year(12, seed=0, **opts)
+    from sfaloc.world.dataset import DatasetSpec
+
+    with pytest.raises(ValueError, match="the sun stays below"):
+        DatasetSpec(conditions="year", n_conditions=12, year={"latitude": 78.2, "longitude": 15.6}).validate()
+    with pytest.raises(ValueError, match="year options are given but conditions is 'lighting'"):
+        DatasetSpec(year={"sky": "clear"}).validate()

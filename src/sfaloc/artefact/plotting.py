@@ -594,3 +594,74 @@ def year_strip(panoramas: Sequence[np.ndarray], labels: Sequence[str],
     axes[0, 0].set_title(title)
     fig.tight_layout(h_pad=0.2)
     return fig
+
+
+def year_routes(top: np.ndarray, extent: Sequence[float], paths: Sequence[np.ndarray], odometry: Sequence[np.ndarray],
+                labels: Sequence[str]) -> "plt.Figure":
+    """Each recording's own path and what its odometry believes (notebook 09): left, the true
+    paths over the top view; right, true (solid) against odometry (dashed) of the same drives.
+
+    ``top``/``extent`` as :func:`dataset_overview`; ``paths``, ``odometry``: (N_k, 2) true and
+    odometry positions [m] of each shown recording; ``labels``: one per recording."""
+    if not (len(paths) == len(odometry) == len(labels)) or not len(paths):
+        raise ValueError(f"need as many paths, odometries and labels: {len(paths)}, {len(odometry)}, {len(labels)}")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
+    ax = axes[0]
+    ax.imshow(top, extent=extent, origin="upper")
+    for k, p in enumerate(paths):
+        ax.plot(*np.vstack([p, p[:1]]).T, "-", color=f"C{k}", lw=1.0)
+    ax.plot(*paths[0][0], "s", color="white", ms=6, mec="k", label="charging station (start)")
+    ax.set(xlim=(-9, 9), ylim=(-9, 9), xlabel="x [m]", ylabel="y [m]", title="(a) the true paths of the shown drives")
+    ax.legend(fontsize=7, loc="lower right")
+    ax = axes[1]
+    for k, (p, o, lab) in enumerate(zip(paths, odometry, labels)):
+        ax.plot(*p.T, "-", color=f"C{k}", lw=1.0, label=f"{lab}: true")
+        ax.plot(*o.T, "--", color=f"C{k}", lw=1.0, label=f"{lab}: odometry")
+        ax.plot(*o[-1], "x", color=f"C{k}")
+    ax.set(aspect="equal", xlabel="x [m]", ylabel="y [m]", title="(b) true path against wheel odometry (x: its end)")
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig
+
+
+def matching_quality(labels: Sequence[str], exact: np.ndarray, drifting: np.ndarray, matched: np.ndarray,
+                     tolerance: float) -> "plt.Figure":
+    """How far apart the places are that the odometry joins, per recording (notebook 09).
+
+    ``exact``, ``drifting``: (V,) mean true distance [m] between each reference pose and the pose
+    joined to it with exact and with the recording's own drifting odometry; ``matched``: (V,)
+    fraction of reference poses that found a partner within ``tolerance`` [m]."""
+    exact, drifting, matched = (np.asarray(a, dtype=float) for a in (exact, drifting, matched))
+    x = np.arange(len(labels))
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    axes[0].bar(x - 0.2, exact, 0.4, color="0.6", label="exact odometry (the paths' own offset)")
+    axes[0].bar(x + 0.2, drifting, 0.4, color="C3", label="the recording's drifting odometry")
+    axes[0].set(ylabel="true distance of\njoined poses [m]", title="Correspondences from odometry, against the truth")
+    axes[0].legend(fontsize=7)
+    axes[1].bar(x, 100 * matched, 0.6, color="C0")
+    axes[1].set(ylabel=f"joined within\n{tolerance:g} m [%]", ylim=(0, 105))
+    axes[1].set_xticks(x, labels, rotation=60, ha="right", fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def drift_sweep(levels: Sequence[float], joined_m: Sequence[float], errors: Mapping[str, Sequence[float]],
+                chance: float) -> "plt.Figure":
+    """Matching error against localization error over odometry drift levels (notebook 09).
+
+    ``levels``: drift levels (0 exact, 1 the dataset's, ...); ``joined_m``: mean true distance [m]
+    of the joined poses at each level; ``errors``: method -> mean localization error [m] at each
+    level; ``chance``: the chance level [m] (dashed)."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    axes[0].plot(levels, joined_m, "-o", color="C3")
+    axes[0].set(xlabel="odometry drift level (1 = the dataset's)", ylabel="mean true distance of joined poses [m]",
+                title="(a) what the matching joins")
+    for m, e in errors.items():
+        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        axes[1].plot(levels, e, st, color=col, label=m)
+    axes[1].axhline(chance, color="k", lw=0.8, ls="--", label="chance (centroid)")
+    axes[1].set(xlabel="odometry drift level (1 = the dataset's)", ylabel="mean localization error [m]",
+                title="(b) what it costs the localizer", ylim=(0, 1.2 * chance))
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -39,7 +39,9 @@ METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hier
            "hierarchical-concatenated", "nn-fourier", "pca-fourier")
 # The modules each method's path runs: their code identity (comments and docstrings aside) is
 # part of the method's cache key, so an edit to the hierarchy leaves the Fourier results valid.
-_SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression")
+# the odometry of a drift sweep (ModelParams.odometry_level) is drawn by the trajectory module
+_SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression",
+           "sfaloc.world.trajectory")
 _CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
          "hierarchical": _SHARED + ("sfaloc.sfa",),
          "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines"),
@@ -63,6 +65,10 @@ class ModelParams:
             frames of the test recording, so that no test image was taken at a training pose
             (the paper's protocol, ``False``, tests at exactly the training poses, which the
             simulation repeats in every recording; ours, to see which methods interpolate).
+        odometry_level: ``None`` joins the recordings by the odometry the dataset stores; a level
+            (0 exact, 1 :data:`sfaloc.world.trajectory.WHEEL_ERRORS`, ...) draws the same
+            recordings' odometry at that error level instead (a drift sweep without rendering;
+            :func:`sfaloc.world.dataset.recording_odometry`).
     """
 
     linear_dim: int = 20
@@ -73,6 +79,7 @@ class ModelParams:
     n_rotations: int = 1
     hier_noise: float = 0.05
     interleave: bool = False
+    odometry_level: float | None = None
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -168,6 +175,18 @@ def _features(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
     return feats
 
 
+def _odometry(ds, r: int, level: float | None) -> np.ndarray:
+    """(N, 3) odometry of recording ``r``: as stored, or drawn at another error ``level``."""
+    rec = ds.recordings[r]
+    if level is None:
+        return rec.odometry
+    from sfaloc.world.dataset import recording_odometry
+    from sfaloc.world.trajectory import Trajectory
+
+    route = Trajectory(xy=rec.poses[:, :2], yaw=rec.poses[:, 2], shape=ds.spec.shape)
+    return recording_odometry(ds.spec, r, route, rec.condition, level)
+
+
 def _ordering(method: str) -> str:
     return method.split("-", 1)[1] if method.split("-")[0] in ("fourier", "hierarchical") else "concatenated"
 
@@ -196,7 +215,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     feats = _features(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
-    odo = [ds.recordings[r].odometry[tr, :2] for r in train]
+    odo = [_odometry(ds, r, params.odometry_level)[tr, :2] for r in train]
     # With every other pose missing the matching radius must still reach the neighbours.
     tol = params.tolerance * (2 if params.interleave else 1)
     seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)

@@ -38,6 +38,7 @@ __all__ = [
     "TrainingSequence",
     "SequenceLabels",
     "match_positions",
+    "match_errors",
     "build_sequence",
     "gather",
     "sequence_labels",
@@ -142,6 +143,38 @@ def match_positions(ref_xy: np.ndarray, other_xy: np.ndarray, tolerance: float =
     dist, idx = cKDTree(other).query(ref, k=1)
     idx = np.where(dist <= tolerance, idx, -1).astype(np.int64)
     return MatchResult(index=idx, distance=np.asarray(dist, dtype=np.float64), tolerance=tolerance)
+
+
+def match_errors(ref_odo: np.ndarray, other_odo: np.ndarray, ref_true: np.ndarray, other_true: np.ndarray,
+                 tolerance: float = 0.25) -> tuple[MatchResult, np.ndarray, np.ndarray]:
+    """How far apart the places are that the odometry joins (evaluation only: it needs the truth).
+
+    Parameters
+    ----------
+    ref_odo, other_odo : (N, 2), (M, 2) float, metres
+        Odometry positions of the reference and of the other recording (what the robot knows).
+    ref_true, other_true : (N, 2), (M, 2) float, metres
+        Their true positions (ground truth, kept for evaluation only).
+    tolerance : float, metres
+        The match radius, as :func:`match_positions`.
+
+    Returns
+    -------
+    ``(match, error, best)``: the :class:`MatchResult` of the odometry; ``error`` (N,) the true
+    distance (m) between each reference pose and the pose matched to it (NaN where unmatched);
+    ``best`` (N,) the true distance to the other recording's nearest pose, what exact odometry
+    would join (not 0 where the recordings drive their own paths).
+    """
+    match = match_positions(ref_odo, other_odo, tolerance)
+    ref_t, other_t = _check_xy(ref_true, "ref_true"), _check_xy(other_true, "other_true")
+    if len(ref_t) != match.index.size or len(other_t) != len(np.asarray(other_odo)):
+        raise ValueError(f"the true positions ({len(ref_t)}, {len(other_t)}) must be those of the odometry's poses "
+                         f"({match.index.size}, {len(np.asarray(other_odo))})")
+    error = np.full(match.index.size, np.nan)
+    ok = match.matched
+    error[ok] = np.linalg.norm(ref_t[ok] - other_t[match.index[ok]], axis=1)
+    best = cKDTree(other_t).query(ref_t, k=1)[0]
+    return match, error, np.asarray(best, dtype=np.float64)
 
 
 @dataclass(frozen=True)

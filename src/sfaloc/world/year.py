@@ -10,16 +10,20 @@ date and a time within a mower's working hours at a stated site, and turns each 
 - the sky (clear, broken cloud, overcast), morning fog and snow cover drawn from seasonal
   probabilities (:data:`SKY_PROBABILITIES`, ...: our choices, Central-European in spirit; the
   paper gives no statistics);
-- the season's colour of grass and foliage from the day of the year;
-- the garden furniture moved on every visit (a seed per date).
+- wet ground after rain, likelier under a cloudy sky (:data:`WET_PROBABILITY`);
+- the season's colour of grass and foliage, and the deciduous trees' leaves (leafless in winter,
+  budding in April, coloured and thinning in autumn), from the day of the year;
+- the garden furniture moved on every visit (a seed per date), and the things that come and go
+  (a parked car, bicycles, bins, a paddling pool in summer, a person: :func:`transient_probability`);
+- the camera's automatic exposure, on for every visit (the renderer meters each recording).
 
 Every choice here is ours (the paper is silent on all of them); each is a named constant.
 Scene axes: +x east, +y north (our choice), so a geographic azimuth ``A`` (clockwise from north)
 is the scene azimuth ``90 - A`` (counter-clockwise from +x), the convention of ``Condition``.
 
-Not yet drawn (see the issue on the year-long dataset): wet ground after rain, leafless and
-budding trees, things that come and go (a car, bicycles, a person), an automatic exposure; the
-renderer has no such fields yet, so a visit does not pretend to have them.
+A dataset spec may move the site, the first day and fix the sky (``year:`` in a profile, read by
+:func:`year_options`); every value is checked, so a bad one is a one-line error before anything
+is drawn or written.
 """
 from __future__ import annotations
 
@@ -27,11 +31,11 @@ import dataclasses
 import datetime as dt
 import math
 from dataclasses import dataclass
-from zoneinfo import ZoneInfo
+from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
 import numpy as np
 from astral import Observer
-from astral.sun import azimuth, elevation, sun
+from astral.sun import azimuth, elevation
 
 from sfaloc.world.conditions import ENERGY_RANGE, Condition
 
@@ -39,11 +43,22 @@ from sfaloc.world.conditions import ENERGY_RANGE, Condition
 @dataclass(frozen=True)
 class Site:
     """Where the garden lies: latitude and longitude in degrees (north, east positive) and the
-    IANA time zone of its clocks (daylight saving included)."""
+    IANA time zone of its clocks (daylight saving included). Checked on creation (ValueError)."""
 
     latitude: float = 50.1
     longitude: float = 8.8
     timezone: str = "Europe/Berlin"
+
+    def __post_init__(self) -> None:
+        for name, lim in (("latitude", 90.0), ("longitude", 180.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not -lim <= v <= lim:
+                raise ValueError(f"{name} must be a number of degrees in [-{lim:g}, {lim:g}], got {v!r}")
+        try:
+            ZoneInfo(self.timezone)
+        except (ZoneInfoNotFoundError, ValueError, TypeError):
+            raise ValueError(f"unknown time zone {self.timezone!r}: give an IANA name such as 'Europe/Berlin' "
+                             "or 'UTC'") from None
 
     def observer(self) -> Observer:
         return Observer(latitude=self.latitude, longitude=self.longitude)
@@ -67,6 +82,20 @@ SKY_OVERCAST = {"clear": (0.0, 0.1), "broken": (0.3, 0.6), "overcast": (0.8, 1.0
 FOG_MONTHS, FOG_UNTIL_HOUR, FOG_PROBABILITY, FOG_RANGE = (10, 11, 12, 1, 2), 11.0, 0.4, (0.3, 0.8)
 #: Snow cover: months, probability, and its amount.
 SNOW_MONTHS, SNOW_PROBABILITY, SNOW_RANGE = (12, 1, 2), 0.3, (0.5, 1.0)
+#: Wet ground (it rained before the mower went out): probability by sky, and its amount; never
+#: under snow.
+WET_PROBABILITY, WET_RANGE = {"clear": 0.05, "broken": 0.25, "overcast": 0.6}, (0.4, 1.0)
+#: The deciduous trees' ``Condition.leaf_cover`` through the year, (day of the year, value):
+#: leafless until early April, budding through April, full leaf from May to early October,
+#: falling in late October and November.
+LEAF_KEYFRAMES = ((1, 0.0), (95, 0.0), (112, 0.35), (130, 1.0), (280, 1.0), (305, 0.5), (325, 0.0), (366, 0.0))
+#: Probability that a thing that comes and goes is there on a visit, (April-September,
+#: October-March), by kind of scene object; the paddling pool is out in June-August only.
+TRANSIENT_PROBABILITIES = {"car": (0.5, 0.5), "bicycle": (0.5, 0.15), "bin": (0.6, 0.6), "pool": (0.7, 0.0),
+                           "person": (0.35, 0.1)}
+POOL_MONTHS = (6, 7, 8)
+#: The keys a dataset spec's ``year:`` may give (:func:`year_options`).
+YEAR_OPTIONS = ("latitude", "longitude", "timezone", "start", "sky")
 
 
 @dataclass(frozen=True)
@@ -83,6 +112,9 @@ class Visit:
     fog: float
     snow: float
     season_colour: float
+    wetness: float
+    leaf_cover: float
+    present: tuple[str, ...]
     condition: Condition
 
     def to_dict(self) -> dict:
@@ -113,17 +145,59 @@ def season_colour(day: dt.date) -> float:
     return float(np.interp(day.timetuple().tm_yday, days, values))
 
 
+def leaf_cover(day: dt.date) -> float:
+    """``Condition.leaf_cover`` of the deciduous trees (0 leafless .. 1 full leaf) on ``day``: the
+    piecewise-linear curve through :data:`LEAF_KEYFRAMES`."""
+    days, values = zip(*LEAF_KEYFRAMES)
+    return float(np.interp(day.timetuple().tm_yday, days, values))
+
+
+def transient_probability(kind: str, month: int) -> float:
+    """Probability that a transient scene object of ``kind`` is there in ``month`` (1-12)."""
+    if kind not in TRANSIENT_PROBABILITIES:
+        raise ValueError(f"no visiting statistics for transient objects of kind {kind!r}; known: "
+                         f"{', '.join(TRANSIENT_PROBABILITIES)}")
+    if kind == "pool" and month not in POOL_MONTHS:
+        return 0.0
+    summer, winter = TRANSIENT_PROBABILITIES[kind]
+    return summer if 4 <= month <= 9 else winter
+
+
+def year_options(options: dict | None) -> dict:
+    """The keyword arguments of :func:`draw_year` from a spec's ``year:`` mapping (``latitude``,
+    ``longitude``, ``timezone``, ``start`` as an ISO date, ``sky`` one of :data:`SKY_OVERCAST` for
+    every visit); each value checked, ValueError naming the culprit."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(YEAR_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown year option(s) {', '.join(unknown)}; known: {', '.join(YEAR_OPTIONS)}")
+    out = {}
+    if {"latitude", "longitude", "timezone"} & set(options):
+        out["site"] = Site(**{k: options[k] for k in ("latitude", "longitude", "timezone") if k in options})
+    if "start" in options:
+        try:
+            out["start"] = dt.date.fromisoformat(str(options["start"]))
+        except ValueError:
+            raise ValueError(f"year start {options['start']!r} is not a date: give it as YYYY-MM-DD, e.g. "
+                             "2019-03-01") from None
+    if "sky" in options:
+        if options["sky"] not in SKY_OVERCAST:
+            raise ValueError(f"unknown sky {options['sky']!r}; choose one of {', '.join(SKY_OVERCAST)}")
+        out["sky"] = options["sky"]
+    return out
+
+
 def _working_window(day: dt.date, site: Site) -> tuple[float, float]:
-    """Local hours within WORK_HOURS when the sun is above MIN_SUN_ELEVATION_DEG on ``day``."""
+    """Local hours within WORK_HOURS when the sun is above MIN_SUN_ELEVATION_DEG on ``day``;
+    ValueError when there are none (a polar winter day: the mower cannot work)."""
     tz = ZoneInfo(site.timezone)
-    times = sun(site.observer(), day, tzinfo=tz)
-    noon = times["noon"]
     # search the start/end of the working window in 5-minute steps (the sun changes slowly)
     hours = np.arange(WORK_HOURS[0], WORK_HOURS[1] + 1e-9, 1 / 12)
     ok = [h for h in hours if sun_position(_at(day, h, tz), site)[0] >= MIN_SUN_ELEVATION_DEG]
     if not ok:
-        h = noon.hour + noon.minute / 60
-        return h, h
+        raise ValueError(f"on {day.isoformat()} at latitude {site.latitude:g} the sun stays below "
+                         f"{MIN_SUN_ELEVATION_DEG:g} deg through the working hours {WORK_HOURS[0]:g}-{WORK_HOURS[1]:g} "
+                         f"({site.timezone} time), so no visit can be drawn; choose a site nearer the equator")
     return float(min(ok)), float(max(ok))
 
 
@@ -132,16 +206,21 @@ def _at(day: dt.date, hour: float, tz: ZoneInfo) -> dt.datetime:
     return dt.datetime(day.year, day.month, day.day, minutes // 60, minutes % 60, tzinfo=tz)
 
 
-def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START) -> list[Visit]:
+def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START, sky: str | None = None,
+              transients: tuple[tuple[str, str], ...] = ()) -> list[Visit]:
     """``n`` visits over the 365 days from ``start``, in date order, seeded.
 
     The year is cut into ``n`` equal slots and one date is drawn in each, so every season is
-    visited; the time is drawn uniformly in the day's working window. The sky, fog and snow are
-    drawn from the month's probabilities, the furniture's positions from a seed per visit.
+    visited; the time is drawn uniformly in the day's working window. The sky (unless ``sky``
+    fixes it), fog, snow and wet ground are drawn from the month's probabilities, the furniture's
+    positions from a seed per visit, and which of the scene's ``transients`` (``(name, kind)``
+    pairs of its objects that come and go) are there from :func:`transient_probability`.
     Reproducible, and the k-th visit does not depend on draws made for the others.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= 0:
         raise ValueError(f"n must be a positive integer, got {n!r}")
+    if sky is not None and sky not in SKY_OVERCAST:
+        raise ValueError(f"unknown sky {sky!r}; choose one of {', '.join(SKY_OVERCAST)}")
     tz = ZoneInfo(site.timezone)
     visits = []
     for k in range(int(n)):
@@ -151,24 +230,34 @@ def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START)
         when = _at(day, rng.uniform(lo, hi), tz)
         el, az = sun_position(when, site)
         month, hour = day.month, when.hour + when.minute / 60
-        sky = str(rng.choice(list(SKY_OVERCAST), p=SKY_PROBABILITIES[month]))
-        overcast = float(rng.uniform(*SKY_OVERCAST[sky]))
+        drawn = str(rng.choice(list(SKY_OVERCAST), p=SKY_PROBABILITIES[month]))
+        sky_k = drawn if sky is None else sky
+        overcast = float(rng.uniform(*SKY_OVERCAST[sky_k]))
         fog_draw, fog_amount = rng.uniform(), float(rng.uniform(*FOG_RANGE))
         fog = fog_amount if month in FOG_MONTHS and hour <= FOG_UNTIL_HOUR and fog_draw < FOG_PROBABILITY else 0.0
         snow_draw, snow_amount = rng.uniform(), float(rng.uniform(*SNOW_RANGE))
         snow = snow_amount if month in SNOW_MONTHS and snow_draw < SNOW_PROBABILITY else 0.0
-        colour = season_colour(day)
+        colour, leaves = season_colour(day), leaf_cover(day)
+        # drawn after the others, so that adding them kept the dates, skies, fog and snow of a seed
+        objects_seed = int(rng.integers(0, 2 ** 31))
+        wet_draw, wet_amount = rng.uniform(), float(rng.uniform(*WET_RANGE))
+        wet = wet_amount if snow == 0 and wet_draw < WET_PROBABILITY[sky_k] else 0.0
+        present = tuple(name for name, kind in sorted(transients)
+                        if rng.uniform() < transient_probability(kind, month))
         # the sun's strength follows its elevation within the paper's energy range; the sky
         # (overcast) then moves light from the sun to the sky in the renderer
         energy = ENERGY_RANGE[0] + (ENERGY_RANGE[1] - ENERGY_RANGE[0]) * math.sin(math.radians(max(el, 0.0)))
         cond = Condition(light_energy=float(energy), sun_elevation_deg=float(max(el, 0.5)),
                          sun_azimuth_deg=float((90.0 - az) % 360.0), overcast=overcast, fog=fog,
-                         season_colour=colour, snow=snow, objects_seed=int(rng.integers(0, 2 ** 31)))
-        visits.append(Visit(when=when.isoformat(), sky=sky, sun_elevation_deg=el, sun_azimuth_deg=az, fog=fog,
-                            snow=snow, season_colour=colour, condition=cond))
+                         season_colour=colour, snow=snow, objects_seed=objects_seed, wetness=wet,
+                         leaf_cover=leaves, present=present, auto_exposure=True)
+        visits.append(Visit(when=when.isoformat(), sky=sky_k, sun_elevation_deg=el, sun_azimuth_deg=az, fog=fog,
+                            snow=snow, season_colour=colour, wetness=wet, leaf_cover=leaves, present=present,
+                            condition=cond))
     return visits
 
 
-def draw_year_conditions(n: int, seed: int, site: Site = SITE) -> list[Condition]:
-    """The conditions of :func:`draw_year` (what a dataset with ``conditions: year`` renders)."""
-    return [v.condition for v in draw_year(n, seed, site)]
+def draw_year_conditions(n: int, seed: int, **options) -> list[Condition]:
+    """The conditions of :func:`draw_year` (what a dataset with ``conditions: year`` renders);
+    ``options`` as :func:`draw_year` takes them."""
+    return [v.condition for v in draw_year(n, seed, **options)]

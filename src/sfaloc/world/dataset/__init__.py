@@ -12,7 +12,8 @@ Layout of ``data/<name>/`` (one folder per dataset):
   ``omni/cNN/frames.json``, the SHA-256 of every finished frame (the resume journal).
 - ``recording-NN.npz`` one file per recording: ``panoramas`` (N, 60, 600) uint8 grey,
                       ``panoramas_rgb`` (N, 60, 600, 3) uint8, ``poses`` (N, 3) true (x, y, yaw),
-                      ``odometry`` (N, 3), ``condition`` (JSON text of the condition).
+                      ``odometry`` (N, 3), ``condition`` (JSON text of the condition); N is the
+                      same for every recording unless they drive their own paths (``route_noise``).
 - ``top_view.png``    an orthographic top view of the scene for figures (+ its extent).
 - ``manifest.json``   written last: every parameter, the seed, the scene, the conditions,
                       package versions and the SHA-256 of every file. Its presence marks the
@@ -31,9 +32,9 @@ plan, identity), :mod:`~sfaloc.world.dataset.generate` (render the missing views
 """
 from sfaloc.world.dataset.generate import ensure_dataset, generate_dataset, render_extra_views, seconds_per_view
 from sfaloc.world.dataset.spec import (MAX_RESOLUTION, PANO_SHAPE, DatasetError, DatasetSpec, identity, make_plan,
-                                       profile_spec)
+                                       profile_spec, recording_odometry)
 from sfaloc.world.dataset.store import Dataset, Recording, load_dataset, verify_dataset
 
 __all__ = ["Dataset", "DatasetError", "DatasetSpec", "MAX_RESOLUTION", "PANO_SHAPE", "Recording", "ensure_dataset",
-           "generate_dataset", "identity", "load_dataset", "make_plan", "profile_spec", "render_extra_views",
-           "seconds_per_view", "verify_dataset"]
+           "generate_dataset", "identity", "load_dataset", "make_plan", "profile_spec", "recording_odometry",
+           "render_extra_views", "seconds_per_view", "verify_dataset"]

@@ -17,8 +17,9 @@ from sfaloc.world.dataset.spec import (PANO_SHAPE, DatasetError, DatasetSpec, as
 from sfaloc.world.dataset.store import read_png, valid_frames
 
 
-def assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) -> None:
-    """Unwrap every recording into its npz file and write the manifest (last)."""
+def assemble(path: Path, spec: DatasetSpec, scene, routes, conditions, odometry) -> None:
+    """Unwrap every recording into its npz file and write the manifest (last); ``routes``: one
+    :class:`~sfaloc.world.trajectory.Trajectory` per recording (:func:`~sfaloc.world.dataset.spec.make_plan`)."""
     from sfaloc.world.unwrap import make_unwrap_maps, to_grey, unwrap
 
     maps = make_unwrap_maps(spec.resolution)
@@ -26,16 +27,17 @@ def assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) -
     for c, cond in enumerate(conditions):
         folder = path / "omni" / f"c{c:02d}"
         valid = valid_frames(folder)
-        if len(valid) != spec.n_poses:
-            raise DatasetError(f"{folder}: {spec.n_poses - len(valid)} frames missing or damaged; rerun to redo them")
-        omni = [read_png(folder / f"f{f:03d}.png") for f in range(spec.n_poses)]
+        n = len(routes[c])
+        if any(f"f{f:03d}.png" not in valid for f in range(n)):
+            raise DatasetError(f"{folder}: {n - len(valid)} frames missing or damaged; rerun to redo them")
+        omni = [read_png(folder / f"f{f:03d}.png") for f in range(n)]
         rgb = np.stack([unwrap(o, maps) for o in omni])
         # Grey panoramas: grey first, then unwrap — the order the robot's localizer uses
         # (sfaloc.localization.localizer), since converting the 60 x 600 RGB panorama after the remap would cost more than the remap.
         grey = np.stack([unwrap(to_grey(o), maps) for o in omni])
         assert grey.shape[1:] == PANO_SHAPE, grey.shape
         rec = path / f"recording-{c:02d}.npz"
-        atomic.write_npz(rec, panoramas=grey, panoramas_rgb=rgb, poses=traj.poses, odometry=odometry[c],
+        atomic.write_npz(rec, panoramas=grey, panoramas_rgb=rgb, poses=routes[c].poses, odometry=odometry[c],
                          condition=np.array(json.dumps(cond.to_dict(), sort_keys=True)))
         files[rec.name] = atomic.sha256(rec)
         files[f"omni/c{c:02d}/frames.json"] = atomic.sha256(folder / "frames.json")
@@ -50,7 +52,11 @@ def assemble(path: Path, spec: DatasetSpec, scene, traj, conditions, odometry) -
         "panorama_shape": list(PANO_SHAPE),
         "scene": scene.to_dict(),
         "conditions": [c.to_dict() for c in conditions],
-        "trajectory": {"shape": traj.shape, "poses": np.round(traj.poses, 6).tolist()},
+        # the route as planned (the recordings' own poses, which differ when route_noise > 0, are in
+        # their files) and the number of views of each recording
+        "trajectory": {"shape": spec.shape, "poses": np.round(routes[0].poses, 6).tolist()
+                       if spec.route_noise == 0 else None},
+        "n_frames": [len(r) for r in routes],
         "unwrap": {"omni_size": maps.omni_size, "pano_width": maps.pano_width, "pano_height": maps.pano_height,
                    "elev_top_deg": maps.elev_top_deg, "elev_bottom_deg": maps.elev_bottom_deg, "fov_deg": maps.fov_deg},
         "top_view": {"extent": top["extent"]},

@@ -111,17 +111,17 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
         return path
     for folder in [path, *sorted((path / "omni").glob("c*"))]:  # temp files of a run killed mid-write
         atomic.sweep_stale(folder)
-    scene, traj, conditions, odometry = make_plan(spec)
+    scene, routes, conditions, odometry = make_plan(spec)
 
     todo = []
     for c in range(spec.n_conditions):
         folder = path / "omni" / f"c{c:02d}"
         folder.mkdir(parents=True, exist_ok=True)
         valid = valid_frames(folder)
-        todo += [(c, f) for f in range(spec.n_poses) if f"f{f:03d}.png" not in valid]
+        todo += [(c, f) for f in range(len(routes[c])) if f"f{f:03d}.png" not in valid]
     need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json") is None
     if todo:  # say so before a render that may take half an hour starts
-        total = spec.n_conditions * spec.n_poses
+        total = sum(len(r) for r in routes)
         state = "missing" if len(todo) == total else f"incomplete ({total - len(todo)} of {total} views on disk)"
         print(f"dataset {name!r} {state}: rendering {len(todo)} views at {spec.resolution} px, {spec.spp} spp, "
               f"roughly {_duration(len(todo) * seconds_per_view(spec.resolution, spec.spp, threads))}; "
@@ -148,7 +148,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
             if current != c:
                 renderer.apply_condition(conditions[c])
                 current = c
-            x, y, yaw = traj.poses[f]
+            x, y, yaw = routes[c].poses[f]
             img = renderer.render_view(float(x), float(y), float(yaw))
             folder = path / "omni" / f"c{c:02d}"
             digest = write_png(folder / f"f{f:03d}.png", img)
@@ -159,7 +159,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     finally:
         if renderer is not None:
             renderer.close()
-    assemble(path, spec, scene, traj, conditions, odometry)
+    assemble(path, spec, scene, routes, conditions, odometry)
     return path
 
 

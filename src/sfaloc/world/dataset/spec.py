@@ -10,9 +10,10 @@ modules is kept as provenance only (:func:`provenance_note`).
 from __future__ import annotations
 
 import dataclasses
+import datetime as dt
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -57,10 +58,17 @@ class DatasetSpec:
         resolution: side of the square omnidirectional image in px (the paper: 300).
         spp: Cycles samples per pixel (with OpenImageDenoise).
         shape: trajectory shape, see :mod:`sfaloc.world.trajectory`.
-        odometry_noise: odometry error (0 = exact, as in the paper's simulation).
+        odometry_noise: the wheel odometry's error level (0 = exact, as in the paper's simulation;
+            1 = :data:`sfaloc.world.trajectory.WHEEL_ERRORS`, which the level multiplies).
+        route_noise: 0 (the paper's simulation): every recording visits the same poses of the
+            route; > 0: each recording drives its own path along it, with this standard deviation
+            (m) of the lateral deviation, a varying speed and so its own number of views
+            (:func:`sfaloc.world.trajectory.drive_route`).
         camera_height: camera height above ground in metres (robot height).
         conditions: which condition set to draw: ``"lighting"`` = the paper's ranges, ``"year"`` =
             visits over a year (:mod:`sfaloc.world.year`).
+        year: options of the year's draw (``latitude``, ``longitude``, ``timezone``, ``start``,
+            ``sky``: :func:`sfaloc.world.year.year_options`); empty = our site and schedule.
     """
 
     seed: int = 0
@@ -72,6 +80,8 @@ class DatasetSpec:
     odometry_noise: float = 0.0
     camera_height: float = 0.4
     conditions: str = "lighting"
+    route_noise: float = 0.0
+    year: dict = field(default_factory=dict)
 
     def validate(self) -> "DatasetSpec":
         """Return self, or raise ValueError saying which value is wrong and what is allowed."""
@@ -87,7 +97,7 @@ class DatasetSpec:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if not integer(self.seed) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        for name in ("odometry_noise", "camera_height"):
+        for name in ("odometry_noise", "camera_height", "route_noise"):
             v = getattr(self, name)
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise ValueError(f"{name} must be a number, got {v!r}")
@@ -103,10 +113,25 @@ class DatasetSpec:
             raise ValueError(f"unknown trajectory shape {self.shape!r}; choose one of {', '.join(SHAPES)}")
         if self.odometry_noise < 0:
             raise ValueError(f"odometry_noise must be >= 0, got {self.odometry_noise}")
+        from sfaloc.world.trajectory import MAX_DEVIATION_M
+
+        if not 0.0 <= self.route_noise <= MAX_DEVIATION_M:
+            raise ValueError(f"route_noise must be in [0, {MAX_DEVIATION_M}] m (the standard deviation of each "
+                             f"recording's lateral deviation from the route), got {self.route_noise}")
         if not 0.05 <= self.camera_height <= 3.0:
             raise ValueError(f"camera_height must be in [0.05, 3] m, got {self.camera_height}")
         if self.conditions not in CONDITION_SETS:
             raise ValueError(f"unknown condition set {self.conditions!r}; choose one of {', '.join(CONDITION_SETS)}")
+        if not isinstance(self.year, dict):
+            raise ValueError(f"year must be a mapping of year options, got {self.year!r}")
+        if self.year and self.conditions != "year":
+            raise ValueError(f"year options are given but conditions is {self.conditions!r}; set conditions: year "
+                             "or drop the year options")
+        if self.conditions == "year":
+            from sfaloc.world.year import draw_year, year_options
+
+            # the options and the schedule they make (a sun below the horizon is found here)
+            draw_year(int(self.n_conditions), int(self.seed), **year_options(self.year))
         return self
 
     def to_dict(self) -> dict:
@@ -118,32 +143,56 @@ class DatasetSpec:
         unknown = sorted(set(d) - names)
         if unknown:
             raise ValueError(f"unknown dataset parameter(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}")
+        if isinstance(d.get("year"), dict):  # YAML reads 2019-03-01 as a date: keep the spec JSON text
+            d = {**d, "year": {k: v.isoformat() if isinstance(v, (dt.date, dt.datetime)) else v
+                               for k, v in d["year"].items()}}
         return cls(**d)
 
 
 def make_plan(spec: DatasetSpec):
-    """(scene, trajectory, conditions, odometry) of a spec: everything the renders are made of,
-    drawn from the seed (cheap, no rendering). ``odometry`` is a list of (N, 3) arrays, one per
-    recording."""
+    """(scene, routes, conditions, odometry) of a spec: everything the renders are made of, drawn
+    from the seed (cheap, no rendering). ``routes`` is a list of one
+    :class:`~sfaloc.world.trajectory.Trajectory` per recording (the same one for all when
+    ``route_noise`` is 0), ``odometry`` a list of (N_c, 3) arrays, one per recording (its errors
+    grow on wet ground: the condition's ``wetness``)."""
     from sfaloc.world.conditions import draw_lighting_conditions
     from sfaloc.world.year import draw_year_conditions
     from sfaloc.world.scene import make_scene
-    from sfaloc.world.trajectory import make_trajectory, simulate_odometry
+    from sfaloc.world.trajectory import drive_route, make_trajectory
 
     scene = make_scene(seed=spec.seed)
-    traj = make_trajectory(spec.n_poses, shape=spec.shape)
-    draw = {"lighting": draw_lighting_conditions, "year": draw_year_conditions}[spec.conditions]
-    conditions = draw(spec.n_conditions, seed=spec.seed)
-    odometry = [simulate_odometry(traj, spec.odometry_noise, seed=spec.seed * 1000 + c)
-                for c in range(spec.n_conditions)]
-    return scene, traj, conditions, odometry
+    if spec.conditions == "year":
+        from sfaloc.world.year import year_options
+
+        transients = tuple((o.name, o.kind) for o in scene.objects if o.transient)
+        conditions = draw_year_conditions(spec.n_conditions, seed=spec.seed, transients=transients,
+                                          **year_options(spec.year))
+    else:
+        conditions = draw_lighting_conditions(spec.n_conditions, seed=spec.seed)
+    if spec.route_noise == 0:
+        routes = [make_trajectory(spec.n_poses, shape=spec.shape)] * spec.n_conditions
+    else:
+        routes = [drive_route(spec.n_poses, spec.route_noise, seed=[spec.seed, 1, c], shape=spec.shape)
+                  for c in range(spec.n_conditions)]
+    odometry = [recording_odometry(spec, c, routes[c], conditions[c]) for c in range(spec.n_conditions)]
+    return scene, routes, conditions, odometry
+
+
+def recording_odometry(spec: DatasetSpec, c: int, route, condition, level: float | None = None) -> np.ndarray:
+    """The wheel odometry (N, 3) of recording ``c`` driving ``route`` (a Trajectory) under
+    ``condition`` (its ``wetness`` makes the wheels slip), at error ``level`` (None: the spec's
+    ``odometry_noise``, as the dataset stores it; another level draws the same recording's errors
+    scaled, for a sweep over drift without rendering)."""
+    from sfaloc.world.trajectory import simulate_odometry
+
+    level = spec.odometry_noise if level is None else level
+    return simulate_odometry(route, level, seed=spec.seed * 1000 + c, wetness=condition.wetness)
 
 
 def plan_hash(spec: DatasetSpec) -> str:
     """SHA-256 of the spec's plan (:func:`make_plan`), rounded to 1e-9 so that it is stable."""
-    scene, traj, conditions, odometry = make_plan(spec)
-    # json.dumps with its default separators: the form every recorded plan hash was made with.
-    blob = json.dumps({"scene": scene.to_dict(), "poses": np.round(traj.poses, 9).tolist(),
+    scene, routes, conditions, odometry = make_plan(spec)
+    blob = json.dumps({"scene": scene.to_dict(), "routes": [np.round(r.poses, 9).tolist() for r in routes],
                        "conditions": [c.to_dict() for c in conditions],
                        "odometry": [np.round(o, 9).tolist() for o in odometry]}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
@@ -164,14 +213,19 @@ def identity(spec: DatasetSpec) -> dict:
 
 def recorded_identity(stored: dict | None) -> dict | None:
     """The identity a folder's ``spec.json`` records, in today's form: a legacy record (a source
-    hash instead of a render version) whose hash is a known one is read as that version."""
+    hash instead of a render version) whose hash is a known one is read as that version, and a
+    spec without a field added since has that field's default."""
     if not isinstance(stored, dict):
         return None
     legacy = stored.get("code_hash")
     if "render_version" not in stored and legacy in LEGACY_RENDER_VERSIONS:
         stored = {k: v for k, v in stored.items() if k != "code_hash"}
         stored["render_version"] = LEGACY_RENDER_VERSIONS[legacy]
-    return stored
+    try:  # a spec recorded before a field existed means that field's default
+        spec = DatasetSpec.from_dict(stored["spec"]).to_dict()
+    except (KeyError, TypeError, ValueError):
+        return stored
+    return {**stored, "spec": spec}
 
 
 def assembly_identity() -> str:

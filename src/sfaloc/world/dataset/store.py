@@ -30,7 +30,8 @@ class Recording:
         condition: the :class:`sfaloc.world.conditions.Condition` it was rendered under.
         panoramas: (N, 60, 600) uint8 grey panoramas.
         panoramas_rgb: (N, 60, 600, 3) uint8 RGB panoramas.
-        poses: (N, 3) true (x [m], y [m], yaw [rad]).
+        poses: (N, 3) true (x [m], y [m], yaw [rad]); N may differ between recordings that drive
+            their own paths (``route_noise`` > 0).
         odometry: (N, 3) odometry (x, y, yaw); equals ``poses`` when the noise is 0.
         omni_dir: folder of the omnidirectional PNGs of this recording.
     """
@@ -62,8 +63,20 @@ class Dataset:
     recordings: list[Recording] = field(default_factory=list)
 
     @property
+    def same_poses(self) -> bool:
+        """True when every recording visits the same poses (``route_noise`` 0, the paper's simulation)."""
+        first = self.recordings[0].poses
+        return all(r.poses.shape == first.shape and np.array_equal(r.poses, first) for r in self.recordings)
+
+    @property
     def positions(self) -> np.ndarray:
-        """(N, 2) true positions of the route (the same in every recording)."""
+        """(N, 2) true positions of the route, the same in every recording. A dataset whose
+        recordings drive their own paths has no such list: ValueError (use each recording's
+        ``poses``)."""
+        if not self.same_poses:
+            raise ValueError(f"the recordings of dataset {self.name!r} drive their own paths (route_noise "
+                             f"{self.spec.route_noise} m), so there is no one list of positions: use "
+                             "recording.poses of each recording")
         return self.recordings[0].poses[:, :2]
 
     def top_view(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
@@ -112,10 +125,13 @@ def view_problems(path: Path, manifest: dict) -> list[str]:
     """The rendered views of a dataset that are missing or do not match their recording's journal
     (``omni/cNN/frames.json``), one line per recording that has any."""
     spec = manifest.get("spec", {})
+    n_rec = int(spec.get("n_conditions", 0))
+    # the views of each recording (manifests made before recordings had their own paths: n_poses each)
+    n_frames = manifest.get("n_frames") or [int(spec.get("n_poses", 0))] * n_rec
     problems = []
-    for c in range(int(spec.get("n_conditions", 0))):
+    for c in range(n_rec):
         valid = valid_frames(path / "omni" / f"c{c:02d}")
-        bad = [f"f{f:03d}.png" for f in range(int(spec.get("n_poses", 0))) if f"f{f:03d}.png" not in valid]
+        bad = [f"f{f:03d}.png" for f in range(int(n_frames[c])) if f"f{f:03d}.png" not in valid]
         if bad:
             shown = ", ".join(bad[:3]) + (f" and {len(bad) - 3} more" if len(bad) > 3 else "")
             problems.append(f"omni/c{c:02d}: view(s) {shown} missing or damaged (checksum against frames.json)")
