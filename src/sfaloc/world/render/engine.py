@@ -227,22 +227,27 @@ def configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     sc.render.image_settings.compression = 0
 
 
-def render_still(bpy, sc, camera, size: int, folder: str) -> np.ndarray:
-    """Render ``camera`` at ``size`` x ``size`` px through a PNG in ``folder``: uint8 RGB."""
+def _render_file(bpy, sc, camera, size: int, path: str, flags: int) -> np.ndarray:
+    """Render ``camera`` at ``size`` x ``size`` px into the PNG ``path``, read it back with OpenCV
+    ``flags`` (BGR) and remove the file; RuntimeError when Blender wrote no such image."""
     sc.camera = camera
-    sc.render.resolution_x = size
-    sc.render.resolution_y = size
-    path = os.path.join(folder, "frame.png")
+    sc.render.resolution_x = sc.render.resolution_y = size
     sc.render.filepath = path
     with quiet():
         bpy.ops.render.render(write_still=True)
-    img = cv2.imread(path, cv2.IMREAD_COLOR)
+    img = cv2.imread(path, flags)
     try:
         os.remove(path)
     except OSError:
         pass
     if img is None or img.shape[:2] != (size, size):
         raise RuntimeError(f"Blender did not write the expected {size} x {size} image to {path}")
+    return img
+
+
+def render_still(bpy, sc, camera, size: int, folder: str) -> np.ndarray:
+    """Render ``camera`` at ``size`` x ``size`` px through a PNG in ``folder``: uint8 RGB."""
+    img = _render_file(bpy, sc, camera, size, os.path.join(folder, "frame.png"), cv2.IMREAD_COLOR)
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
@@ -256,20 +261,10 @@ def render_linear(bpy, sc, camera, size: int, folder: str, spp: int, exposure: f
     try:
         vs.view_transform, vs.exposure = "Raw", exposure
         cy.samples, cy.use_denoising, im.color_depth = spp, False, "16"
-        sc.camera = camera
-        sc.render.resolution_x = sc.render.resolution_y = size
-        path = os.path.join(folder, "linear.png")
-        sc.render.filepath = path
-        with quiet():
-            bpy.ops.render.render(write_still=True)
-        img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-        try:
-            os.remove(path)
-        except OSError:
-            pass
+        img = _render_file(bpy, sc, camera, size, os.path.join(folder, "linear.png"), cv2.IMREAD_UNCHANGED)
     finally:
         vs.view_transform, vs.exposure, cy.samples, cy.use_denoising, im.color_depth = saved
-    if img is None or img.shape[:2] != (size, size) or img.dtype != np.uint16:
-        raise RuntimeError(f"Blender did not write the expected {size} x {size} 16-bit image to {path}")
+    if img.dtype != np.uint16:
+        raise RuntimeError(f"Blender wrote a {img.dtype} image where a 16-bit linear one was expected")
     rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 65535.0
     return rgb / np.float32(2.0 ** exposure)
