@@ -522,6 +522,10 @@ def test_recordings_that_drive_their_own_paths(data_root):
         np.testing.assert_array_equal(rec.poses, route.poses)
         assert 0 < np.abs(rec.odometry[1:, :2] - rec.poses[1:, :2]).max() < 2.0  # drifts, from the true start
         np.testing.assert_array_equal(rec.odometry[0], rec.poses[0])
+        # another drift level draws the same recording's errors: level 1 is what is stored, 0 the truth
+        np.testing.assert_array_equal(ds.odometry(rec.index), rec.odometry)
+        np.testing.assert_array_equal(ds.odometry(rec.index, 1.0), rec.odometry)
+        np.testing.assert_array_equal(ds.odometry(rec.index, 0.0), rec.poses)
     assert not ds.same_poses
     with pytest.raises(ValueError, match="drive their own paths"):
         ds.positions

@@ -90,6 +90,9 @@ def test_a_dataset_spec_can_ask_for_a_year():
     transients = tuple((o.name, o.kind) for o in scene.objects if o.transient)
     assert transients  # the scene has things that come and go, and the year draws them
     assert conditions == year.draw_year_conditions(4, 5, transients=transients)
+    from sfaloc.world.dataset import year_visits
+
+    assert [v.condition for v in year_visits(spec)] == conditions
     with pytest.raises(ValueError, match="unknown condition set 'decade'"):
         DatasetSpec(conditions="decade").validate()
 

@@ -68,7 +68,7 @@ class ModelParams:
         odometry_level: ``None`` joins the recordings by the odometry the dataset stores; a level
             (0 exact, 1 :data:`sfaloc.world.trajectory.WHEEL_ERRORS`, ...) draws the same
             recordings' odometry at that error level instead (a drift sweep without rendering;
-            :func:`sfaloc.world.dataset.recording_odometry`).
+            :meth:`sfaloc.world.dataset.Dataset.odometry`).
     """
 
     linear_dim: int = 20
@@ -175,18 +175,6 @@ def _features(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
     return feats
 
 
-def _odometry(ds, r: int, level: float | None) -> np.ndarray:
-    """(N, 3) odometry of recording ``r``: as stored, or drawn at another error ``level``."""
-    rec = ds.recordings[r]
-    if level is None:
-        return rec.odometry
-    from sfaloc.world.dataset import recording_odometry
-    from sfaloc.world.trajectory import Trajectory
-
-    route = Trajectory(xy=rec.poses[:, :2], yaw=rec.poses[:, 2], shape=ds.spec.shape)
-    return recording_odometry(ds.spec, r, route, rec.condition, level)
-
-
 def _ordering(method: str) -> str:
     return method.split("-", 1)[1] if method.split("-")[0] in ("fourier", "hierarchical") else "concatenated"
 
@@ -215,7 +203,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     feats = _features(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
-    odo = [_odometry(ds, r, params.odometry_level)[tr, :2] for r in train]
+    odo = [ds.odometry(r, params.odometry_level)[tr, :2] for r in train]
     # With every other pose missing the matching radius must still reach the neighbours.
     tol = params.tolerance * (2 if params.interleave else 1)
     seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)

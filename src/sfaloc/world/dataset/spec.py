@@ -156,17 +156,12 @@ def make_plan(spec: DatasetSpec):
     ``route_noise`` is 0), ``odometry`` a list of (N_c, 3) arrays, one per recording (its errors
     grow on wet ground: the condition's ``wetness``)."""
     from sfaloc.world.conditions import draw_lighting_conditions
-    from sfaloc.world.year import draw_year_conditions
     from sfaloc.world.scene import make_scene
     from sfaloc.world.trajectory import drive_route, make_trajectory
 
     scene = make_scene(seed=spec.seed)
     if spec.conditions == "year":
-        from sfaloc.world.year import year_options
-
-        transients = tuple((o.name, o.kind) for o in scene.objects if o.transient)
-        conditions = draw_year_conditions(spec.n_conditions, seed=spec.seed, transients=transients,
-                                          **year_options(spec.year))
+        conditions = [v.condition for v in year_visits(spec, scene)]
     else:
         conditions = draw_lighting_conditions(spec.n_conditions, seed=spec.seed)
     if spec.route_noise == 0:
@@ -176,6 +171,20 @@ def make_plan(spec: DatasetSpec):
                   for c in range(spec.n_conditions)]
     odometry = [recording_odometry(spec, c, routes[c], conditions[c]) for c in range(spec.n_conditions)]
     return scene, routes, conditions, odometry
+
+
+def year_visits(spec: DatasetSpec, scene=None) -> list:
+    """The :class:`sfaloc.world.year.Visit` of each recording of a ``conditions: year`` spec (what
+    its conditions are drawn from: the spec's year options, and the things that come and go of
+    its ``scene``, made from the seed when not given)."""
+    from sfaloc.world.scene import make_scene
+    from sfaloc.world.year import draw_year, year_options
+
+    if spec.conditions != "year":
+        raise ValueError(f"a {spec.conditions!r} dataset has no year of visits; give a spec with conditions: year")
+    scene = make_scene(seed=spec.seed) if scene is None else scene
+    transients = tuple((o.name, o.kind) for o in scene.objects if o.transient)
+    return draw_year(spec.n_conditions, seed=spec.seed, transients=transients, **year_options(spec.year))
 
 
 def recording_odometry(spec: DatasetSpec, c: int, route, condition, level: float | None = None) -> np.ndarray:

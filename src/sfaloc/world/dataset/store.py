@@ -79,6 +79,18 @@ class Dataset:
                              "recording.poses of each recording")
         return self.recordings[0].poses[:, :2]
 
+    def odometry(self, r: int, level: float | None = None) -> np.ndarray:
+        """(N, 3) odometry of recording ``r``: as stored (``level`` None), or the same recording's
+        wheel odometry drawn at another error ``level`` (:func:`~sfaloc.world.dataset.spec.recording_odometry`)."""
+        rec = self.recordings[r]
+        if level is None:
+            return rec.odometry
+        from sfaloc.world.dataset.spec import recording_odometry
+        from sfaloc.world.trajectory import Trajectory
+
+        route = Trajectory(xy=rec.poses[:, :2], yaw=rec.poses[:, 2], shape=self.spec.shape)
+        return recording_odometry(self.spec, r, route, rec.condition, level)
+
     def top_view(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
         """(image (H, W, 3) uint8, extent (xmin, xmax, ymin, ymax) in metres) of the scene."""
         info = self.manifest["top_view"]
