@@ -45,5 +45,7 @@ datasets:
   n_rows: 10
 09-year:
   year_dataset: paper-year
-  linear_dim: 10
-  n_rows: 10
+  n_starts: 4          # ours: the date order begun in each quarter of the year (paired rule over 4 orders)
+  linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
+  n_rows: 30
+  hier_ns: [1, 7, 12, 17, 23] # ours: the network at five points of the year (those of table-09-error-summary)

@@ -35,8 +35,24 @@ def world(tmp_path_factory):
     return load_dataset("world", root=root)
 
 
+# A small year of visits (notebook 09's kind of dataset): 5 dates, each its own path along the loop
+# (lateral deviation 0.3 m) with drifting wheel odometry; 60 views at 96 px, 1 sample (~20 s).
+SESSION_YEAR = dict(seed=0, conditions="year", n_conditions=5, n_poses=60, resolution=96, spp=1, route_noise=0.3,
+                    odometry_noise=1.0)
+
+
+@pytest.fixture(scope="session")
+def year_world(tmp_path_factory):
+    """The session's year of visits (:class:`sfaloc.world.dataset.Dataset`)."""
+    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
+
+    root = tmp_path_factory.mktemp("year")
+    generate_dataset("year", DatasetSpec(**SESSION_YEAR), root=root, show_progress=False)
+    return load_dataset("year", root=root)
+
+
 # Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).
-_RENDERING_FIXTURES = {"world", "reference", "renderer", "views"}
+_RENDERING_FIXTURES = {"world", "year_world", "reference", "renderer", "views"}
 
 
 def pytest_collection_modifyitems(items):

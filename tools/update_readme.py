@@ -3,7 +3,7 @@
     .venv/bin/python tools/update_readme.py        (make readme, after make reproduce and make bench)
 
 Replaces the text between ``<!-- results:start -->`` and ``<!-- results:end -->`` with the
-generated tables (error per n, comparisons, timing ratios, claims) and copies the key figures
+generated tables (error per n, comparisons, timing ratios, claims, the year's tables) and copies the key figures
 to ``docs/`` so that the README shows them in a fresh clone; and the text between
 ``<!-- perf:start -->`` and ``<!-- perf:end -->`` with the performance table, from the
 benchmarks' JSON (``build/bench/``) and notebook 07's ``results-07-timing.json``. Nothing in
@@ -34,7 +34,15 @@ TABLES = [
     ("table-08-error-over-seeds.md", "The same experiment in other seeded worlds (notebook 08; smaller datasets, see there): mean, min and max over the worlds (m)"),
     ("table-08-differences-largest-n.md", "Differences between methods at the largest n across the seeded worlds (diff_m = a - b, negative: a better; better: the method with the smaller mean error where the difference has the same sign in every world and exceeds twice its standard error, notebook 06's rule, else no clear difference)"),
 ]
-FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png"]
+# The year outdoors (notebook 09), after the lighting experiment's tables and claims.
+YEAR_TABLES = [
+    ("table-09-error-summary.md", "The year outdoors: mean error on the next visit (m) after n visits in date order, at five points of the year, mean over the starting dates"),
+    ("table-09-comparisons.md", "The year: paired differences over the starting dates (diff_m = a - b, negative: a better; better: as in notebook 06's rule, else no clear difference)"),
+    ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run with n >= 2"),
+    ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run with n >= 2"),
+]
+FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
+           "fig-09-error-in-date-order.png", "fig-09-one-place-over-the-year.png"]
 
 
 BENCH = ROOT / "build" / "bench"
@@ -178,7 +186,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     or damaged, or the destination that cannot be written."""
     if not fig.is_dir():
         raise ValueError(f"the figures folder {shown(fig)} does not exist; run `make reproduce` first (or give --figures)")
-    missing = [n for n, _ in TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
+    missing = [n for n, _ in TABLES + YEAR_TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
     missing += [n for n in ("results-07-timing.json", "claims.md") if not (fig / n).is_file()]
     if missing:
         raise ValueError(f"run `make reproduce` first; missing in {shown(fig)}/: {', '.join(missing)}")
@@ -189,7 +197,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
         if not path.is_file():
             raise ValueError(f"run `make bench` first; missing {shown(path)}")
     again = "run `make reproduce` again to rewrite it"
-    tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES}
+    tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES + YEAR_TABLES}
     claims = _read_text(fig / "claims.md", again).strip().splitlines()
     timing = _read_json(fig / "results-07-timing.json", again)
     render_d = _read_json(render, "run `make bench` again to rewrite it")
@@ -202,8 +210,15 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     parts = [f"![error vs conditions](docs/{FIGURES[0]})", ""]
     for name, caption in TABLES:
         parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += [f"![predicted vs true](docs/{FIGURES[1]})", ""]
+    # claims.md: the lighting experiment's table, then the year's (under its own heading), which the year's
+    # figures and tables follow
     parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", ""] + claims[2:] + [""]
-    parts += [f"![predicted vs true](docs/{FIGURES[1]})"]
+    parts += ["**The year outdoors** (notebook 09): one place on "
+              "every visit, and the error on the next visit as the visits accumulate", "",
+              f"![one place over the year](docs/{FIGURES[4]})", "", f"![error in date order](docs/{FIGURES[3]})", ""]
+    for name, caption in YEAR_TABLES:
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
     readme = _replace(readme, START, END, parts, readme_path)
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:

@@ -243,3 +243,38 @@ def test_timing_bars_and_world_views(rng):
     fig = plotting.world_views({1: np.zeros((8, 8, 3), np.uint8), 2: np.ones((8, 8, 3), np.uint8)})
     assert [a.get_title() for a in fig.axes] == ["seed 1", "seed 2"]
     _done(fig)
+
+
+def test_year_figures_one_row_per_visit_and_their_input_checks(rng):
+    panos = [rng.integers(0, 255, (6, 60, 3), dtype=np.uint8) for _ in range(4)]
+    fig = plotting.year_strip(panos, [f"visit {k}" for k in range(4)])
+    assert len(fig.axes) == 4 and fig.axes[2].get_ylabel() == "visit 2"
+    _done(fig)
+    with pytest.raises(ValueError, match="one label per panorama"):
+        plotting.year_strip(panos, ["a"])
+    paths = [rng.normal(0, 5, (30, 2)) for _ in range(2)]
+    fig = plotting.year_routes(np.zeros((8, 8, 3)), [-9, 9, -9, 9], paths, [p + 0.1 for p in paths], ["a", "b"])
+    assert len(fig.axes) == 2 and len(fig.axes[1].lines) == 2 * 3  # true, odometry and its end per drive
+    _done(fig)
+
+
+def test_worst_views_three_panoramas_a_row_with_captions(rng):
+    imgs = [rng.integers(0, 255, (6, 60, 3), dtype=np.uint8) for _ in range(2)]
+    labels = [("test 0", "place 0", "pred 0"), ("test 1", "place 1", "pred 1")]
+    fig = plotting.worst_views(imgs, imgs, imgs, labels, title="worst")
+    assert len(fig.axes) == 6
+    assert [a.get_xlabel() for a in fig.axes[3:]] == list(labels[1])
+    assert fig.axes[0].get_title() == "test view" and fig.axes[3].get_title() == ""
+    _done(fig)
+    with pytest.raises(ValueError, match="as many test views"):
+        plotting.worst_views(imgs, imgs[:1], imgs, labels)
+
+
+def test_invariance_vs_n_plots_the_index_and_both_fractions():
+    index = {"fourier-position": {1: {"index": 2.0, "place_fraction": 0.2, "condition_fraction": 0.4},
+                                  3: {"index": 0.1, "place_fraction": 0.8, "condition_fraction": 0.08}}}
+    fig = plotting.invariance_vs_n(index)
+    (line,) = fig.axes[0].lines
+    assert list(line.get_ydata()) == [2.0, 0.1]
+    assert [list(l.get_ydata()) for l in fig.axes[1].lines] == [[0.2, 0.8], [0.4, 0.08]]
+    _done(fig)

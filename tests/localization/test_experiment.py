@@ -3,7 +3,8 @@ quick dataset (reordered training localizes below chance and beats no reordering
 import numpy as np
 import pytest
 
-from sfaloc.localization.experiment import (ModelParams, delta_of, incremental_splits, run_method, variance_explained)
+from sfaloc.localization.experiment import (ModelParams, delta_of, incremental_splits, invariance_index, run_method,
+                                            variance_explained)
 
 
 def test_incremental_splits_follow_the_paper_protocol():
@@ -17,6 +18,36 @@ def test_incremental_splits_follow_the_paper_protocol():
     assert incremental_splits(10, 2, seed=1) == splits
     with pytest.raises(ValueError):
         incremental_splits(1)
+
+
+def test_rotated_orders_keep_the_date_order_from_another_start():
+    # a year: 8 visits, 4 starting points a quarter apart; each order is the date order wrapped around
+    splits = incremental_splits(8, n_repeats=4, orders="rotations")
+    starts = {s["repeat"]: s["train"][0] for s in splits if s["n"] == 1}
+    assert starts == {0: 0, 1: 2, 2: 4, 3: 6}
+    last = [s for s in splits if s["repeat"] == 3 and s["n"] == 7][0]
+    assert last["train"] == (6, 7, 0, 1, 2, 3, 4) and last["test"] == 5
+    assert [s for s in splits if s["repeat"] == 0] == [s for s in incremental_splits(8) if s["repeat"] == 0]
+    with pytest.raises(ValueError, match="repeat a start"):
+        incremental_splits(3, n_repeats=4, orders="rotations")
+    with pytest.raises(ValueError, match="orders must be one of"):
+        incremental_splits(8, 2, orders="random")
+
+
+def test_invariance_index_known_answers(rng):
+    place = np.tile(np.arange(20), 5)  # 5 conditions x 20 places
+    cond = np.repeat(np.arange(5), 20)
+    invariant = np.sin(place / 3.0)[:, None] * np.ones((1, 3))
+    assert invariance_index(invariant, place, cond)["index"] == pytest.approx(0.0, abs=1e-12)
+    # output 1 follows the place, output 2 (as strong) the condition: half the variance each
+    mixed = np.column_stack([(place - place.mean()) / place.std(), (cond - cond.mean()) / cond.std()])
+    idx = invariance_index(mixed, place, cond)
+    assert idx["place_fraction"] == pytest.approx(0.5) and idx["condition_fraction"] == pytest.approx(0.5)
+    assert idx["index"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="one row per image"):
+        invariance_index(mixed[:-1], place, cond)
+    with pytest.raises(ValueError, match="constant"):
+        invariance_index(np.ones((100, 2)), place, cond)
 
 
 def test_delta_of_white_noise_and_constant(rng):
@@ -60,3 +91,36 @@ def test_reordering_localizes_on_unseen_condition(world):
     # Same inputs, same numbers.
     again = run_method("fourier-position", world, train, test, params=params, use_cache=False)
     np.testing.assert_array_equal(again.pred, pos.pred)
+
+
+@pytest.mark.slow
+def test_the_year_joined_by_drifting_odometry_localizes_the_next_visit(year_world):
+    """The year's end-to-end claim (notebook 09) on the session year: no shared poses, correspondences
+    from drifting odometry alone, and still the reordered model localizes the next visit."""
+    from sfaloc.localization.regression import chance_error
+    from sfaloc.localization.reorder import match_errors
+
+    ds = year_world
+    assert not ds.same_poses
+    ref = ds.recordings[0]
+    joined, exact = [], []  # true distance of the poses joined by drifting and by exact odometry
+    for r in ds.recordings[1:]:
+        joined.append(np.nanmean(match_errors(ref.odometry[:, :2], r.odometry[:, :2], ref.poses[:, :2],
+                                              r.poses[:, :2], 0.75)[1]))
+        exact.append(np.nanmean(match_errors(ref.poses[:, :2], r.poses[:, :2], ref.poses[:, :2], r.poses[:, :2],
+                                             0.75)[1]))
+    print(f"joined {np.round(joined, 2)} m, exact odometry {np.round(exact, 2)} m")
+    # 60 views ~0.9 m apart: the paths' offset and the spacing alone give ~0.3 m; drift adds to it, boundedly
+    assert np.mean(exact) < np.mean(joined) < 1.2
+    params = ModelParams(linear_dim=8, n_rows=4, tolerance=0.75)  # notebook 09's quick model
+    # Train on the visits 0..3 in date order, test on visit 4. Measured on the session year (tests/conftest.py,
+    # 2026-12-16): position 3.0 m, concatenated 5.1 m, shuffled 6.7 m, chance 7.2 m.
+    train, test = (0, 1, 2, 3), 4
+    res = {m: run_method(m, ds, train, test, params=params, use_cache=False).mean
+           for m in ("fourier-position", "fourier-concatenated", "fourier-shuffled")}
+    xy = np.concatenate([r.poses[:, :2] for r in ds.recordings])
+    chance = chance_error(xy, xy)
+    print(res, f"chance {chance:.2f} m")
+    assert res["fourier-position"] < 0.5 * chance
+    assert res["fourier-position"] < res["fourier-concatenated"] - 1.0
+    assert res["fourier-position"] < res["fourier-shuffled"] - 2.0

@@ -665,3 +665,57 @@ def drift_sweep(levels: Sequence[float], joined_m: Sequence[float], errors: Mapp
     axes[1].legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def worst_views(test: Sequence[np.ndarray], at_place: Sequence[np.ndarray], at_prediction: Sequence[np.ndarray],
+                labels: Sequence[Sequence[str]], title: str = "The worst test views") -> "plt.Figure":
+    """The test views a localizer places worst, each beside two training views (notebook 09):
+    the training view nearest to the test view's true position (what it should have recognised)
+    and the one nearest to where the model placed it (what it took the view for).
+
+    ``test``, ``at_place``, ``at_prediction``: (60, 600, 3) uint8 RGB panoramas, one per row;
+    ``labels``: one (test, at place, at prediction) triple of captions per row."""
+    if not (len(test) == len(at_place) == len(at_prediction) == len(labels)) or not len(test):
+        raise ValueError(f"need as many test views, training views and labels: {len(test)}, {len(at_place)}, "
+                         f"{len(at_prediction)}, {len(labels)}")
+    fig, axes = plt.subplots(len(test), 3, figsize=(13, 0.95 * len(test) + 0.7), squeeze=False)
+    heads = ("test view", "training view nearest its true place", "training view nearest where it was placed")
+    for i, row in enumerate(zip(test, at_place, at_prediction)):
+        for j, img in enumerate(row):
+            ax = axes[i, j]
+            ax.imshow(img, aspect="auto")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_xlabel(labels[i][j], fontsize=7, labelpad=1)
+            if i == 0:
+                ax.set_title(heads[j], fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout(h_pad=0.3)
+    return fig
+
+
+def invariance_vs_n(index: Mapping[str, Mapping[int, dict]]) -> "plt.Figure":
+    """How the learned outputs' dependence on the condition develops with training (notebook 09).
+
+    ``index``: method -> {n: :func:`sfaloc.localization.experiment.invariance_index` dict
+    (``index``, ``place_fraction``, ``condition_fraction``)}. Left, the index (between-condition
+    over between-place variance, lower: more invariant); right, the two variance fractions (by place
+    and by visit, i.e. condition)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for m, per_n in index.items():
+        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        ns = sorted(per_n)
+        axes[0].plot(ns, [per_n[n]["index"] for n in ns], st, color=col, label=m)
+        axes[1].plot(ns, [per_n[n]["place_fraction"] for n in ns], st, color=col, label=f"{m}: place")
+        axes[1].plot(ns, [per_n[n]["condition_fraction"] for n in ns], ":", marker=st[-1], color=col, mfc="none",
+                     label=f"{m}: visit")
+    for ax in axes:
+        ax.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
+    axes[0].set(xlabel="training visits n", ylabel="between-condition / between-place variance",
+                title="(a) invariance index (lower: more invariant)", ylim=(0, None))
+    axes[1].set(xlabel="training visits n", ylabel="fraction of output variance", ylim=(0, 1),
+                title="(b) variance explained by place and by visit")
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig

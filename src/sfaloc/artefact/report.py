@@ -12,7 +12,8 @@
 - ``claims.md`` in the profile's figures folder: for each claim of the paper (from
   ``docs/paper-notes.md``), the measured evidence and a verdict, computed from the result
   files the notebooks write (``results-06-incremental.json``, ``results-07-timing.json``,
-  ``results-08-dataset-seeds.json``).
+  ``results-08-dataset-seeds.json``), then C1-C4 once more on the year outdoors from
+  ``results-09-year.json`` (notebook 09, the same :class:`IncrementalSummary` as notebook 06's).
   Nothing in it is typed by hand; a claim whose result file is missing is "not testable here".
 
 Why nbconvert and a template rather than a book tool: Jupyter Book 2 needs Node.js and Jupyter
@@ -100,7 +101,8 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
     chance, first, last = s.chance_m, ns[0], ns[-1]
     fp_last, fp_first = s.mean("fourier-position", last), s.mean("fourier-position", first)
     hp_last = s.mean("hierarchical-position", last)
-    best = min(v for v in (fp_last, hp_last) if v is not None) if (fp_last or hp_last) else None
+    run = [v for v in (fp_last, hp_last) if v is not None]
+    best = min(run) if run else None
     if best is None:
         out.append(("C1", "not testable here", "neither SFA model was run"))
     else:
@@ -129,10 +131,14 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
         out.append(("C3", verdict, ev))
     else:
         out.append(("C3", "not testable here", "needs at least two training-set sizes"))
-    if hp_last is not None:
-        ok = hp_last < 0.5 * chance
+    # The hierarchical model may be trained at some n only (notebook 09): judge it at its largest n.
+    hn = max((n for n in ns if s.mean("hierarchical-position", n) is not None), default=None)
+    if hn is not None:
+        hp = s.mean("hierarchical-position", hn)
+        ok = hp < 0.5 * chance
         out.append(("C4", "supported" if ok else "not supported",
-                    f"hierarchical model on raw panoramas: {hp_last:.2f} m at n={last} (chance {chance:.2f} m)"))
+                    f"hierarchical model on raw panoramas: {hp:.2f} m at n={hn} "
+                    f"({'' if hn == last else 'the largest n it was run at; '}chance {chance:.2f} m)"))
     else:
         out.append(("C4", "not testable here", "hierarchical-position not run"))
     return out
@@ -202,19 +208,49 @@ def read_results(path: Path, profile: str = "<profile>") -> dict | None:
     return data
 
 
+#: The heading of the claims file's second table: C1-C4 on the year outdoors (notebook 09). A third-level
+#: heading, so that it nests under the section the file's table is shown in (the README's "## Results",
+#: the report index's "The paper's claims" section).
+YEAR_HEADING = "### The same claims on the year outdoors (notebook 09)"
+
+
+def _year_intro(year: IncrementalSummary | None) -> str:
+    """The sentence under :data:`YEAR_HEADING`: what notebook 09 measured (from its summary)."""
+    text = "The stand-in for the paper's year of outdoor recordings"
+    if year is None:
+        return text + ": train on n consecutive visits in date order, test on the next visit. Not run for this profile yet."
+    if year.dataset:
+        text += f" (dataset `{year.dataset}`)"
+    text += ": train on n consecutive visits in date order"
+    if year.ns:
+        text += f" (n = {year.ns[0]}" + (f" to {year.ns[-1]})" if len(year.ns) > 1 else ")")
+    text += ", test on the next visit"
+    if year.n_repeats:
+        text += (f"; means over {year.n_repeats} starting date{'s' if year.n_repeats != 1 else ''} "
+                 "(cyclic rotations of the visit order)")
+    return text + ". A condition in the claims is a visit here; the thresholds are the same."
+
+
 def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
     """The claims table of ``profile`` as Markdown, from the result files in ``figures`` (by
-    default the profile's figures folder). A missing result file makes its claims "not testable
-    here"; a damaged one, or one without the fields the verdicts read, raises ValueError naming it."""
+    default the profile's figures folder), followed by C1-C4 on the year outdoors (notebook 09,
+    under :data:`YEAR_HEADING`). A missing result file makes its claims "not testable here"; a
+    damaged one, or one without the fields the verdicts read, raises ValueError naming it."""
     out = Path(figures) if figures is not None else figures_dir(profile)
-    files = {name: out / f"results-{name}.json" for name in ("06-incremental", "07-timing", "08-dataset-seeds")}
-    inc, tim, seeds = (read_results(path, profile) for path in files.values())
-    if inc is not None:
+    files = {name: out / f"results-{name}.json"
+             for name in ("06-incremental", "07-timing", "08-dataset-seeds", "09-year")}
+    inc, tim, seeds, year = (read_results(path, profile) for path in files.values())
+
+    def summary_of(name: str, data: dict | None) -> IncrementalSummary | None:
+        if data is None:
+            return None
         try:
-            inc = IncrementalSummary.from_dict(inc)
+            return IncrementalSummary.from_dict(data)
         except (TypeError, ValueError) as err:
-            raise ValueError(f"{shown(files['06-incremental'])} {err}: not what notebook 06-incremental writes; "
-                             f"{_RERUN.format(nb='06-incremental', profile=profile)}") from None
+            raise ValueError(f"{shown(files[name])} {err}: not what notebook {name} writes; "
+                             f"{_RERUN.format(nb=name, profile=profile)}") from None
+
+    inc, year = summary_of("06-incremental", inc), summary_of("09-year", year)
     for name, res in (("08-dataset-seeds", seeds),):
         if res and not isinstance(res.get("comparisons", []), list):
             raise ValueError(f"{shown(files[name])}: its comparisons are not a list; "
@@ -238,13 +274,17 @@ def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
         verdicts["C3"] = verdict_of("08-dataset-seeds", lambda: seeds_check(*verdicts["C3"], seeds))
     c5 = verdict_of("07-timing", lambda: timing_claim(tim))
     verdicts[c5[0]] = (c5[1], c5[2])
+    year_verdicts = {c: (v, e) for c, v, e in (verdict_of("09-year", lambda: _incremental_claims(year)) if year else
+                                               [(c, "not testable here", "results-09-year.json missing (run notebook 09)")
+                                                for c in ("C1", "C2", "C3", "C4")])}
+    header = ["| claim | verdict | evidence |", "|---|---|---|"]
     lines = [f"# The paper's claims and our evidence ({profile} profile)", "",
-             "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07 and 08; "
-             "thresholds: an SFA model 'localizes' when its mean error is below half the chance level.", "",
-             "| claim | verdict | evidence |", "|---|---|---|"]
-    for cid, text in CLAIMS:
-        v, e = verdicts[cid]
-        lines.append(f"| {cid}: {text} | **{v}** | {e} |")
+             "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07, 08 and 09; "
+             "thresholds: an SFA model 'localizes' when its mean error is below half the chance level.", ""] + header
+    lines += [f"| {cid}: {text} | **{verdicts[cid][0]}** | {verdicts[cid][1]} |" for cid, text in CLAIMS]
+    lines += ["", YEAR_HEADING, "", _year_intro(year), ""] + header
+    lines += [f"| {cid}: {text} | **{year_verdicts[cid][0]}** | {year_verdicts[cid][1]} |"
+              for cid, text in CLAIMS if cid in year_verdicts]
     return "\n".join(lines) + "\n"
 
 
@@ -429,7 +469,7 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
     by_name = {f["name"]: f for f in listing["figs"]}
     key = [dict(by_name[name], caption=caption) for name, caption in KEY_FIGURES if name in by_name]
     claims_body = claims.split("\n", 1)[1]  # without its "# ..." title: the page has its own
-    claims_html = _md_to_html(claims_body).replace("<table>", '<table class="claims">', 1)
+    claims_html = _md_to_html(claims_body).replace("<table>", '<table class="claims">')  # both tables
     title = f"Robust outdoor self-localization with SFA — reproduction report ({profile} profile)"
     context = {"profile": profile, "build": shown(build), "figures": shown(figures)}
     atomic.write_text(report / "index.html", render_page(

@@ -152,8 +152,8 @@ _FEATURES: dict = {}  # (dataset name, checksum, n_rows, n_coeffs) -> per-record
 _FEATURES_KEPT = 4
 
 
-def _features(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
-    """Per-recording model inputs: Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
+def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
+    """Per-recording model inputs (``kind`` ``"fourier"`` or ``"raw"``): Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
 
     The Fourier features of a dataset are computed once per process and shared (read-only) by
     every run on it: notebook 06 makes hundreds of runs on the same ten recordings, and
@@ -200,7 +200,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     from sfaloc.localization.reorder import build_sequence, gather
 
     kind = method.split("-")[0]
-    feats = _features(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
+    feats = model_inputs(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
     odo = [ds.odometry(r, params.odometry_level)[tr, :2] for r in train]
@@ -303,13 +303,24 @@ def _load_result(path: Path) -> RunResult:
 
 
 # --- the incremental protocol -------------------------------------------------------------------
-def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max_n: int = 0) -> list[dict]:
+#: How the repeats of the incremental protocol order the recordings (:func:`incremental_splits`).
+ORDERS = ("permutations", "rotations")
+
+
+def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
+                       orders: str = "permutations") -> list[dict]:
     """The paper's splits: train on the first n conditions, test on condition n+1, n = 1.. .
 
-    Repeat 0 uses the recordings in their natural order (condition 1, 2, ...); every further
-    repeat uses a seeded random permutation of the conditions, so that the spread over repeats
-    shows how much a result depends on which conditions happen to be seen first. (The paper
-    has one order; the repeats are ours.)
+    Repeat 0 uses the recordings in their natural order (condition 1, 2, ...). Every further
+    repeat uses another order, so that the spread over repeats shows how much a result depends on
+    which conditions happen to be seen first (the paper has one order; the repeats are ours):
+
+    - ``orders="permutations"``: a seeded random permutation of the conditions (the lighting
+      experiment, whose conditions have no order of their own);
+    - ``orders="rotations"``: the natural order started at another recording and wrapped around,
+      repeat r starting at recording ``round(r * n_recordings / n_repeats)`` (a year of visits:
+      the robot may begin its year in any season, but lives through it in date order). ``seed``
+      plays no part.
 
     Returns a list of ``{"repeat", "n", "train": tuple, "test": int}`` dicts.
     """
@@ -317,11 +328,19 @@ def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max
         raise ValueError(f"the protocol needs at least 2 recordings (train on 1, test on 1), got {n_recordings}")
     if n_repeats < 1:
         raise ValueError(f"n_repeats must be >= 1, got {n_repeats}")
+    if orders not in ORDERS:
+        raise ValueError(f"orders must be one of {', '.join(ORDERS)}, got {orders!r}")
+    if orders == "rotations" and n_repeats > n_recordings:
+        raise ValueError(f"{n_repeats} rotations of {n_recordings} recordings would repeat a start; "
+                         f"choose n_repeats <= {n_recordings}")
     last = n_recordings - 1 if max_n <= 0 else min(max_n, n_recordings - 1)
     rng = np.random.default_rng(seed)
     splits = []
     for rep in range(n_repeats):
-        order = np.arange(n_recordings) if rep == 0 else rng.permutation(n_recordings)
+        if orders == "rotations":
+            order = np.roll(np.arange(n_recordings), -int(round(rep * n_recordings / n_repeats)))
+        else:
+            order = np.arange(n_recordings) if rep == 0 else rng.permutation(n_recordings)
         for n in range(1, last + 1):
             splits.append({"repeat": rep, "n": n, "train": tuple(int(i) for i in order[:n]), "test": int(order[n])})
     return splits
@@ -329,8 +348,10 @@ def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max
 
 def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
                     params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True,
-                    slow_methods=(), slow_ns=(), slow_repeats: int = 0):
+                    slow_methods=(), slow_ns=(), slow_repeats: int = 0, orders: str = "permutations"):
     """Run every method on every incremental split; returns ``(rows, results)``.
+
+    ``orders``: how the repeats order the recordings (:func:`incremental_splits`).
 
     ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
     all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
@@ -341,7 +362,7 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
     """
     from sfaloc.progress import progress
 
-    splits = incremental_splits(len(ds.recordings), n_repeats, seed, max_n)
+    splits = incremental_splits(len(ds.recordings), n_repeats, seed, max_n, orders)
     def wanted(m, s):
         if m not in slow_methods:
             return True
@@ -387,3 +408,30 @@ def variance_explained(outputs: np.ndarray, labels: np.ndarray) -> np.ndarray:
         sel = labels == lab
         means[sel] = outputs[sel].mean(0)
     return np.where(total > 0, means.var(0) / np.where(total > 0, total, 1), 0.0)
+
+
+def invariance_index(outputs: np.ndarray, place: np.ndarray, condition: np.ndarray) -> dict:
+    """How much of a model's output variance follows the condition rather than the place.
+
+    ``outputs``: (N, k) model outputs of images of several conditions; ``place``: (N,) int place
+    label of each image (e.g. a bin along the route), ``condition``: (N,) int condition
+    (recording) label. With :func:`variance_explained`, summed over the k outputs (each weighted
+    by its variance):
+
+    - ``place_fraction``: between-place variance / total variance,
+    - ``condition_fraction``: between-condition variance / total variance,
+    - ``index``: between-condition / between-place variance (0: the outputs ignore the condition;
+      1: the condition moves them as much as the place does; ``inf`` when no place shows).
+    """
+    outputs = np.asarray(outputs, dtype=float).reshape(len(outputs), -1)
+    if not (len(outputs) == len(place) == len(condition)):
+        raise ValueError(f"outputs, place and condition need one row per image: {len(outputs)}, {len(place)}, "
+                         f"{len(condition)}")
+    var = outputs.var(0)
+    total = float(var.sum())
+    if total <= 0:
+        raise ValueError("the outputs are constant: no variance to attribute")
+    by_place = float((variance_explained(outputs, place) * var).sum())
+    by_cond = float((variance_explained(outputs, condition) * var).sum())
+    return {"place_fraction": by_place / total, "condition_fraction": by_cond / total,
+            "index": by_cond / by_place if by_place > 0 else float("inf")}

@@ -1,0 +1,201 @@
+"""The claims file's second table: C1-C4 on the year outdoors, from notebook 09's
+``results-09-year.json`` (an :class:`IncrementalSummary`, as notebook 06 writes), below the
+lighting experiment's table, which it leaves as it was; and the README tools still read it."""
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from sfaloc.artefact.report import CLAIMS, YEAR_HEADING, claims_markdown, paired_comparison
+from sfaloc.localization.summary import IncrementalSummary
+
+ROOT = Path(__file__).resolve().parents[2]
+CHANCE = 6.0
+# Per starting date (3 cyclic rotations of the visit order): the mean error of each method at n.
+FP = {1: [5.1, 4.9, 5.0], 2: [3.1, 2.9, 3.0], 3: [1.1, 0.9, 1.0]}
+CONCAT = {3: [2.0, 2.1, 1.9]}
+HIER = {1: [4.1, 3.9, 4.0], 2: [2.6, 2.4, 2.5]}  # not run at the last n
+
+
+def mean(v):
+    return sum(v) / len(v)
+
+
+def year_summary(concat=CONCAT, hier=HIER) -> IncrementalSummary:
+    """A small results-09 summary: n = 1..3, Fourier-position 5.0 -> 1.0 m (chance 6.0 m)."""
+    ns = [1, 2, 3]
+    means = {"fourier-position": {str(n): mean(v) for n, v in FP.items()},
+             "fourier-concatenated": {str(n): mean(v) for n, v in concat.items()}}
+    comparisons = [paired_comparison("fourier-position n=3", "fourier-position n=1", FP[3], FP[1], 3),
+                   paired_comparison("fourier-position", "fourier-concatenated", FP[3], concat[3], 3)]
+    if hier:
+        means["hierarchical-position"] = {str(n): mean(v) for n, v in hier.items()}
+    return IncrementalSummary(ns=ns, chance_m=CHANCE, mean_error_m=means, comparisons=comparisons,
+                              dataset="year-test", n_repeats=3, profile="quick")
+
+
+def lighting_summary() -> dict:
+    """A results-06 summary whose verdicts differ from the year's (C1 not supported)."""
+    fp = {1: [6.0, 6.1, 5.9], 5: [4.0, 4.1, 3.9]}
+    return IncrementalSummary(ns=[1, 5], chance_m=7.0, mean_error_m={"fourier-position": {"1": 6.0, "5": 4.0}},
+                              comparisons=[paired_comparison("fourier-position n=5", "fourier-position n=1",
+                                                             fp[5], fp[1], 5)]).to_dict()
+
+
+@pytest.fixture
+def figures(tmp_path):
+    """A figures folder with notebook 06's and notebook 09's result files."""
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    (folder / "results-06-incremental.json").write_text(json.dumps(lighting_summary()))
+    (folder / "results-09-year.json").write_text(json.dumps(year_summary().to_dict()))
+    return folder
+
+
+def tables(md: str) -> tuple[dict, dict]:
+    """The lighting and the year table of a claims file: {claim id: (verdict, evidence)}."""
+    before, after = md.split(YEAR_HEADING + "\n", 1)
+
+    def rows(text):
+        out = {}
+        for line in text.splitlines():
+            if line.startswith("| C"):
+                claim, verdict, evidence = (c.strip() for c in line.strip("|").split(" | "))
+                out[claim.split(":")[0]] = (verdict, evidence)
+        return out
+
+    return rows(before), rows(after)
+
+
+def test_the_year_gets_its_own_verdicts_below_the_lighting_table(figures):
+    md = claims_markdown("quick", figures)
+    lighting, year = tables(md)
+    assert {c: v for c, (v, _) in year.items()} == {"C1": "**supported**", "C2": "**supported**",
+                                                     "C3": "**supported**", "C4": "**supported**"}
+    assert year["C1"][1] == "best SFA model error on the unseen condition 1.00 m at n=3 vs chance 6.00 m"
+    assert year["C2"][1] == "Fourier model trained on one condition: 5.00 m on another (chance 6.00 m)"
+    assert "5.00 m at n=1 -> 1.00 m at n=3" in year["C3"][1]
+    assert "fourier-position n=3 clearly better" in year["C3"][1]
+    assert "1.00 vs 2.00 m (fourier-position clearly better)" in year["C3"][1]
+    # The hierarchical model was run at n = 1 and 2 only: judged at its largest n.
+    assert year["C4"] == ("**supported**", "hierarchical model on raw panoramas: 2.50 m at n=2 "
+                                           "(the largest n it was run at; chance 6.00 m)")
+    # The lighting table is notebook 06's, C5 included, and the year's numbers are not in it.
+    assert list(lighting) == [c for c, _ in CLAIMS]
+    assert lighting["C1"][0] == "**not supported**" and "4.00 m at n=5" in lighting["C1"][1]
+    assert lighting["C5"][0] == "**not testable here**"
+    assert "lighting" not in md
+    assert "notebooks 06, 07, 08 and 09" in md
+    intro = md.split(YEAR_HEADING + "\n\n", 1)[1].splitlines()[0]
+    assert "(dataset `year-test`)" in intro and "(n = 1 to 3)" in intro and "3 starting dates" in intro
+
+
+def test_the_year_verdicts_follow_its_comparisons(figures):
+    # The concatenated control clearly ahead: C3 holds only in part; no hierarchical model: C4 untestable.
+    worse = {3: [0.5, 0.6, 0.4]}
+    (figures / "results-09-year.json").write_text(json.dumps(year_summary(concat=worse, hier=None).to_dict()))
+    _, year = tables(claims_markdown("quick", figures))
+    assert year["C3"][0] == "**partly supported**"
+    assert "(fourier-concatenated clearly better)" in year["C3"][1]
+    assert year["C4"] == ("**not testable here**", "hierarchical-position not run")
+    assert year["C1"][0] == "**supported**"
+
+
+def test_a_missing_year_file_makes_its_claims_not_testable(figures):
+    (figures / "results-09-year.json").unlink()
+    md = claims_markdown("quick", figures)
+    lighting, year = tables(md)
+    assert year == {c: ("**not testable here**", "results-09-year.json missing (run notebook 09)")
+                    for c in ("C1", "C2", "C3", "C4")}
+    assert lighting["C1"][0] == "**not supported**"
+    assert "Not run for this profile yet." in md
+
+
+@pytest.mark.parametrize("text, match", [
+    ('{"ns": [1, 2, 3], "chance_m": 6.0,', r"results-09-year\.json is damaged \(not valid JSON"),
+    ("[1, 2, 3]", r"results-09-year\.json holds a JSON list"),
+    (json.dumps({k: v for k, v in year_summary().to_dict().items() if k != "ns"}),
+     r"results-09-year\.json has no 'ns': not what notebook 09-year writes"),
+    (json.dumps({**year_summary().to_dict(), "ns": [3, 1]}), r"results-09-year\.json ns must be an ascending"),
+])
+def test_a_damaged_year_file_names_itself_and_how_to_remake_it(figures, text, match):
+    (figures / "results-09-year.json").write_text(text)
+    with pytest.raises(ValueError, match=match) as err:
+        claims_markdown("quick", figures)
+    assert "run notebook 09-year again (delete build/quick/09-year.ipynb" in str(err.value)
+
+
+def load_tool(name: str):
+    spec = importlib.util.spec_from_file_location(f"{name}_for_year_tests", ROOT / "tools" / f"{name}.py")
+    tool = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = tool  # its dataclasses look their module up
+    spec.loader.exec_module(tool)
+    return tool
+
+
+def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figures, tmp_path):
+    """tools/update_readme.py copies claims.md (less its title) into the README; tools/compare_results.py
+    then finds the lighting table under the claims caption and the year table does not disturb it."""
+    update_readme, compare_results = load_tool("update_readme"), load_tool("compare_results")
+    from sfaloc.profiles import dataset_fields
+
+    bench, docs = tmp_path / "bench", tmp_path / "docs"
+    bench.mkdir()
+    table = "| n | mean_m |\n|---|---|\n| 1 | 2.00 |\n"
+    for name, _ in update_readme.TABLES + update_readme.YEAR_TABLES:
+        (figures / name).write_text(table)
+    for f in update_readme.FIGURES:
+        (figures / f).write_bytes(b"png")
+    stages = {"unwrap": 1e-4, "features": 4e-5, "sfa": 3e-5, "regression": 6e-6, "total": 1.9e-4}
+    (figures / "results-07-timing.json").write_text(json.dumps({"threads": 1, "runs": {"1": {"fourier": {"stages": stages}}},
+                                                                   "exec_ratio": 80.0, "train_ratio": 90.0,
+                                                                   "fourier_per_frame_ms": 0.2}))
+    spp = int(dataset_fields("paper")[1]["spp"])
+    (bench / "render.json").write_text(json.dumps(
+        {"date": "2026-12-16", "threads": 2, "renders": [{"resolution": 300, "spp": spp, "wall_s_per_frame": 0.7}],
+         "unwrap_ms": 0.25, "unwrap_features_ms": 0.4, "distance_check": []}))
+    models = [{"model": n, "train_ours": 0.05, "train_mdp": 0.06, "min_corr": 1.0}
+              for n in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
+    (bench / "sfa.json").write_text(json.dumps(
+        {"date": "2026-12-16", "shape": [2511, 450], "models": models, "floor": {
+            "gram_float64_s": 0.035, "eigensolve_s": 0.014, "mdp_linear_train_s": 0.06,
+            "bound_float64": 1.7, "bound_float32": 3.2}}))
+    readme = tmp_path / "README.md"
+    readme.write_text("\n".join(["# Project", "", "## Results", "", update_readme.START, "", update_readme.END, "",
+                                 update_readme.PERF_START, "", update_readme.PERF_END, ""]))
+    claims = claims_markdown("paper", figures)
+    (figures / "claims.md").write_text(claims)
+    _, text = update_readme.prepare(figures, bench, readme, docs)
+    section = text.split(update_readme.START, 1)[1].split(update_readme.END, 1)[0]
+    assert claims.split("\n", 2)[2].strip() in section  # all of claims.md but its title
+    assert section.index("| C5:") < section.index(YEAR_HEADING) < section.rindex("| C4:")
+    assert section.count("| claim | verdict | evidence |") == 2
+    results = compare_results.compare(text, figures)
+    by_name = {r.name: r for r in results}
+    assert by_name["claims.md"].agrees and by_name["claims.md"].rows_compared == len(CLAIMS)
+    assert compare_results.exit_code(results) == 0
+
+
+def test_the_report_index_shows_both_claims_tables(figures, tmp_path):
+    import nbformat
+    from bs4 import BeautifulSoup
+    from nbformat import v4
+
+    from sfaloc.artefact.report import build_report, check_report
+
+    build = tmp_path / "build"
+    build.mkdir()
+    nbformat.write(v4.new_notebook(cells=[v4.new_markdown_cell("# 00 — Overview\n\n## A section")]),
+                   build / "00-overview.ipynb")
+    index = build_report("quick", build=build, figures=figures)
+    soup = BeautifulSoup(index.read_text(encoding="utf-8"), "html.parser")
+    tables = soup.find_all("table", class_="claims")
+    assert len(tables) == 2
+    assert "C5:" in tables[0].get_text() and "C5:" not in tables[1].get_text()
+    assert "2.50 m at n=2" in tables[1].get_text() and "2.50 m" not in tables[0].get_text()
+    heading = soup.find("h3", string=YEAR_HEADING.lstrip("# "))
+    assert heading is not None and heading.find_previous("h2").get("id") == "claims"
+    assert (figures / "claims.md").read_text(encoding="utf-8") == claims_markdown("quick", figures)
+    assert check_report(index.parent) == []
