@@ -38,8 +38,8 @@ TABLES = [
 YEAR_TABLES = [
     ("table-09-error-summary.md", "The year outdoors: mean error on the next visit (m) after n visits in date order, at five points of the year, mean over the starting dates"),
     ("table-09-comparisons.md", "The year: paired differences over the starting dates (diff_m = a - b, negative: a better; better: as in notebook 06's rule, else no clear difference)"),
-    ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run with n >= 2"),
-    ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run with n >= 2"),
+    ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run trained on at least half the visits"),
+    ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run trained on at least half the visits"),
 ]
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
            "fig-09-error-in-date-order.png", "fig-09-one-place-over-the-year.png"]
