@@ -42,7 +42,8 @@ TRANSIENTS = ("bicycle0", "bicycle1", "bin0", "bin1", "car", "person", "pool")
 #: houses, sheds, walls, hedges, trees, the fence, the path, boxes, rocks and the bench, and the
 #: transient objects: the car from beyond the fence ("wet"), the bicycles ("present"), the bins
 #: from behind the shed ("leafless"), the pool ("auto_low_sun") and the person ("budding") close
-#: by, all of them from above ("present_top").
+#: by, all of them from above ("present_top"); the long meadow beyond the lawn's east edge
+#: ("meadow_long", added after the goldens of version 2 were made: the other cases stayed exact).
 CASES = [
     ("default", Condition(), (0.0, 0.0, 0.0)),
     ("overcast", Condition(overcast=1.0), (3.0, -2.0, 1.0)),
@@ -62,6 +63,7 @@ CASES = [
     ("budding", Condition(light_energy=6.5, sun_elevation_deg=40.0, sun_azimuth_deg=250.0, season_colour=0.3,
                           leaf_cover=0.5, wetness=0.4, present=("person",)), (1.0, 7.0, -0.5)),
     ("present_top", Condition(present=TRANSIENTS, light_y=-2.0), "top"),
+    ("meadow_long", Condition(grass_length=1.0, season_colour=0.2), (6.6, -1.5, 0.3)),
 ]
 
 #: Off the goldens' machine: the largest mean |difference| (grey levels, over all pixels and

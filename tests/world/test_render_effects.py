@@ -1,5 +1,5 @@
-"""The renderer's effects for a year outdoors, each checked on pixels: wet ground, bare and
-evergreen foliage, things that come and go, the automatic exposure and the low sun's sky.
+"""The renderer's effects for a year outdoors, each checked on pixels: wet ground, the meadow's
+grass length, bare and evergreen foliage, things that come and go, the automatic exposure and the low sun's sky.
 
 Most checks use a small "lab" scene of plain data (a tree, a hedge and one of each transient
 object, each in its own direction from the camera at the origin), so that an effect can be
@@ -130,6 +130,19 @@ def test_wet_ground_darkens_the_ground_and_leaves_the_sky(renderer_of):
     sky_diff = np.abs(wet - dry)[sky].mean()
     print(f"wet / dry ground grey {ratio:.3f}; sky mean |diff| {sky_diff:.3f}")
     assert ratio < 0.8 and sky_diff < 0.5
+
+
+def test_a_long_meadow_is_darker_and_more_varied_and_the_lawn_stays_mown(renderer_of):
+    r = renderer_of("lab")
+    pose = (6.5, 0.0, 0.0)  # 1 m inside the lawn's east edge, the meadow beyond it
+    cut, long = (view(r, Condition(**LAB_LIGHT, grass_length=g), pose) for g in (0.0, 1.0))
+    meadow, lawn = region(0, 35, -18, -4), region(180, 35, -60, -25)  # ahead: meadow; behind, near: lawn
+    grey_cut, grey_long = (to_grey(img.astype(np.uint8)).astype(float) for img in (cut, long))
+    ratio = grey_long[meadow].mean() / grey_cut[meadow].mean()
+    spread = grey_long[meadow].std() / grey_cut[meadow].std()
+    lawn_diff = np.abs(long - cut)[lawn].mean()
+    print(f"long / cut meadow grey {ratio:.3f}, spread x{spread:.2f}; lawn mean |diff| {lawn_diff:.3f}")
+    assert ratio < 0.85 and spread > 1.1 and lawn_diff < 0.5
 
 
 def test_bare_trees_show_the_sky_through_the_crown(renderer_of):

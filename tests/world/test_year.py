@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sfaloc.world import year
-from sfaloc.world.year import SITE, draw_year, season_colour, sun_position
+from sfaloc.world.year import SITE, draw_year, meadow_length, season_colour, sun_position
 
 
 @pytest.mark.parametrize("day, sign", [(dt.date(2019, 6, 21), +1), (dt.date(2019, 12, 21), -1)])
@@ -60,6 +60,18 @@ def test_the_weather_follows_the_season():
     # the winter sun is lower than the summer sun
     el = np.array([v.sun_elevation_deg for v in visits])
     assert el[summer].mean() > el[winter].mean() + 15
+
+
+def test_meadow_grows_from_spring_and_is_cut_in_june_and_september():
+    d = lambda m, day: meadow_length(dt.date(2019, m, day))
+    assert d(1, 15) == d(3, 1) < 0.5  # short over the winter
+    assert d(5, 1) < d(6, 1) < d(6, 14) and d(6, 14) > 0.9  # growing to its height in June
+    assert d(6, 17) < 0.1 and d(9, 3) < 0.1  # just cut
+    assert d(7, 1) < d(8, 1) < d(8, 31)  # growing again
+    # the year's visits carry it into their conditions
+    visits = draw_year(12, seed=0)
+    assert [v.condition.grass_length for v in visits] == [v.grass_length for v in visits]
+    assert len({round(v.grass_length, 2) for v in visits}) > 4
 
 
 def test_season_colour_green_in_may_brown_in_autumn():

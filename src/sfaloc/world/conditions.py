@@ -26,6 +26,10 @@ neutral defaults (a default ``Condition()`` is a paper-style lighting condition)
 * ``fog`` 0..1: distance fade towards a grey-white haze (density 0.06 / m at fog = 1: half of
   an object's contrast is lost at 11.5 m);
 * ``season_colour`` 0..1: grass and foliage from summer green (0) to autumn brown (1);
+* ``grass_length`` 0..1: the meadow around the lawn from just cut (0, the default) to long,
+  weeks of summer growth (1): long grass shows more contrast between the lit blades and the
+  shade between them and is darker overall (``sfaloc.world.render.shaders``, ``MEADOW_LENGTH_*``).
+  The robot's own lawn is always mown;
 * ``snow`` 0..1: whitening of the ground and upward-facing surfaces;
 * ``objects_seed``: if not None, every ``movable`` object of the scene is displaced by a small
   seeded offset (up to 0.6 m, and turned by up to 35 deg), staying off the robot area;
@@ -67,6 +71,12 @@ RED_RANGE = (0.5, 1.0)
 LAMP_HEIGHT = 6.0  # m; height of the paper's light source above the area centre (our choice)
 
 
+#: Condition fields added after datasets had been rendered with the current RENDER_VERSION, each
+#: with a neutral default that renders the same pixels as before it existed (the golden renders
+#: say so): at that default, a plan's identity leaves them out (:meth:`Condition.identity_dict`).
+ADDED_LATER = ("grass_length",)
+
+
 @dataclass(frozen=True)
 class Condition:
     """All that differs between recordings. See the module docstring for each field."""
@@ -79,6 +89,7 @@ class Condition:
     overcast: float = 0.0
     fog: float = 0.0
     season_colour: float = 0.0
+    grass_length: float = 0.0
     snow: float = 0.0
     objects_seed: int | None = None
     wetness: float = 0.0
@@ -87,7 +98,7 @@ class Condition:
     auto_exposure: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("overcast", "fog", "season_colour", "snow", "wetness", "leaf_cover"):
+        for name in ("overcast", "fog", "season_colour", "grass_length", "snow", "wetness", "leaf_cover"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"Condition.{name} must be in [0, 1], got {v}")
@@ -117,6 +128,17 @@ class Condition:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+    def identity_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` less the fields of :data:`ADDED_LATER` that hold their neutral default:
+        what a dataset's plan hash is made of (:func:`sfaloc.world.dataset.spec.plan_hash`), so
+        that a field added to the renderer keeps the identity of every dataset made before it."""
+        d = self.to_dict()
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        for name in ADDED_LATER:
+            if d[name] == defaults[name]:
+                del d[name]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Condition":

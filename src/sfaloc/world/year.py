@@ -11,8 +11,9 @@ date and a time within a mower's working hours at a stated site, and turns each 
   probabilities (:data:`SKY_PROBABILITIES`, ...: our choices, Central-European in spirit; the
   paper gives no statistics);
 - wet ground after rain, likelier under a cloudy sky (:data:`WET_PROBABILITY`);
-- the season's colour of grass and foliage, and the deciduous trees' leaves (leafless in winter,
-  budding in April, coloured and thinning in autumn), from the day of the year;
+- the season's colour of grass and foliage, the deciduous trees' leaves (leafless in winter,
+  budding in April, coloured and thinning in autumn) and the length of the meadow's grass
+  around the mown lawn (growing from April, cut in June and September), from the day of the year;
 - the garden furniture moved on every visit (a seed per date), and the things that come and go
   (a parked car, bicycles, bins, a paddling pool in summer, a person: :func:`transient_probability`);
 - the camera's automatic exposure, on for every visit (the renderer meters each recording).
@@ -89,6 +90,11 @@ WET_PROBABILITY, WET_RANGE = {"clear": 0.05, "broken": 0.25, "overcast": 0.6}, (
 #: leafless until early April, budding through April, full leaf from May to early October,
 #: falling in late October and November.
 LEAF_KEYFRAMES = ((1, 0.0), (95, 0.0), (112, 0.35), (130, 1.0), (280, 1.0), (305, 0.5), (325, 0.0), (366, 0.0))
+#: The meadow around the lawn (``Condition.grass_length``, 0 just cut .. 1 long) through the year,
+#: (day of the year, value): a hay meadow, short over the winter, growing from April, cut in mid
+#: June and at the start of September (a jump between neighbouring days). The lawn is mown.
+MEADOW_KEYFRAMES = ((1, 0.3), (90, 0.3), (166, 1.0), (167, 0.05), (244, 0.75), (245, 0.05), (300, 0.3),
+                    (366, 0.3))
 #: Probability that a thing that comes and goes is there on a visit, (April-September,
 #: October-March), by kind of scene object; the paddling pool is out in June-August only.
 TRANSIENT_PROBABILITIES = {"car": (0.5, 0.5), "bicycle": (0.5, 0.15), "bin": (0.6, 0.6), "pool": (0.7, 0.0),
@@ -112,6 +118,7 @@ class Visit:
     fog: float
     snow: float
     season_colour: float
+    grass_length: float
     wetness: float
     leaf_cover: float
     present: tuple[str, ...]
@@ -149,6 +156,13 @@ def leaf_cover(day: dt.date) -> float:
     """``Condition.leaf_cover`` of the deciduous trees (0 leafless .. 1 full leaf) on ``day``: the
     piecewise-linear curve through :data:`LEAF_KEYFRAMES`."""
     days, values = zip(*LEAF_KEYFRAMES)
+    return float(np.interp(day.timetuple().tm_yday, days, values))
+
+
+def meadow_length(day: dt.date) -> float:
+    """``Condition.grass_length`` of the meadow (0 just cut .. 1 long) on ``day``: the
+    piecewise-linear curve through :data:`MEADOW_KEYFRAMES`."""
+    days, values = zip(*MEADOW_KEYFRAMES)
     return float(np.interp(day.timetuple().tm_yday, days, values))
 
 
@@ -237,7 +251,7 @@ def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START,
         fog = fog_amount if month in FOG_MONTHS and hour <= FOG_UNTIL_HOUR and fog_draw < FOG_PROBABILITY else 0.0
         snow_draw, snow_amount = rng.uniform(), float(rng.uniform(*SNOW_RANGE))
         snow = snow_amount if month in SNOW_MONTHS and snow_draw < SNOW_PROBABILITY else 0.0
-        colour, leaves = season_colour(day), leaf_cover(day)
+        colour, leaves, meadow = season_colour(day), leaf_cover(day), meadow_length(day)
         # drawn after the others, so that adding them kept the dates, skies, fog and snow of a seed
         objects_seed = int(rng.integers(0, 2 ** 31))
         wet_draw, wet_amount = rng.uniform(), float(rng.uniform(*WET_RANGE))
@@ -249,10 +263,11 @@ def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START,
         energy = ENERGY_RANGE[0] + (ENERGY_RANGE[1] - ENERGY_RANGE[0]) * math.sin(math.radians(max(el, 0.0)))
         cond = Condition(light_energy=float(energy), sun_elevation_deg=float(max(el, 0.5)),
                          sun_azimuth_deg=float((90.0 - az) % 360.0), overcast=overcast, fog=fog,
-                         season_colour=colour, snow=snow, objects_seed=objects_seed, wetness=wet,
-                         leaf_cover=leaves, present=present, auto_exposure=True)
+                         season_colour=colour, grass_length=meadow, snow=snow, objects_seed=objects_seed,
+                         wetness=wet, leaf_cover=leaves, present=present, auto_exposure=True)
         visits.append(Visit(when=when.isoformat(), sky=sky_k, sun_elevation_deg=el, sun_azimuth_deg=az, fog=fog,
-                            snow=snow, season_colour=colour, wetness=wet, leaf_cover=leaves, present=present,
+                            snow=snow, season_colour=colour, grass_length=meadow, wetness=wet, leaf_cover=leaves,
+                            present=present,
                             condition=cond))
     return visits
 

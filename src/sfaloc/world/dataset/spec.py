@@ -202,7 +202,7 @@ def plan_hash(spec: DatasetSpec) -> str:
     """SHA-256 of the spec's plan (:func:`make_plan`), rounded to 1e-9 so that it is stable."""
     scene, routes, conditions, odometry = make_plan(spec)
     blob = json.dumps({"scene": scene.to_dict(), "routes": [np.round(r.poses, 9).tolist() for r in routes],
-                       "conditions": [c.to_dict() for c in conditions],
+                       "conditions": [c.identity_dict() for c in conditions],
                        "odometry": [np.round(o, 9).tolist() for o in odometry]}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()
 

@@ -199,7 +199,8 @@ def apply_condition(cond: Condition, sun, sky: Sky, shaders) -> None:
     # the haze is as bright as a lit surface; lamp.energy as Blender stores it (float32)
     lit = lamp.energy * max(0.2, d.z) / math.pi + sky_light
     shaders.set_condition(season=cond.season_colour, snow=cond.snow, fog_density=FOG_DENSITY * cond.fog,
-                          fog_strength=0.8 * lit, wetness=cond.wetness, leaf_cover=cond.leaf_cover)
+                          fog_strength=0.8 * lit, wetness=cond.wetness, leaf_cover=cond.leaf_cover,
+                          grass_length=cond.grass_length)
 
 
 def place_movables(movable: dict[str, tuple[object, SceneObject]], objects_seed: int | None,

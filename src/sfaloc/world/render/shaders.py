@@ -4,7 +4,7 @@ Every material is the same chain: a base colour (``{material: builder}`` in :dat
 noise-varied colour, bricks, wood grain; grass and foliage follow the season), then snow on
 upward-facing surfaces, a diffuse (or, for glass, a glossy principled) BSDF, and a fog mix
 towards a haze emission with ``1 - exp(-density * distance)``. What a condition changes (season,
-snow, fog, wetness, leaf cover) is read from ONE shader node group shared by all materials
+snow, fog, wetness, leaf cover, the meadow's grass length) is read from ONE shader node group shared by all materials
 (:class:`Shaders`), so a condition is applied by setting a few numbers (``CONDITION_INPUTS``).
 
 Two parts of the chain belong to some materials only (our choices):
@@ -33,11 +33,16 @@ from sfaloc.world.render.lighting import FOG_COLOUR
 AUTUMN_GRASS = (0.30, 0.24, 0.08)
 AUTUMN_LEAVES = (0.45, 0.20, 0.04)
 SNOW_COLOUR = (0.85, 0.87, 0.90)
-CONDITION_INPUTS = ("season", "snow", "fog_density", "fog_strength", "wetness", "leaf_cover")
+CONDITION_INPUTS = ("season", "snow", "fog_density", "fog_strength", "wetness", "leaf_cover", "grass_length")
 GROUND_MATERIALS = ("lawn", "meadow", "gravel")  # what gets wet after rain
 WET_DARKEN = 0.45  # albedo x (1 - WET_DARKEN) at wetness 1
 WET_GLOSS = 0.5  # weight of the water film's glossy reflection at wetness 1, times its Fresnel
 WET_IOR = 1.33  # water
+# The meadow's grass length (Condition.grass_length, 0 just cut .. 1 long): the weight of the fine
+# blade noise in its colour grows from 0.6 (the lawn's) by MEADOW_LENGTH_CONTRAST, and the colour is
+# darkened by MEADOW_LENGTH_DARKEN (the shade between long blades); at 0 the meadow is as before.
+MEADOW_LENGTH_CONTRAST = 1.2
+MEADOW_LENGTH_DARKEN = 0.35
 WET_ROUGHNESS = 0.12
 LEAF_GAP_SCALE = 3.0  # 1/m: the noise of the gaps in a thinning crown (patches of ~0.2-0.4 m)
 LEAF_GAP_RANGE = (0.3, 0.7)  # the noise's values mapped onto 0..1 (it rarely leaves this range)
@@ -94,17 +99,37 @@ class _Graph:
 
 # --- base colours, one per material ----------------------------------------------------------------
 
-def _grass(scale: float):
+def _grass(scale: float, grows: bool = False):
+    """Grass: fine blade noise over large patches, following the season; ``grows``: its length
+    follows ``grass_length`` too (the meadow; the lawn is mown)."""
     def base(g: _Graph, c: Colour, foliage: bool):
         fine = g.noise(scale, 3.0, 0.7)
         patch = g.noise(0.35, 2.0, 0.5)
         mixf = g.new("ShaderNodeMath")
         mixf.operation = "MULTIPLY_ADD"
-        g.link(fine, mixf.inputs[0]); mixf.inputs[1].default_value = 0.6; g.link(patch, mixf.inputs[2])
-        mixf2 = g.new("ShaderNodeMath"); mixf2.operation = "SUBTRACT"
-        g.link(mixf.outputs[0], mixf2.inputs[0]); mixf2.inputs[1].default_value = 0.3
+        g.link(fine, mixf.inputs[0]); g.link(patch, mixf.inputs[2])
+        if grows:  # blade weight 0.6 + MEADOW_LENGTH_CONTRAST * length
+            weight = g.new("ShaderNodeMath"); weight.operation = "MULTIPLY_ADD"
+            g.link(g.cond.outputs["grass_length"], weight.inputs[0])
+            weight.inputs[1].default_value = MEADOW_LENGTH_CONTRAST; weight.inputs[2].default_value = 0.6
+            g.link(weight.outputs[0], mixf.inputs[1])
+        else:
+            mixf.inputs[1].default_value = 0.6
+        mixf2 = g.new("ShaderNodeMath"); mixf2.operation = "SUBTRACT"  # fine noise centred on its mean 0.5
+        g.link(mixf.outputs[0], mixf2.inputs[0])
+        if grows:  # - 0.5 x weight (0.3 at length 0, the lawn's constant, bit for bit in float32)
+            half = g.new("ShaderNodeMath"); half.operation = "MULTIPLY"
+            g.link(weight.outputs[0], half.inputs[0]); half.inputs[1].default_value = 0.5
+            g.link(half.outputs[0], mixf2.inputs[1])
+        else:
+            mixf2.inputs[1].default_value = 0.3
         fac = mixf2.outputs[0]
-        return g.seasonal(g.varied(c, fac, 0.45, 1.5), g.varied(AUTUMN_GRASS, fac, 0.5, 1.5))
+        colour = g.seasonal(g.varied(c, fac, 0.45, 1.5), g.varied(AUTUMN_GRASS, fac, 0.5, 1.5))
+        if grows:
+            dark = g.new("ShaderNodeMath"); dark.operation = "MULTIPLY"
+            g.link(g.cond.outputs["grass_length"], dark.inputs[0]); dark.inputs[1].default_value = MEADOW_LENGTH_DARKEN
+            colour = g.mix_col(dark.outputs[0], colour, (0.0, 0.0, 0.0))
+        return colour
     return base
 
 
@@ -157,7 +182,7 @@ def _painted(g: _Graph, c: Colour, foliage: bool):
 #: :data:`sfaloc.world.scene.MATERIALS`.
 BASES: dict[str, Callable] = {
     "lawn": _grass(60.0),
-    "meadow": _grass(35.0),
+    "meadow": _grass(35.0, grows=True),
     "leaves": _leaves,
     "brick": _brick,
     "wood": _wood,
