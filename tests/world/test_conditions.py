@@ -79,3 +79,14 @@ def test_sun_direction():
 def test_bad_condition_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Condition(**kwargs)
+
+
+def test_a_field_added_later_leaves_the_identity_of_older_conditions_alone():
+    from sfaloc.world.conditions import ADDED_LATER
+
+    assert "grass_length" in ADDED_LATER
+    plain, long_meadow = Condition(fog=0.3), Condition(fog=0.3, grass_length=0.6)
+    assert "grass_length" not in plain.identity_dict()  # as the dict of a condition made before it existed
+    assert plain.identity_dict() == {k: v for k, v in plain.to_dict().items() if k != "grass_length"}
+    assert long_meadow.identity_dict()["grass_length"] == 0.6
+    assert Condition.from_dict(plain.identity_dict()) == plain  # read back with its neutral default
