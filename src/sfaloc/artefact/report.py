@@ -350,6 +350,9 @@ KEY_FIGURES = [
                                    "training conditions n, for every method of the experiment"),
     ("fig-01-dataset-overview", "The simulated dataset: the route and views under the different conditions"),
     ("fig-06-predicted-vs-true", "Predicted against true positions, for the fewest and the most training conditions"),
+    ("fig-09-one-place-over-the-year", "The year outdoors: the charging station on every visit of the year"),
+    ("fig-09-error-in-date-order", "The year outdoors: error on the next visit against the number of visits so far, "
+                                   "in date order from several starting dates"),
 ]
 
 
