@@ -278,3 +278,14 @@ def test_invariance_vs_n_plots_the_index_and_both_fractions():
     assert list(line.get_ydata()) == [2.0, 0.1]
     assert [list(l.get_ydata()) for l in fig.axes[1].lines] == [[0.2, 0.8], [0.4, 0.08]]
     _done(fig)
+
+
+def test_error_by_visit_marks_the_hard_visits():
+    fig = plotting.error_by_visit(["2019-04-01", "2019-12-01", "2020-01-10"],
+                                  {"fourier-position": [1.0, 2.0, 3.0], "nn-fourier": [0.5, float("nan"), 8.0]},
+                                  chance=7.0, marks=["", "fog", "snow"])
+    ax = fig.axes[0]
+    assert len(ax.patches) == 2  # a grey band behind each hard visit
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["2019-04-01", "2019-12-01\nfog", "2020-01-10\nsnow"]
+    assert ax.get_ylim() == (0, 1.6 * 7.0)
+    _done(fig)

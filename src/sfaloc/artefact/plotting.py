@@ -719,3 +719,29 @@ def invariance_vs_n(index: Mapping[str, Mapping[int, dict]]) -> "plt.Figure":
     axes[1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     fig.tight_layout()
     return fig
+
+
+def error_by_visit(labels: Sequence[str], errors: Mapping[str, Sequence[float]], chance: float,
+                   marks: Sequence[str] = ()) -> "plt.Figure":
+    """Mean error on each test visit of the year, in date order, one line per method (notebook 09).
+
+    ``labels``: one per visit (its date); ``errors``: method -> (V,) mean error [m] on each visit
+    (nan where a method has no run testing on it); ``marks``: per visit, a short note of what makes
+    it hard (``"fog"``, ``"snow"``, ...; empty: none), written under the axis; ``chance``: the
+    chance level [m] (dashed). The y axis stops at 1.6 x chance."""
+    x = np.arange(len(labels))
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for m, e in errors.items():
+        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        ax.plot(x, np.asarray(e, dtype=float), st, color=col, label=m, ms=4)
+    ax.axhline(chance, color="k", lw=0.8, ls="--", label="chance (centroid)")
+    for k, note in enumerate(marks or ()):
+        if note:
+            ax.axvspan(k - 0.4, k + 0.4, color="0.85", zorder=0)
+    ticks = [f"{lab}\n{note}" if note else lab for lab, note in zip(labels, marks or [""] * len(labels))]
+    ax.set_xticks(x, ticks, rotation=90, fontsize=6)
+    ax.set(ylabel="mean error on the visit [m]", ylim=(0, 1.6 * chance),
+           title="Error on each test visit of the year (grey: fog, snow or wet ground)")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig
