@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Callable
 
 import nbformat
+from bench_inputs import write_bench  # tests/bench_inputs.py
 import pytest
 from nbformat import v4
 
@@ -137,15 +138,7 @@ class Box:
         stages = {"unwrap": 1e-4, "features": 4e-5, "sfa": 3e-5, "regression": 6e-6, "total": 1.9e-4}
         (figures / "results-07-timing.json").write_text(json.dumps(
             {"threads": 1, "runs": {"1": {"fourier": {"stages": stages}}}}))
-        (bench / "render.json").write_text(json.dumps(
-            {"date": "2026-12-16", "threads": 2, "renders": [{"resolution": 300, "spp": 4, "wall_s_per_frame": 0.7}],
-             "unwrap_ms": 0.25, "unwrap_features_ms": 0.4, "distance_check": []}))
-        models = [{"model": n, "train_ours": 0.05, "train_mdp": 0.06, "min_corr": 1.0}
-                  for n in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
-        (bench / "sfa.json").write_text(json.dumps(
-            {"date": "2026-12-16", "shape": [2511, 450], "models": models, "floor": {
-                "gram_float64_s": 0.035, "eigensolve_s": 0.014, "mdp_linear_train_s": 0.06,
-                "bound_float64": 1.7, "bound_float32": 3.2}}))
+        write_bench(bench, spp=4)
         readme = self.text("README.md", "\n".join(parts))
         return {"figures": figures, "bench": bench, "docs": docs, "readme": readme}
 

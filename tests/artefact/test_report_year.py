@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from bench_inputs import write_bench  # tests/bench_inputs.py
 
 from sfaloc.artefact.report import CLAIMS, YEAR_HEADING, claims_markdown, paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
@@ -152,16 +153,7 @@ def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figur
     (figures / "results-07-timing.json").write_text(json.dumps({"threads": 1, "runs": {"1": {"fourier": {"stages": stages}}},
                                                                    "exec_ratio": 80.0, "train_ratio": 90.0,
                                                                    "fourier_per_frame_ms": 0.2}))
-    spp = int(dataset_fields("paper")[1]["spp"])
-    (bench / "render.json").write_text(json.dumps(
-        {"date": "2026-12-16", "threads": 2, "renders": [{"resolution": 300, "spp": spp, "wall_s_per_frame": 0.7}],
-         "unwrap_ms": 0.25, "unwrap_features_ms": 0.4, "distance_check": []}))
-    models = [{"model": n, "train_ours": 0.05, "train_mdp": 0.06, "min_corr": 1.0}
-              for n in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
-    (bench / "sfa.json").write_text(json.dumps(
-        {"date": "2026-12-16", "shape": [2511, 450], "models": models, "floor": {
-            "gram_float64_s": 0.035, "eigensolve_s": 0.014, "mdp_linear_train_s": 0.06,
-            "bound_float64": 1.7, "bound_float32": 3.2}}))
+    write_bench(bench, int(dataset_fields("paper")[1]["spp"]))
     readme = tmp_path / "README.md"
     readme.write_text("\n".join(["# Project", "", "## Results", "", update_readme.START, "", update_readme.END, "",
                                  update_readme.PERF_START, "", update_readme.PERF_END, ""]))
