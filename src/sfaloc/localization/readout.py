@@ -1,0 +1,442 @@
+"""Readouts: from the slowest SFA outputs of an image to its position, and two safety measures.
+
+A *readout* maps SFA outputs ``(N, k)`` (e.g. the 8 slowest outputs, no unit) to positions
+``(N, 2)``, (x, y) in metres. It is fitted on the training images' outputs and their true
+positions and then applied to the outputs of new images. The paper uses a linear regression
+(:class:`LinearReadout`); SFA codes position nonlinearly (along a closed loop its slowest
+outputs look like sines and cosines of the loop phase), so a linear readout may be what limits
+the accuracy. The readouts here share one small interface, :class:`Readout`:
+``fit(outputs, xy) -> self``, ``predict(outputs) -> (M, 2)`` metres, ``nbytes`` (bytes of the
+fitted model's arrays: what a robot must store) and ``stores_training``.
+
+Model size
+    :class:`LinearReadout`, :class:`QuadraticReadout` and :class:`RBFReadout` (Gaussian
+    features on a *fixed* number of centres found by k-means) have a size that does not depend
+    on the number of training images (``stores_training = False``). :class:`KNNReadout` keeps
+    every training output and position (``stores_training = True``): its size, and its time per
+    query, grow with the training set, like the nearest-neighbour baseline
+    (:class:`sfaloc.localization.baselines.NearestNeighbourLocalizer`).
+
+Standardisation
+    The nonlinear readouts work on standardised outputs ``z = (outputs - mean) / std`` with the
+    training mean and std (ddof 0) stored in the model, so that widths, ridges and distances do
+    not depend on the arbitrary scale of each output. A constant training output gets std 1
+    (it carries nothing; 1 keeps it finite).
+
+Safety measures
+    :func:`bound_to_area` clips predictions into the robot's known square area: a readout
+    extrapolating from an unusual image can otherwise answer hundreds of metres away.
+    :func:`novelty` says how far an image's outputs lie outside the box of the training
+    outputs, in training standard deviations: 0 inside, large for an image unlike anything
+    trained on, a flag that its position is unreliable.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sfaloc.localization.regression import LinearRegressor, _as_2d, fit_regression
+from sfaloc.sfa.expansion import quadratic_expansion
+
+__all__ = [
+    "Readout",
+    "LinearReadout",
+    "QuadraticReadout",
+    "RBFReadout",
+    "KNNReadout",
+    "READOUTS",
+    "make_readout",
+    "bound_to_area",
+    "novelty",
+]
+
+# Lloyd iterations of the k-means that places the RBF centres. Centres only need to cover the
+# training outputs evenly, not to be a converged clustering; 10 is enough for that (the
+# iterations stop earlier when no assignment changes).
+_KMEANS_ITERATIONS = 10
+
+# Rows per block in the chunked distance computations: a block is ``_CHUNK x n_points``
+# float64, e.g. 1024 x 3000 = 25 MB, whatever the number of queries.
+_CHUNK = 1024
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _check_pair(outputs, xy) -> tuple[np.ndarray, np.ndarray]:
+    x = _as_2d(outputs, "outputs")
+    y = _as_2d(xy, "xy", 2)
+    if len(x) != len(y):
+        raise ValueError(f"outputs has {len(x)} rows but xy has {len(y)}; they must be the same images")
+    return x, y
+
+
+def _check_alpha(alpha) -> float:
+    if isinstance(alpha, bool) or not isinstance(alpha, (int, float, np.integer, np.floating)):
+        raise ValueError(f"alpha must be a number >= 0, got {alpha!r}")
+    if not np.isfinite(alpha) or alpha < 0:
+        raise ValueError(f"alpha must be finite and >= 0, got {alpha!r}")
+    return float(alpha)
+
+
+def _check_positive_int(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def _scaling(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Training mean ``(k,)`` and std ``(k,)`` (ddof 0; 1 where an output is constant)."""
+    mean = x.mean(axis=0)
+    std = x.std(axis=0)
+    return mean, np.where(std > 0, std, 1.0)
+
+
+def _sq_dists(a: np.ndarray, b: np.ndarray, b_sq: np.ndarray) -> np.ndarray:
+    """Squared Euclidean distances ``(len(a), len(b))`` as ``|a|^2 - 2 a.b + |b|^2``.
+
+    One matrix product instead of an (M, N, k) difference array, as in the nearest-neighbour
+    baseline; clipped at 0 because rounding can make an exact match slightly negative.
+    """
+    d2 = np.einsum("ij,ij->i", a, a)[:, None] - 2.0 * (a @ b.T) + b_sq[None, :]
+    return np.maximum(d2, 0.0, out=d2)
+
+
+def _k_nearest(queries: np.ndarray, points: np.ndarray, k: int,
+               points_sq: np.ndarray | None = None) -> np.ndarray:
+    """Indices ``(M, k)`` of the ``k`` nearest ``points (N, d)`` to each of ``queries (M, d)``.
+
+    Nearest first. Computed in blocks of ``_CHUNK`` queries, so memory is ``_CHUNK x N``
+    float64 whatever M is. The baseline's ``kneighbors`` finds only the single nearest, so
+    this generalises its chunked loop to k with ``argpartition`` (O(N) per query, no full sort).
+    Among points at exactly equal distance the choice is unspecified.
+    """
+    if points_sq is None:
+        points_sq = np.einsum("ij,ij->i", points, points)
+    n = len(points)
+    out = np.empty((len(queries), k), dtype=np.int64)
+    for s in range(0, len(queries), _CHUNK):
+        d2 = _sq_dists(queries[s : s + _CHUNK], points, points_sq)
+        if k == 1:
+            idx = np.argmin(d2, axis=1)[:, None]
+        else:
+            idx = np.argpartition(d2, k - 1, axis=1)[:, :k] if k < n else np.broadcast_to(np.arange(n), d2.shape)
+            order = np.argsort(np.take_along_axis(d2, idx, axis=1), axis=1, kind="stable")
+            idx = np.take_along_axis(idx, order, axis=1)
+        out[s : s + len(d2)] = idx
+    return out
+
+
+def _ridge(design: np.ndarray, y: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ridge regression with an unpenalised bias: weights ``(p, 2)`` and intercept ``(2,)``.
+
+    The ridge is ``lam = alpha * trace(A^T A) / p`` with ``A`` the centred design: alpha is
+    relative to the mean squared column norm of the design, so the same alpha means the same
+    amount of shrinkage whatever N and the scale of the features. Centring leaves the bias out
+    of the penalty. Solved as least squares on ``[A; sqrt(lam) I]`` (no normal equations, whose
+    condition number is the square of the design's); ``alpha = 0`` is plain OLS (minimum-norm
+    solution if the design is rank-deficient).
+    """
+    dm, ym = design.mean(axis=0), y.mean(axis=0)
+    a = design - dm
+    p = a.shape[1]
+    lam = alpha * float(np.einsum("ij,ij->", a, a)) / p
+    if lam > 0:
+        a = np.vstack([a, np.sqrt(lam) * np.eye(p)])
+        rhs = np.vstack([y - ym, np.zeros((p, y.shape[1]))])
+    else:
+        rhs = y - ym
+    w = np.linalg.lstsq(a, rhs, rcond=None)[0]
+    return w, ym - dm @ w
+
+
+def _kmeans(z: np.ndarray, n_centres: int, seed: int) -> np.ndarray:
+    """``n_centres`` centres ``(C, d)`` of the rows of ``z (N, d)``: k-means++ then Lloyd.
+
+    Deterministic for a given ``seed`` (``numpy.random.default_rng(seed)``). k-means++ (Arthur
+    & Vassilvitskii 2007) draws each new centre with probability proportional to the squared
+    distance to the nearest centre so far, which spreads the centres over all the outputs;
+    then at most ``_KMEANS_ITERATIONS`` Lloyd steps. A cluster that empties keeps its centre
+    (no NaN, no extra random draw).
+    """
+    rng = np.random.default_rng(seed)
+    n = len(z)
+    centres = np.empty((n_centres, z.shape[1]))
+    centres[0] = z[rng.integers(n)]
+    d2 = np.sum((z - centres[0]) ** 2, axis=1)
+    for c in range(1, n_centres):
+        total = d2.sum()
+        # all points already on a centre (fewer distinct points than centres): draw uniformly
+        i = rng.choice(n, p=d2 / total) if total > 0 else rng.integers(n)
+        centres[c] = z[i]
+        np.minimum(d2, np.sum((z - centres[c]) ** 2, axis=1), out=d2)
+    assign = None
+    for _ in range(_KMEANS_ITERATIONS):
+        new = _k_nearest(z, centres, 1)[:, 0]
+        if assign is not None and np.array_equal(new, assign):
+            break
+        assign = new
+        counts = np.bincount(assign, minlength=n_centres)
+        sums = np.zeros_like(centres)
+        np.add.at(sums, assign, z)
+        full = counts > 0
+        centres[full] = sums[full] / counts[full, None]
+    return centres
+
+
+# --------------------------------------------------------------------------- interface
+
+
+class Readout:
+    """The interface every readout follows (subclasses implement ``_fit``, ``_predict``, ``_arrays``).
+
+    ``fit(outputs (N, k), xy (N, 2) metres) -> self``; ``predict(outputs (M, k)) -> (M, 2)``
+    metres; ``nbytes``: bytes of the fitted model's arrays; ``stores_training``: whether the
+    model keeps the training outputs (so its size grows with N). ``n_outputs_`` is k after fit.
+    """
+
+    stores_training: bool = False
+
+    def __init__(self) -> None:
+        self.n_outputs_: int | None = None
+
+    def fit(self, outputs: np.ndarray, xy: np.ndarray) -> "Readout":
+        """Fit on the training outputs ``(N, k)`` and their positions ``(N, 2)`` in metres."""
+        x, y = _check_pair(outputs, xy)
+        self._fit(x, y)
+        self.n_outputs_ = int(x.shape[1])
+        return self
+
+    def predict(self, outputs: np.ndarray) -> np.ndarray:
+        """Predicted positions ``(M, 2)`` in metres from outputs ``(M, k)``."""
+        self._check_fitted()
+        return self._predict(_as_2d(outputs, "outputs", self.n_outputs_))
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the fitted model's arrays (what a robot must store to use it)."""
+        self._check_fitted()
+        return int(sum(a.nbytes for a in self._arrays()))
+
+    def _check_fitted(self) -> None:
+        if self.n_outputs_ is None:
+            raise ValueError(f"{type(self).__name__} is not fitted; call fit(outputs, xy) first")
+
+    def _fit(self, x: np.ndarray, y: np.ndarray) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _predict(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _arrays(self) -> list[np.ndarray]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        params = {k: v for k, v in vars(self).items() if not k.endswith("_") and not k.startswith("_")}
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in params.items())})"
+
+
+class LinearReadout(Readout):
+    """The paper's readout: OLS with a bias, separately for x and y.
+
+    Delegates to :func:`sfaloc.localization.regression.fit_regression`; ``regressor_`` is the
+    fitted :class:`~sfaloc.localization.regression.LinearRegressor`. Needs N >= k + 1.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.regressor_: LinearRegressor | None = None
+
+    def _fit(self, x, y):
+        self.regressor_ = fit_regression(x, y)
+
+    def _predict(self, x):
+        return self.regressor_.predict(x)
+
+    def _arrays(self):
+        return [self.regressor_.coef_, self.regressor_.intercept_]
+
+
+class QuadraticReadout(Readout):
+    """OLS on all monomials of degree 1 and 2 of the standardised outputs, with a small ridge.
+
+    k outputs give k + k (k + 1) / 2 monomials (8 -> 44,
+    :func:`sfaloc.sfa.expansion.quadratic_expansion`), many of them strongly correlated, hence
+    the ridge ``alpha`` (default 1e-6), relative to the mean squared norm of the centred design's
+    columns (see ``_ridge``): large enough to keep a nearly collinear or underdetermined fit
+    (N < 45) finite and stable, small enough to leave a well-posed one practically unchanged: it
+    shrinks the coefficients by about alpha relative (measured: ~1e-6 of the positions' range,
+    microns in a room, far below any localization error). ``alpha = 0`` is plain OLS.
+
+    Attributes (after fit): ``mean_, std_ (k,)`` the scaling; ``coef_ (p, 2)`` metres per
+    monomial; ``intercept_ (2,)`` metres.
+    """
+
+    def __init__(self, alpha: float = 1e-6) -> None:
+        super().__init__()
+        self.alpha = _check_alpha(alpha)
+        self.mean_ = self.std_ = self.coef_ = self.intercept_ = None
+
+    def _fit(self, x, y):
+        self.mean_, self.std_ = _scaling(x)
+        self.coef_, self.intercept_ = _ridge(quadratic_expansion((x - self.mean_) / self.std_), y, self.alpha)
+
+    def _predict(self, x):
+        return quadratic_expansion((x - self.mean_) / self.std_) @ self.coef_ + self.intercept_
+
+    def _arrays(self):
+        return [self.mean_, self.std_, self.coef_, self.intercept_]
+
+
+class RBFReadout(Readout):
+    """Kernel ridge regression on a fixed set of Gaussian centres in (standardised) output space.
+
+    Features of a standardised output vector z: a bias, the k linear terms z, and
+    ``exp(-|z - c|^2 / (2 width^2))`` for each centre c; weights by ridge regression (``_ridge``:
+    ``alpha`` relative to the mean squared norm of the centred design's columns; the bias is
+    not penalised). The model stores only the centres, weights and scaling, so its size is
+    independent of the number of training images.
+
+    Parameters
+    ----------
+    n_centres : int
+        Number of centres, placed by seeded k-means (k-means++ then at most 10 Lloyd steps) on
+        the standardised training outputs. If there are fewer training outputs than this, all of
+        them are the centres.
+    width : float or None
+        Gaussian width in standardised units (training stds). None: the median, over centres, of
+        the distance from each centre to its nearest other centre, i.e. about the spacing of the
+        centres, so that neighbouring Gaussians overlap and the fit interpolates smoothly
+        between them (coincident centres are left out of the median; 1 if there is one centre).
+    alpha : float
+        Relative ridge, >= 0.
+    seed : int
+        Seed of the k-means; two fits with the same seed and data give identical predictions.
+
+    Attributes (after fit): ``mean_, std_ (k,)``; ``centres_ (C, k)`` standardised;
+    ``width_`` float; ``coef_ (C + k, 2)`` (Gaussian terms first, then linear); ``intercept_ (2,)``.
+    Prediction builds an ``M x C`` feature block (M = 3000, C = 200: 5 MB).
+    """
+
+    def __init__(self, n_centres: int = 200, width: float | None = None, alpha: float = 1e-3, seed: int = 0) -> None:
+        super().__init__()
+        self.n_centres = _check_positive_int(n_centres, "n_centres")
+        if width is not None:
+            if isinstance(width, bool) or not isinstance(width, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(width) or width <= 0:
+                raise ValueError(f"width must be None or a finite number > 0 (training stds), got {width!r}")
+            width = float(width)
+        self.width = width
+        self.alpha = _check_alpha(alpha)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValueError(f"seed must be an integer, got {seed!r}")
+        self.seed = int(seed)
+        self.mean_ = self.std_ = self.centres_ = self.coef_ = self.intercept_ = None
+        self.width_: float | None = None
+
+    def _fit(self, x, y):
+        self.mean_, self.std_ = _scaling(x)
+        z = (x - self.mean_) / self.std_
+        self.centres_ = z.copy() if len(z) <= self.n_centres else _kmeans(z, self.n_centres, self.seed)
+        self._centres_sq = np.einsum("ij,ij->i", self.centres_, self.centres_)
+        self.width_ = self.width if self.width is not None else self._median_spacing()
+        self.coef_, self.intercept_ = _ridge(self._features(z), y, self.alpha)
+
+    def _median_spacing(self) -> float:
+        if len(self.centres_) < 2:
+            return 1.0
+        d2 = _sq_dists(self.centres_, self.centres_, self._centres_sq)
+        np.fill_diagonal(d2, np.inf)
+        nearest = np.sqrt(d2.min(axis=1))
+        nearest = nearest[nearest > 1e-12]  # duplicates among the training points used as centres
+        return float(np.median(nearest)) if nearest.size else 1.0
+
+    def _features(self, z: np.ndarray) -> np.ndarray:
+        g = _sq_dists(z, self.centres_, self._centres_sq)
+        g *= -0.5 / self.width_**2
+        return np.concatenate([np.exp(g, out=g), z], axis=1)
+
+    def _predict(self, x):
+        return self._features((x - self.mean_) / self.std_) @ self.coef_ + self.intercept_
+
+    def _arrays(self):
+        # the squared norms of the centres are a cache, recomputable from centres_: not counted
+        return [self.mean_, self.std_, self.centres_, self.coef_, self.intercept_]
+
+
+class KNNReadout(Readout):
+    """Mean position of the ``k`` nearest training outputs (Euclidean, standardised outputs).
+
+    Stores every training output and position (``stores_training = True``): ``nbytes`` grows
+    linearly with N. Distances are computed in blocks of 1024 queries (memory 1024 x N float64).
+    With ``k = 1`` this is the nearest-neighbour baseline applied to standardised outputs.
+    """
+
+    stores_training = True
+
+    def __init__(self, k: int = 5) -> None:
+        super().__init__()
+        self.k = _check_positive_int(k, "k")
+        self.mean_ = self.std_ = self.train_z_ = self.train_xy_ = None
+
+    def _fit(self, x, y):
+        if len(x) < self.k:
+            raise ValueError(f"k={self.k} neighbours need at least {self.k} training outputs; got {len(x)}")
+        self.mean_, self.std_ = _scaling(x)
+        self.train_z_ = (x - self.mean_) / self.std_
+        self.train_xy_ = y.copy()
+        self._train_sq = np.einsum("ij,ij->i", self.train_z_, self.train_z_)
+
+    def _predict(self, x):
+        idx = _k_nearest((x - self.mean_) / self.std_, self.train_z_, self.k, self._train_sq)
+        return self.train_xy_[idx].mean(axis=1)
+
+    def _arrays(self):
+        return [self.mean_, self.std_, self.train_z_, self.train_xy_]
+
+
+READOUTS: dict[str, type[Readout]] = {
+    "linear": LinearReadout,
+    "quadratic": QuadraticReadout,
+    "rbf": RBFReadout,
+    "knn": KNNReadout,
+}
+
+
+def make_readout(name: str, **kwargs) -> Readout:
+    """A new, unfitted readout by name (a key of :data:`READOUTS`), with its parameters."""
+    if name not in READOUTS:
+        raise ValueError(f"unknown readout {name!r}; known readouts: {', '.join(READOUTS)}")
+    return READOUTS[name](**kwargs)
+
+
+# --------------------------------------------------------------------------- safety measures
+
+
+def bound_to_area(pred: np.ndarray, half_size: float) -> np.ndarray:
+    """Predictions ``(M, 2)`` metres clipped into the square ``[-half_size, half_size]^2``.
+
+    The robot's area is known; a position outside it is certainly wrong, and the nearest point
+    of the area is never further from the truth than the prediction was. Returns a new array.
+    """
+    p = _as_2d(pred, "pred", 2)
+    if isinstance(half_size, bool) or not isinstance(half_size, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(half_size) or half_size <= 0:
+        raise ValueError(f"half_size must be a finite number of metres > 0, got {half_size!r}")
+    return np.clip(p, -float(half_size), float(half_size))
+
+
+def novelty(outputs: np.ndarray, train_outputs: np.ndarray) -> np.ndarray:
+    """How far each output vector lies outside the training outputs' range, ``(M,)`` float.
+
+    For each dimension j: the distance below the training minimum or above the training maximum
+    (0 inside ``[min_j, max_j]``), divided by the training std of dimension j (ddof 0; 1 for a
+    constant dimension); then the maximum over dimensions. 0 means "inside the box of the
+    training outputs"; e.g. 3 means some output is 3 training stds beyond anything seen in
+    training: the image is unlike the training images and its predicted position is unreliable.
+    """
+    tr = _as_2d(train_outputs, "train_outputs")
+    x = _as_2d(outputs, "outputs", tr.shape[1])
+    lo, hi = tr.min(axis=0), tr.max(axis=0)
+    _, std = _scaling(tr)
+    outside = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)
+    return (outside / std).max(axis=1)
