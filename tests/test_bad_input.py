@@ -382,7 +382,7 @@ def test_controls_succeed(box):
     assert "| what | measured | goal |" in box.path("README.md").read_text()
     assert sorted(p.name for p in box.path("docs").iterdir()) == sorted(
         ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
-             "fig-09-error-in-date-order.png", "fig-09-one-place-over-the-year.png"])
+             "fig-09-error-in-date-order.png"])
     assert not list(box.root.rglob(".*.tmp*")), "a temporary file of an atomic write was left"
 
 

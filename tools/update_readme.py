@@ -41,8 +41,10 @@ YEAR_TABLES = [
     ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run trained on at least half the visits"),
     ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run trained on at least half the visits"),
 ]
+# (the year's strip of one place on every visit, fig-09-one-place-over-the-year, is 2 MB: in the
+# report's key figures, not in git)
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
-           "fig-09-error-in-date-order.png", "fig-09-one-place-over-the-year.png"]
+           "fig-09-error-in-date-order.png"]
 
 
 BENCH = ROOT / "build" / "bench"
@@ -214,9 +216,9 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     # claims.md: the lighting experiment's table, then the year's (under its own heading), which the year's
     # figures and tables follow
     parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", ""] + claims[2:] + [""]
-    parts += ["**The year outdoors** (notebook 09): one place on "
-              "every visit, and the error on the next visit as the visits accumulate", "",
-              f"![one place over the year](docs/{FIGURES[4]})", "", f"![error in date order](docs/{FIGURES[3]})", ""]
+    parts += ["**The year outdoors** (notebook 09): the error on the next visit as the visits accumulate (one "
+              "place on every visit of the year: `fig-09-one-place-over-the-year`, in the report)", "",
+              f"![error in date order](docs/{FIGURES[3]})", ""]
     for name, caption in YEAR_TABLES:
         parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
     readme = _replace(readme, START, END, parts, readme_path)
