@@ -289,3 +289,10 @@ def test_error_by_visit_marks_the_hard_visits():
     assert [t.get_text() for t in ax.get_xticklabels()] == ["2019-04-01", "2019-12-01\nfog", "2020-01-10\nsnow"]
     assert ax.get_ylim() == (0, 1.6 * 7.0)
     _done(fig)
+
+
+def test_a_readout_variant_is_drawn_in_its_readouts_colour_with_its_methods_marker():
+    assert plotting.method_style("fourier-position") == plotting.METHOD_STYLES["fourier-position"]
+    assert plotting.method_style("fourier-position+rbf") == (plotting.READOUT_COLOURS["rbf"], "-o")
+    assert plotting.method_style("hierarchical-position+rbf") == (plotting.READOUT_COLOURS["rbf"], "-^")
+    assert plotting.method_style("something-else") == ("k", "-o")

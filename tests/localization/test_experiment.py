@@ -1,5 +1,7 @@
 """The experiment's composition: splits, slowness measures, and the end-to-end claim on the
 quick dataset (reordered training localizes below chance and beats no reordering)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -124,3 +126,18 @@ def test_the_year_joined_by_drifting_odometry_localizes_the_next_visit(year_worl
     assert res["fourier-position"] < 0.5 * chance
     assert res["fourier-position"] < res["fourier-concatenated"] - 1.0
     assert res["fourier-position"] < res["fourier-shuffled"] - 2.0
+
+
+def test_a_readout_is_a_model_parameter_and_the_map_has_none(year_world):
+    with pytest.raises(ValueError, match="unknown readout 'spline'"):
+        ModelParams(readout="spline")
+    with pytest.raises(ValueError, match="has no readout"):
+        run_method("nn-fourier", year_world, (0, 1), 2, params=ModelParams(n_rows=4, linear_dim=8, readout="rbf"),
+                   use_cache=False)
+    params = ModelParams(linear_dim=8, n_rows=4, tolerance=0.75)
+    lin = run_method("fourier-position", year_world, (0, 1, 2, 3), 4, params=params, use_cache=False)
+    rbf = run_method("fourier-position", year_world, (0, 1, 2, 3), 4, params=replace(params, readout="rbf"),
+                     use_cache=False)
+    # the same SFA model (same outputs), another map from its outputs to the position
+    np.testing.assert_array_equal(lin.test_outputs, rbf.test_outputs)
+    assert not np.array_equal(lin.pred, rbf.pred)

@@ -31,6 +31,19 @@ METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1"
                  "fourier-shuffled": ("C7", ":x"), "hierarchical-position": ("C2", "-^"),
                  "hierarchical-concatenated": ("C8", "--^"), "nn-fourier": ("C3", "-.d"),
                  "pca-fourier": ("C4", "-.v")}
+#: A method with another readout than the paper's linear one is named ``<method>+<readout>``
+#: (notebook 09): the method's marker, drawn solid in the readout's colour.
+READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6"}
+
+
+def method_style(name: str) -> tuple[str, str]:
+    """(colour, matplotlib format) of a method of the experiment, or of ``<method>+<readout>``."""
+    if name in METHOD_STYLES:
+        return METHOD_STYLES[name]
+    base, _, readout = name.partition("+")
+    if base in METHOD_STYLES and readout in READOUT_COLOURS:
+        return READOUT_COLOURS[readout], "-" + METHOD_STYLES[base][1][-1]
+    return "k", "-o"
 
 
 def output_dir() -> Path:
@@ -470,7 +483,7 @@ def position_vs_orientation(fractions: Mapping[int, tuple]) -> "plt.Figure":
 def error_vs_conditions(errors: Mapping[str, Mapping[int, np.ndarray]], chance, spread: str = "band",
                         title: str = "", label_suffix: str = "") -> "plt.Figure":
     """Mean localization error against the number of training conditions, one line per method
-    (notebooks 06, 08; colours and markers from :data:`METHOD_STYLES`).
+    (notebooks 06, 08, 09; colours and markers from :func:`method_style`).
 
     ``errors``: method -> {n: (r,) mean test errors [m] of its r runs at n (condition orders, or
     worlds)}; a method may lack some n. ``spread``: ``"band"`` shades min..max over the runs,
@@ -485,7 +498,7 @@ def error_vs_conditions(errors: Mapping[str, Mapping[int, np.ndarray]], chance, 
     ns = sorted({n for per_n in errors.values() for n in per_n})
     fig, ax = plt.subplots(figsize=(6.5, 4))
     for m, per_n in errors.items():
-        col, st = METHOD_STYLES[m]
+        col, st = method_style(m)
         have = [n for n in ns if n in per_n]
         runs = [np.asarray(per_n[n], dtype=float) for n in have]
         mean = [float(v.mean()) for v in runs]
@@ -517,7 +530,7 @@ def predicted_vs_true(results: Mapping[tuple, object], methods: Sequence[str], n
             res = results[(m, repeat, n)]
             ax = axes[i, j]
             ax.plot(*np.vstack([res.true, res.true[:1]]).T, "-", color="0.6", lw=1, label="true route")
-            ax.plot(res.pred[:, 0], res.pred[:, 1], ".", ms=3, color=METHOD_STYLES[m][0], label="predicted")
+            ax.plot(res.pred[:, 0], res.pred[:, 1], ".", ms=3, color=method_style(m)[0], label="predicted")
             every = max(1, len(res.true) // 40)
             for a, b in zip(res.true[::every], res.pred[::every]):
                 ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="r", lw=0.4)
@@ -657,7 +670,7 @@ def drift_sweep(levels: Sequence[float], joined_m: Sequence[float], errors: Mapp
     axes[0].set(xlabel="odometry drift level (1 = the dataset's)", ylabel="mean true distance of joined poses [m]",
                 title="(a) what the matching joins")
     for m, e in errors.items():
-        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        col, st = method_style(m)
         axes[1].plot(levels, e, st, color=col, label=m)
     axes[1].axhline(chance, color="k", lw=0.8, ls="--", label="chance (centroid)")
     axes[1].set(xlabel="odometry drift level (1 = the dataset's)", ylabel="mean localization error [m]",
@@ -703,7 +716,7 @@ def invariance_vs_n(index: Mapping[str, Mapping[int, dict]]) -> "plt.Figure":
     and by visit, i.e. condition)."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     for m, per_n in index.items():
-        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        col, st = method_style(m)
         ns = sorted(per_n)
         axes[0].plot(ns, [per_n[n]["index"] for n in ns], st, color=col, label=m)
         axes[1].plot(ns, [per_n[n]["place_fraction"] for n in ns], st, color=col, label=f"{m}: place")
@@ -732,7 +745,7 @@ def error_by_visit(labels: Sequence[str], errors: Mapping[str, Sequence[float]],
     x = np.arange(len(labels))
     fig, ax = plt.subplots(figsize=(10, 4))
     for m, e in errors.items():
-        col, st = METHOD_STYLES.get(m, ("k", "-o"))
+        col, st = method_style(m)
         ax.plot(x, np.asarray(e, dtype=float), st, color=col, label=m, ms=4)
     ax.axhline(chance, color="k", lw=0.8, ls="--", label="chance (centroid)")
     for k, note in enumerate(marks or ()):

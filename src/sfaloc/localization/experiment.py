@@ -41,7 +41,7 @@ METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hier
 # part of the method's cache key, so an edit to the hierarchy leaves the Fourier results valid.
 # the odometry of a drift sweep (ModelParams.odometry_level) is drawn by the trajectory module
 _SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression",
-           "sfaloc.world.trajectory")
+           "sfaloc.localization.readout", "sfaloc.world.trajectory")
 _CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
          "hierarchical": _SHARED + ("sfaloc.sfa",),
          "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines"),
@@ -69,6 +69,9 @@ class ModelParams:
             (0 exact, 1 :data:`sfaloc.world.trajectory.WHEEL_ERRORS`, ...) draws the same
             recordings' odometry at that error level instead (a drift sweep without rendering;
             :meth:`sfaloc.world.dataset.Dataset.odometry`).
+        readout: how the model outputs become positions (:data:`sfaloc.localization.readout.READOUTS`):
+            ``"linear"`` the paper's least squares; ``"rbf"``, ``"quadratic"``, ``"knn"`` ours, beyond
+            the paper. For the SFA models and PCA; the nearest-neighbour map has none.
     """
 
     linear_dim: int = 20
@@ -80,6 +83,13 @@ class ModelParams:
     hier_noise: float = 0.05
     interleave: bool = False
     odometry_level: float | None = None
+    readout: str = "linear"
+
+    def __post_init__(self):
+        from sfaloc.localization.readout import READOUTS
+
+        if self.readout not in READOUTS:
+            raise ValueError(f"unknown readout {self.readout!r}; choose one of {', '.join(READOUTS)}")
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -196,10 +206,14 @@ def make_model(kind: str, params: ModelParams, seed: int = 0):
 
 def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int) -> RunResult:
     from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
-    from sfaloc.localization.regression import fit_regression, localization_errors
+    from sfaloc.localization.readout import make_readout
+    from sfaloc.localization.regression import localization_errors
     from sfaloc.localization.reorder import build_sequence, gather
 
     kind = method.split("-")[0]
+    if kind == "nn" and params.readout != "linear":
+        raise ValueError(f"{method} has no readout (it answers the position of the nearest training view); "
+                         f"run it with readout='linear', got {params.readout!r}")
     feats = model_inputs(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
@@ -225,15 +239,17 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
         train_x = np.concatenate(chunks)
         pca = PCARegressor(n_components=params.output_dim).fit(train_x, train_pos)
         seconds = time.perf_counter() - t0
-        pred = pca.predict(test_x)
         train_out, test_out = pca.transform(train_x), pca.transform(test_x)
+        # the linear readout of PCA's components is PCARegressor's own regression
+        pred = pca.predict(test_x) if params.readout == "linear" else \
+            make_readout(params.readout).fit(train_out, train_pos).predict(test_out)
     else:
         model = make_model(kind, params, seed).fit(chunks)
         seconds = time.perf_counter() - t0
         delta = np.asarray(model.delta_)
         train_out = np.concatenate([model.transform(c) for c in chunks])
         test_out = model.transform(test_x)
-        pred = fit_regression(train_out, train_pos).predict(test_out)
+        pred = make_readout(params.readout).fit(train_out, train_pos).predict(test_out)
     errors = localization_errors(pred, true)
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
