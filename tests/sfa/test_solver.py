@@ -74,16 +74,47 @@ def test_rank_deficient_covariance_is_whitened_with_threshold():
         solve_sfa(cov, dcov, output_dim=3, n_samples=17)
 
 
-def test_rank_threshold_is_relative_to_the_largest_variance():
-    cov = np.diag([1.0, 1e-12])
-    dcov = np.diag([1.0, 1e-12])
+def test_rank_threshold_drops_combinations_not_small_units():
+    """The threshold is applied to the scaled covariance: a column of small units is kept, a
+    direction that is nearly a combination of others is dropped, and scaling changes nothing."""
+    from sfaloc.sfa.solver import CONSTANT_VARIANCE
+
     assert DEFAULT_RANK_THRESHOLD > 1e-12
-    assert solve_sfa(cov, dcov).rank == 1  # 1e-12 of the largest: dropped
-    kept = solve_sfa(cov, dcov, rank_threshold=1e-14)
-    assert kept.rank == 2
-    np.testing.assert_allclose(kept.delta, [1.0, 1.0], rtol=1e-6)
-    # scaling both matrices changes nothing but the weights' scale
-    assert solve_sfa(cov * 1e6, dcov * 1e6).rank == 1
+    # a small-unit column (std 1e-6 of the other) next to a duplicated pair (forces the eigen path)
+    cov = np.diag([1.0, 1.0, 1e-12])
+    cov[0, 1] = cov[1, 0] = 1.0
+    dcov = np.diag([1.0, 1.0, 1e-12 * 0.01])  # the small column is the slowest signal
+    sol = solve_sfa(cov, dcov)
+    assert sol.rank == 2  # the duplicate dropped, the small column kept
+    np.testing.assert_allclose(sol.delta[0], 0.01, rtol=1e-9)
+    assert abs(sol.weights[2, 0]) > 1e5 and np.allclose(sol.weights[:2, 0], 0, atol=1e-6)
+    # a nearly collinear pair: correlation eigenvalue 5e-13 relative, dropped at 1e-10, kept at 1e-14
+    near = np.array([[1.0, 1.0], [1.0, 1.0 + 1e-12]])
+    assert solve_sfa(near, np.eye(2)).rank == 1
+    assert solve_sfa(near, np.eye(2), rank_threshold=1e-14).rank == 2
+    # scale-free: the same answers for C and D multiplied by 1e6, or for one column in other units
+    assert solve_sfa(near * 1e6, np.eye(2) * 1e6).rank == 1
+    np.testing.assert_allclose(solve_sfa(cov * 1e6, dcov * 1e6).delta, sol.delta, rtol=1e-9)
+    # a column at the level of rounding (a constant pixel) is dropped before scaling
+    assert solve_sfa(np.diag([1.0, CONSTANT_VARIANCE / 2]), np.diag([1.0, 1.0])).rank == 1
+
+
+def test_delta_is_never_negative():
+    """Directions whose derivative is exactly zero (constant within every chunk) give Delta 0, not
+    a rounding error below it."""
+    from sfaloc.sfa import LinearSFA
+
+    rng = np.random.default_rng(4)  # a seed where the unclipped solver gives -5e-16 (measured)
+    mix, _ = np.linalg.qr(rng.standard_normal((4, 4)))  # mixed, so no derivative entry is exactly 0
+    chunks = []
+    for level in rng.standard_normal(30):  # 30 chunks: two signals constant within each chunk
+        c = np.empty((20, 4))
+        c[:, :2] = level * np.array([1.0, -2.0]) + rng.standard_normal(2)
+        c[:, 2:] = rng.standard_normal((20, 2))
+        chunks.append(c @ mix)
+    m = LinearSFA().fit(chunks)
+    assert m.delta_.min() >= 0.0
+    np.testing.assert_allclose(m.delta_[:2], 0.0, atol=1e-12)
 
 
 def test_constant_input_is_refused():
@@ -122,3 +153,20 @@ def test_cholesky_fast_path_equals_eigen_whitening(rng):
     w = white @ v
     np.testing.assert_allclose(sol.delta, delta, rtol=1e-10)
     np.testing.assert_allclose(np.abs(sol.weights), np.abs(w), atol=1e-10)
+
+
+def test_fewer_samples_than_dimensions_warns_and_says_how_it_is_regularised():
+    import warnings
+
+    from sfaloc.sfa import LinearSFA, QuadraticSFA, UnderdeterminedWarning
+
+    rng = np.random.default_rng(5)
+    with pytest.warns(UnderdeterminedWarning, match=r"20 samples of 30 input dimensions.*rank <= 19.*whitens over "
+                                                    r"the 19 directions.*scaled covariance"):
+        m = LinearSFA(output_dim=3).fit(rng.standard_normal((20, 30)))
+    assert m.rank_ == 19
+    with pytest.warns(UnderdeterminedWarning, match="40 samples of 65 input dimensions"):  # 10 inputs: 65 monomials
+        QuadraticSFA(output_dim=2).fit(rng.standard_normal((40, 10)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # enough samples: no warning
+        LinearSFA(output_dim=3).fit(rng.standard_normal((200, 30)))

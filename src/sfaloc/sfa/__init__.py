@@ -20,11 +20,11 @@ Modules, each importing only those above it in this list:
 
 from sfaloc.sfa.base import FORMAT_VERSION, ModelFileError, SFAModel
 from sfaloc.sfa.expansion import expanded_dim, quadratic_expansion
-from sfaloc.sfa.linear import LinearSFA, QuadraticSFA, TwoStepSFA
+from sfaloc.sfa.linear import LinearSFA, QuadraticSFA, TwoStepSFA, UnderdeterminedWarning
 from sfaloc.sfa.models import load_model
 from sfaloc.sfa.moments import MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
 __all__ = ["LinearSFA", "QuadraticSFA", "TwoStepSFA", "quadratic_expansion", "expanded_dim",
            "load_model", "FORMAT_VERSION", "SFAModel", "ModelFileError", "MomentAccumulator",
-           "solve_sfa", "DEFAULT_RANK_THRESHOLD"]
+           "solve_sfa", "DEFAULT_RANK_THRESHOLD", "UnderdeterminedWarning"]

@@ -37,6 +37,8 @@ from __future__ import annotations
 
 from typing import Callable, Sequence
 
+import warnings
+
 import numpy as np
 
 from sfaloc.sfa.base import SFAModel, as_chunks, check_finite, check_output, prefixed, unprefixed
@@ -45,6 +47,12 @@ from sfaloc.sfa.moments import MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
 DEFAULT_BATCH_SIZE = 8192
+
+
+class UnderdeterminedWarning(UserWarning):
+    """SFA was fitted on no more samples than input dimensions: the covariance is singular, and
+    the solution is the whitening's regularised one (:mod:`sfaloc.sfa.solver`), which fits the
+    training sequence and may generalise poorly."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -148,6 +156,14 @@ class LinearSFA(SFAModel):
         mom = acc.fix()
         n = mom.n
         sol = solve_sfa(mom.cov, mom.dcov, self._output_dim, self.rank_threshold, n_samples=n)
+        if n <= acc.dim:  # a centred covariance of n samples has rank <= n - 1 < D
+            warnings.warn(
+                f"SFA on {n} samples of {acc.dim} input dimensions is underdetermined (the covariance "
+                f"has rank <= {n - 1}): it whitens over the {sol.rank} directions above the rank "
+                f"threshold ({self.rank_threshold:g} of the largest eigenvalue of the scaled covariance) "
+                "and drops the rest, so it fits the training sequence and may generalise poorly; "
+                "more samples or fewer inputs make it determined",
+                UnderdeterminedWarning, stacklevel=3)
         self.weights_, self.delta_, self.rank_ = sol.weights, sol.delta, sol.rank
         self.mean_ = mom.mean
         self._bias = None

@@ -10,10 +10,18 @@ for the smallest Delta values (ascending). The outputs y = (x - mean) @ W then h
 variance, are decorrelated, and the mean square of their time derivative is exactly Delta.
 
 Rank deficiency (constant pixels, duplicated columns, more dimensions than samples) is handled
-by whitening with a threshold: C = U diag(s) U^T, and directions with
-s <= rank_threshold * max(s) are dropped; if fewer than ``output_dim`` remain a ValueError names
-the remedies (as MDP does). When C is well conditioned, a cheaper Cholesky whitening gives the
-same solution (up to the irrelevant choice of whitening basis).
+by whitening with a threshold on the *scaled* covariance A = S C S, S = diag(C)^-1/2 (the
+correlation matrix): A = U diag(s) U^T, and directions with s <= rank_threshold * max(s) are
+dropped, so what is dropped is a direction that is (nearly) a combination of others, never a
+signal because its units are small (a column 1e-7 times smaller than the others that carries the
+slowest signal is kept, as MDP keeps it). Columns whose variance is at the level of rounding
+(<= ``CONSTANT_VARIANCE`` times the largest: constant pixels) are dropped before scaling. If
+fewer than ``output_dim`` directions remain a ValueError names the remedies (as MDP does). When
+C is well conditioned, a cheaper Cholesky whitening gives the same solution (up to the
+irrelevant choice of whitening basis).
+
+Delta values are mean squared derivatives, so never negative; the eigensolver's rounding can make
+the smallest of a direction whose derivative is exactly zero -1e-17: it is clipped to 0.
 
 Sign convention: each column of W is unique only up to sign; the entry of largest magnitude of
 every column is made positive, so reruns (and other LAPACK builds) give identical outputs.
@@ -26,6 +34,9 @@ import numpy as np
 import scipy.linalg
 
 DEFAULT_RANK_THRESHOLD = 1e-10
+#: A column whose variance is at most this fraction of the largest column's is constant up to
+#: rounding (a std 1e-12 of the largest: far below any signal, far above float64's eps squared).
+CONSTANT_VARIANCE = 1e-24
 
 REMEDIES = (
     "Remedies: use more (or more varied) training samples, ask for fewer output dimensions "
@@ -49,7 +60,7 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
 
     ``cov`` is C (D, D), ``dcov`` Cd (D, D), both symmetric up to rounding (they are
     symmetrised here; the inputs are not modified). ``rank_threshold`` is relative to the
-    largest eigenvalue of C. ``n_samples``, if given, is quoted in the rank error. Raises a
+    largest eigenvalue of the scaled covariance (module docstring). ``n_samples``, if given, is quoted in the rank error. Raises a
     ValueError naming the remedies if C is zero or has fewer than ``output_dim`` usable directions.
     """
     cov = np.asarray(cov, dtype=np.float64)
@@ -95,7 +106,7 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
     idx = np.argmax(np.abs(w), axis=0)
     sign = np.sign(w[idx, np.arange(k)])
     sign[sign == 0] = 1
-    return Solution(w * sign, delta, rank)
+    return Solution(w * sign, np.maximum(delta, 0.0), rank)  # a mean of squares: rounding below 0 clipped
 
 
 def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray, np.ndarray] | None:
@@ -127,17 +138,22 @@ def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray
 
 def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
                     n_samples: int | None) -> np.ndarray:
-    """Whitening matrix (D, rank) by eigendecomposition, dropping directions with variance
-    <= rank_threshold * largest variance; raises if fewer than ``k`` remain."""
-    s, u = scipy.linalg.eigh(cov, check_finite=False,
-                             driver="evd" if cov.shape[0] > 1 else None)  # evd fails for 1x1
-    smax = s[-1] if s.size else 0.0
-    if not smax > 0:
+    """Whitening matrix W (D, rank), W^T C W = I: columns of rounding-level variance dropped, the
+    rest scaled to unit variance, and the directions of the scaled covariance with eigenvalue
+    <= rank_threshold * its largest dropped; raises if fewer than ``k`` remain."""
+    dg = np.diag(cov)
+    dmax = dg.max() if dg.size else 0.0
+    if not dmax > 0:
         raise ValueError(
             "the input is constant (zero variance in every direction); SFA needs varying "
             "input. " + REMEDIES
         )
-    keep = s > rank_threshold * smax
+    live = dg > CONSTANT_VARIANCE * dmax
+    sc = 1.0 / np.sqrt(dg[live])
+    a = cov[np.ix_(live, live)] * sc[:, None] * sc[None, :]
+    s, u = scipy.linalg.eigh(a, check_finite=False,
+                             driver="evd" if a.shape[0] > 1 else None)  # evd fails for 1x1
+    keep = s > rank_threshold * s[-1]
     rank = int(keep.sum())
     if k is not None and k > rank:
         samples = "" if n_samples is None else f", {n_samples}"
@@ -147,7 +163,9 @@ def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
             f"duplicated or there are too few samples{samples}), but output_dim={k} "
             "outputs were requested. " + REMEDIES
         )
-    return u[:, keep] / np.sqrt(s[keep])
+    white = np.zeros((cov.shape[0], rank))
+    white[live] = u[:, keep] / np.sqrt(s[keep]) * sc[:, None]
+    return white
 
 
-__all__ = ["solve_sfa", "Solution", "DEFAULT_RANK_THRESHOLD", "REMEDIES"]
+__all__ = ["solve_sfa", "Solution", "DEFAULT_RANK_THRESHOLD", "CONSTANT_VARIANCE", "REMEDIES"]
