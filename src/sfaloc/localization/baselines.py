@@ -16,17 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.regression import LinearRegressor, _as_2d, fit_regression
+from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression
 
 __all__ = ["NearestNeighbourLocalizer", "PCARegressor"]
-
-
-def _check_pair(features, positions) -> tuple[np.ndarray, np.ndarray]:
-    x = _as_2d(features, "train_features")
-    y = _as_2d(positions, "train_xy", 2)
-    if len(x) != len(y):
-        raise ValueError(f"train_features has {len(x)} rows but train_xy has {len(y)}; they must be the same images")
-    return x, y
 
 
 class NearestNeighbourLocalizer:
@@ -48,7 +40,7 @@ class NearestNeighbourLocalizer:
 
     def fit(self, train_features: np.ndarray, train_xy: np.ndarray) -> "NearestNeighbourLocalizer":
         """Store the training features ``(N, d)`` and their positions ``(N, 2)`` (metres)."""
-        x, y = _check_pair(train_features, train_xy)
+        x, y = _as_pair(train_features, train_xy, ("train_features", "train_xy"))
         self.train_features_ = x.copy()
         self.train_xy_ = y.copy()
         self._sq = np.einsum("ij,ij->i", x, x)
@@ -107,7 +99,7 @@ class PCARegressor:
 
     def fit(self, train_features: np.ndarray, train_xy: np.ndarray) -> "PCARegressor":
         """Fit PCA on ``train_features (N, d)`` and the regression to ``train_xy (N, 2)`` metres."""
-        x, y = _check_pair(train_features, train_xy)
+        x, y = _as_pair(train_features, train_xy, ("train_features", "train_xy"))
         n, d = x.shape
         if self.n_components > min(n - 1, d):
             raise ValueError(

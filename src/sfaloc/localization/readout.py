@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.regression import LinearRegressor, _as_2d, fit_regression
+from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression
 from sfaloc.sfa.expansion import quadratic_expansion
 
 __all__ = [
@@ -60,14 +60,6 @@ _CHUNK = 1024
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def _check_pair(outputs, xy) -> tuple[np.ndarray, np.ndarray]:
-    x = _as_2d(outputs, "outputs")
-    y = _as_2d(xy, "xy", 2)
-    if len(x) != len(y):
-        raise ValueError(f"outputs has {len(x)} rows but xy has {len(y)}; they must be the same images")
-    return x, y
 
 
 def _check_alpha(alpha) -> float:
@@ -201,7 +193,7 @@ class Readout:
 
     def fit(self, outputs: np.ndarray, xy: np.ndarray) -> "Readout":
         """Fit on the training outputs ``(N, k)`` and their positions ``(N, 2)`` in metres."""
-        x, y = _check_pair(outputs, xy)
+        x, y = _as_pair(outputs, xy, ("outputs", "xy"))
         self._fit(x, y)
         self.n_outputs_ = int(x.shape[1])
         return self

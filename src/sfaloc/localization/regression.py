@@ -37,6 +37,15 @@ def _as_2d(a, name: str, cols: int | None = None) -> np.ndarray:
     return a
 
 
+def _as_pair(features, positions, names: tuple[str, str] = ("features", "positions")) -> tuple[np.ndarray, np.ndarray]:
+    """Validate the features (N, k) and positions (N, 2) of the same N images (:func:`_as_2d` each)."""
+    x = _as_2d(features, names[0])
+    y = _as_2d(positions, names[1], 2)
+    if len(x) != len(y):
+        raise ValueError(f"{names[0]} has {len(x)} rows but {names[1]} has {len(y)}; they must be the same images")
+    return x, y
+
+
 @dataclass
 class LinearRegressor:
     """Affine map ``positions = features @ coef_ + intercept_``.
