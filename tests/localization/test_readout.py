@@ -176,7 +176,7 @@ def test_knn_k1_exact_on_training_points_and_matches_baseline(rng):
 
 
 def test_knn_mean_of_k_nearest_brute_force_and_chunks(rng):
-    import sfaloc.localization.readout as ro
+    from sfaloc.localization.baselines import nearest
 
     out, xy = rng.normal(size=(80, 3)), rng.normal(size=(80, 2))
     test = rng.normal(size=(37, 3))
@@ -185,12 +185,9 @@ def test_knn_mean_of_k_nearest_brute_force_and_chunks(rng):
     expected = xy[np.argsort(d, axis=1)[:, :3]].mean(axis=1)
     m = KNNReadout(k=3).fit(out, xy)
     np.testing.assert_allclose(m.predict(test), expected, atol=1e-12)
-    old = ro._CHUNK
-    try:
-        ro._CHUNK = 5  # several blocks, the last one partial
-        np.testing.assert_allclose(m.predict(test), expected, atol=1e-12)
-    finally:
-        ro._CHUNK = old
+    # the search it uses, in several blocks (the last one partial): the same neighbours
+    idx, _ = nearest(z(test), z(out), 3, chunk_size=5)
+    np.testing.assert_allclose(xy[idx].mean(axis=1), expected, atol=1e-12)
     np.testing.assert_allclose(KNNReadout(k=80).fit(out, xy).predict(test[:2]), [xy.mean(0)] * 2)
 
 

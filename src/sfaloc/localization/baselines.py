@@ -18,7 +18,38 @@ import numpy as np
 
 from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression
 
-__all__ = ["NearestNeighbourLocalizer", "PCARegressor"]
+__all__ = ["NearestNeighbourLocalizer", "PCARegressor", "nearest"]
+
+#: Query rows per block of the distance computations: a block is ``CHUNK_SIZE x N`` float64.
+CHUNK_SIZE = 1024
+
+
+def nearest(queries: np.ndarray, points: np.ndarray, k: int = 1, points_sq: np.ndarray | None = None,
+            chunk_size: int = CHUNK_SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` nearest ``points (N, d)`` (Euclidean) of each of ``queries (M, d)``, nearest first.
+
+    Returns indices ``(M, k)`` and the partial squared distances ``|p|^2 - 2 q.p`` of those points
+    ``(M, k)`` (add ``|q|^2`` for the squared distance: a per-query constant, which leaves the order
+    alone, so it is added only where needed). One matrix product per block of ``chunk_size``
+    queries, far faster than differences, and memory ``chunk_size x N`` whatever M is. For k = 1
+    ties go to the lowest index; for k > 1 (``argpartition``, no full sort) their order among
+    exactly equal distances is unspecified. ``points_sq``: ``|p|^2`` if already computed.
+    """
+    if points_sq is None:
+        points_sq = np.einsum("ij,ij->i", points, points)
+    n = len(points)
+    idx = np.empty((len(queries), k), dtype=np.int64)
+    part = np.empty((len(queries), k), dtype=np.float64)
+    for s in range(0, len(queries), chunk_size):
+        d2 = points_sq[None, :] - 2.0 * (queries[s : s + chunk_size] @ points.T)
+        if k == 1:
+            i = np.argmin(d2, axis=1)[:, None]
+        else:
+            i = np.argpartition(d2, k - 1, axis=1)[:, :k] if k < n else np.broadcast_to(np.arange(n), d2.shape)
+            i = np.take_along_axis(i, np.argsort(np.take_along_axis(d2, i, axis=1), axis=1, kind="stable"), axis=1)
+        idx[s : s + len(d2)] = i
+        part[s : s + len(d2)] = np.take_along_axis(d2, i, axis=1)
+    return idx, part
 
 
 class NearestNeighbourLocalizer:
@@ -31,7 +62,7 @@ class NearestNeighbourLocalizer:
         float64 (1024 x 2790 is 23 MB), so memory stays small for any test set size.
     """
 
-    def __init__(self, chunk_size: int = 1024):
+    def __init__(self, chunk_size: int = CHUNK_SIZE):
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
             raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
         self.chunk_size = int(chunk_size)
@@ -58,16 +89,10 @@ class NearestNeighbourLocalizer:
         """
         self._check_fitted()
         t = _as_2d(test_features, "test_features", self.train_features_.shape[1])
-        idx = np.empty(len(t), dtype=np.int64)
-        dist = np.empty(len(t), dtype=np.float64)
-        for s in range(0, len(t), self.chunk_size):
-            b = t[s : s + self.chunk_size]
-            d2 = self._sq[None, :] - 2.0 * (b @ self.train_features_.T)
-            i = np.argmin(d2, axis=1)
-            idx[s : s + len(b)] = i
-            # add |b|^2 only for the winners; clip tiny negatives from rounding
-            best = d2[np.arange(len(b)), i] + np.einsum("ij,ij->i", b, b)
-            dist[s : s + len(b)] = np.sqrt(np.maximum(best, 0.0))
+        idx, part = nearest(t, self.train_features_, 1, self._sq, self.chunk_size)
+        # add |b|^2 only for the winners; clip tiny negatives from rounding
+        dist = np.sqrt(np.maximum(part[:, 0] + np.einsum("ij,ij->i", t, t), 0.0))
+        idx = idx[:, 0]
         return idx, dist
 
     def predict(self, test_features: np.ndarray) -> np.ndarray:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sfaloc.localization.baselines import nearest
 from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression
 from sfaloc.sfa.expansion import quadratic_expansion
 
@@ -53,10 +54,6 @@ __all__ = [
 # training outputs evenly, not to be a converged clustering; 10 is enough for that (the
 # iterations stop earlier when no assignment changes).
 _KMEANS_ITERATIONS = 10
-
-# Rows per block in the chunked distance computations: a block is ``_CHUNK x n_points``
-# float64, e.g. 1024 x 3000 = 25 MB, whatever the number of queries.
-_CHUNK = 1024
 
 
 # --------------------------------------------------------------------------- helpers
@@ -91,31 +88,6 @@ def _sq_dists(a: np.ndarray, b: np.ndarray, b_sq: np.ndarray) -> np.ndarray:
     """
     d2 = np.einsum("ij,ij->i", a, a)[:, None] - 2.0 * (a @ b.T) + b_sq[None, :]
     return np.maximum(d2, 0.0, out=d2)
-
-
-def _k_nearest(queries: np.ndarray, points: np.ndarray, k: int,
-               points_sq: np.ndarray | None = None) -> np.ndarray:
-    """Indices ``(M, k)`` of the ``k`` nearest ``points (N, d)`` to each of ``queries (M, d)``.
-
-    Nearest first. Computed in blocks of ``_CHUNK`` queries, so memory is ``_CHUNK x N``
-    float64 whatever M is. The baseline's ``kneighbors`` finds only the single nearest, so
-    this generalises its chunked loop to k with ``argpartition`` (O(N) per query, no full sort).
-    Among points at exactly equal distance the choice is unspecified.
-    """
-    if points_sq is None:
-        points_sq = np.einsum("ij,ij->i", points, points)
-    n = len(points)
-    out = np.empty((len(queries), k), dtype=np.int64)
-    for s in range(0, len(queries), _CHUNK):
-        d2 = _sq_dists(queries[s : s + _CHUNK], points, points_sq)
-        if k == 1:
-            idx = np.argmin(d2, axis=1)[:, None]
-        else:
-            idx = np.argpartition(d2, k - 1, axis=1)[:, :k] if k < n else np.broadcast_to(np.arange(n), d2.shape)
-            order = np.argsort(np.take_along_axis(d2, idx, axis=1), axis=1, kind="stable")
-            idx = np.take_along_axis(idx, order, axis=1)
-        out[s : s + len(d2)] = idx
-    return out
 
 
 def _ridge(design: np.ndarray, y: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +135,7 @@ def _kmeans(z: np.ndarray, n_centres: int, seed: int) -> np.ndarray:
         np.minimum(d2, np.sum((z - centres[c]) ** 2, axis=1), out=d2)
     assign = None
     for _ in range(_KMEANS_ITERATIONS):
-        new = _k_nearest(z, centres, 1)[:, 0]
+        new = nearest(z, centres, 1)[0][:, 0]
         if assign is not None and np.array_equal(new, assign):
             break
         assign = new
@@ -379,7 +351,7 @@ class KNNReadout(Readout):
         self._train_sq = np.einsum("ij,ij->i", self.train_z_, self.train_z_)
 
     def _predict(self, x):
-        idx = _k_nearest((x - self.mean_) / self.std_, self.train_z_, self.k, self._train_sq)
+        idx, _ = nearest((x - self.mean_) / self.std_, self.train_z_, self.k, self._train_sq)
         return self.train_xy_[idx].mean(axis=1)
 
     def _arrays(self):
