@@ -162,3 +162,15 @@ def test_a_schedule_without_daylight_is_refused():
         DatasetSpec(conditions="year", n_conditions=12, year={"latitude": 78.2, "longitude": 15.6}).validate()
     with pytest.raises(ValueError, match="year options are given but conditions is 'lighting'"):
         DatasetSpec(year={"sky": "clear"}).validate()
+
+
+def test_a_visit_names_its_season_and_its_hard_weather():
+    visits = draw_year(24, seed=0)
+    for v in visits:
+        month = int(v.when[5:7])
+        assert v.season == {12: "winter", 1: "winter", 2: "winter"}.get(month, v.season)
+        assert ("snow" in v.weather) == (v.snow > 0) and ("fog" in v.weather) == (v.fog > 0)
+        assert ("wet" in v.weather) == (v.wetness > 0)
+    assert {v.season for v in visits} == {"winter", "spring", "summer", "autumn"}
+    assert [v.season for v in visits if v.when[5:7] == "07"] and all(
+        v.season == "summer" for v in visits if v.when[5:7] == "07")

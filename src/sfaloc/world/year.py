@@ -100,6 +100,9 @@ MEADOW_KEYFRAMES = ((1, 0.3), (90, 0.3), (166, 1.0), (167, 0.05), (244, 0.75), (
 TRANSIENT_PROBABILITIES = {"car": (0.5, 0.5), "bicycle": (0.5, 0.15), "bin": (0.6, 0.6), "pool": (0.7, 0.0),
                            "person": (0.35, 0.1)}
 POOL_MONTHS = (6, 7, 8)
+#: Meteorological seasons by month (northern hemisphere), for grouping the visits.
+SEASONS = {12: "winter", 1: "winter", 2: "winter", 3: "spring", 4: "spring", 5: "spring", 6: "summer", 7: "summer",
+           8: "summer", 9: "autumn", 10: "autumn", 11: "autumn"}
 #: The keys a dataset spec's ``year:`` may give (:func:`year_options`).
 YEAR_OPTIONS = ("latitude", "longitude", "timezone", "start", "sky")
 
@@ -123,6 +126,17 @@ class Visit:
     leaf_cover: float
     present: tuple[str, ...]
     condition: Condition
+
+    @property
+    def season(self) -> str:
+        """The meteorological season of the visit's month (:data:`SEASONS`)."""
+        return SEASONS[int(self.when[5:7])]
+
+    @property
+    def weather(self) -> tuple[str, ...]:
+        """What makes the visit hard to recognise beyond its sky: ``"fog"``, ``"snow"``, ``"wet"``."""
+        return tuple(name for name, amount in (("fog", self.fog), ("snow", self.snow), ("wet", self.wetness))
+                     if amount)
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
