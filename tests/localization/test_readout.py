@@ -7,6 +7,7 @@ import pytest
 from sfaloc.localization.baselines import NearestNeighbourLocalizer
 from sfaloc.localization.readout import (
     READOUTS,
+    CodebookReadout,
     KNNReadout,
     LinearReadout,
     QuadraticReadout,
@@ -160,6 +161,57 @@ def test_rbf_with_fewer_points_than_centres_uses_them_all(rng):
     np.testing.assert_allclose(one.predict(out[:1]), xy[:1], atol=1e-9)
 
 
+# --------------------------------------------------------------------------- codebook
+
+
+def test_codebook_prototype_positions_are_cluster_means_and_predictions_interpolate():
+    # two well-separated clusters of outputs, each at one place: prototypes = the clusters
+    out = np.array([[0.0, 0.0], [0.0, 0.2], [10.0, 10.0], [10.0, 10.2]])
+    xy = np.array([[1.0, 1.0], [1.0, 3.0], [-4.0, 5.0], [-6.0, 5.0]])
+    m = CodebookReadout(n_centres=2, k=1).fit(out, xy)
+    got = sorted(map(tuple, m.positions_))
+    assert got == [(-5.0, 5.0), (1.0, 2.0)]
+    np.testing.assert_allclose(m.predict(np.array([[0.1, 0.1], [9.0, 9.0]])), [[1.0, 2.0], [-5.0, 5.0]])
+    # k = 2: inverse-distance weights; halfway between the prototypes -> the mean of their places
+    m2 = CodebookReadout(n_centres=2, k=2).fit(out, xy)
+    mid = (m2.centres_.mean(0) * m2.std_ + m2.mean_)[None]
+    np.testing.assert_allclose(m2.predict(mid), [[-2.0, 3.5]], atol=1e-9)
+    # an output on a prototype takes that prototype's place alone
+    on = m2.centres_[:1] * m2.std_ + m2.mean_
+    np.testing.assert_allclose(m2.predict(on), m2.positions_[:1], atol=1e-6)
+
+
+def test_codebook_beats_linear_on_a_closed_loop_and_stays_in_the_hull(rng):
+    out, xy = loop_data(rng, 1000)
+    out_t, xy_t = loop_data(rng, 500)
+    cb = localization_errors(CodebookReadout(n_centres=100).fit(out, xy).predict(out_t), xy_t).mean()
+    lin = localization_errors(LinearReadout().fit(out, xy).predict(out_t), xy_t).mean()
+    print(f"rounded-square loop: linear {lin:.3f} m, codebook (100 prototypes) {cb:.3f} m")
+    assert cb < 0.2 and cb < lin / 4
+    # outputs far outside anything trained on: answers stay among the training places
+    wild = rng.normal(0, 1000, (200, 4))
+    p = CodebookReadout(n_centres=100).fit(out, xy).predict(wild)
+    assert np.abs(p).max() <= np.abs(xy).max() + 1e-9
+    q = LinearReadout().fit(out, xy).predict(wild)
+    assert np.abs(q).max() > 100  # what the paper's readout does with them
+
+
+def test_codebook_size_fixed_and_deterministic(rng):
+    sizes = []
+    for n in (500, 2000):
+        out, xy = loop_data(rng, n)
+        m = CodebookReadout(n_centres=50).fit(out, xy)
+        assert m.centres_.shape == (50, 4) and m.positions_.shape == (50, 2)
+        sizes.append(m.nbytes)
+    assert sizes[0] == sizes[1] == (50 * 4 + 50 * 2 + 4 + 4) * 8
+    assert not CodebookReadout.stores_training
+    out, xy = loop_data(rng, 300)
+    a, b = CodebookReadout(40, seed=1).fit(out, xy), CodebookReadout(40, seed=1).fit(out, xy)
+    np.testing.assert_array_equal(a.predict(out), b.predict(out))
+    few = CodebookReadout(n_centres=300, k=3).fit(out[:2], xy[:2])  # fewer images than prototypes and k
+    assert few.centres_.shape == (2, 4) and np.all(np.isfinite(few.predict(out[:5])))
+
+
 # --------------------------------------------------------------------------- kNN
 
 
@@ -216,8 +268,8 @@ def test_common_interface(rng, name):
 
 
 def test_make_readout_names_and_kwargs():
-    assert set(READOUTS) == {"linear", "quadratic", "rbf", "knn"}
-    with pytest.raises(ValueError, match="unknown readout 'spline'.*linear, quadratic, rbf, knn"):
+    assert set(READOUTS) == {"linear", "quadratic", "rbf", "codebook", "knn"}
+    with pytest.raises(ValueError, match="unknown readout 'spline'.*linear, quadratic, rbf, codebook, knn"):
         make_readout("spline")
     assert make_readout("knn", k=3).k == 3
     m = make_readout("rbf", n_centres=7, width=0.5, alpha=0.1, seed=2)
@@ -252,7 +304,8 @@ def test_input_errors(rng, name):
 @pytest.mark.parametrize("make", [
     lambda: RBFReadout(n_centres=0), lambda: RBFReadout(width=-1.0), lambda: RBFReadout(width=np.nan),
     lambda: RBFReadout(alpha=-1e-3), lambda: RBFReadout(seed=1.5), lambda: QuadraticReadout(alpha=np.inf),
-    lambda: KNNReadout(k=0), lambda: KNNReadout(k=True),
+    lambda: KNNReadout(k=0), lambda: KNNReadout(k=True), lambda: CodebookReadout(n_centres=0),
+    lambda: CodebookReadout(k=1.5), lambda: CodebookReadout(seed="a"),
 ])
 def test_bad_parameters(make):
     with pytest.raises(ValueError):

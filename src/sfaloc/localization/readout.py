@@ -10,9 +10,11 @@ the accuracy. The readouts here share one small interface, :class:`Readout`:
 fitted model's arrays: what a robot must store) and ``stores_training``.
 
 Model size
-    :class:`LinearReadout`, :class:`QuadraticReadout` and :class:`RBFReadout` (Gaussian
-    features on a *fixed* number of centres found by k-means) have a size that does not depend
-    on the number of training images (``stores_training = False``). :class:`KNNReadout` keeps
+    :class:`LinearReadout`, :class:`QuadraticReadout`, :class:`RBFReadout` (Gaussian
+    features on a *fixed* number of centres found by k-means) and :class:`CodebookReadout` (a
+    fixed number of prototype outputs, each with the mean position of the training images it
+    stands for) have a size that does not depend on the number of training images
+    (``stores_training = False``). :class:`KNNReadout` keeps
     every training output and position (``stores_training = True``): its size, and its time per
     query, grow with the training set, like the nearest-neighbour baseline
     (:class:`sfaloc.localization.baselines.NearestNeighbourLocalizer`).
@@ -43,6 +45,7 @@ __all__ = [
     "LinearReadout",
     "QuadraticReadout",
     "RBFReadout",
+    "CodebookReadout",
     "KNNReadout",
     "READOUTS",
     "make_readout",
@@ -327,6 +330,71 @@ class RBFReadout(Readout):
         return [self.mean_, self.std_, self.centres_, self.coef_, self.intercept_]
 
 
+class CodebookReadout(Readout):
+    """A fixed number of prototypes in (standardised) output space, each labelled with a place.
+
+    Fit: ``n_centres`` prototypes by seeded k-means on the standardised training outputs (as
+    :class:`RBFReadout` places its centres); each prototype's position is the mean true position
+    of the training images nearest to it (a prototype no image is nearest to is dropped).
+    Predict: the mean of the positions of the ``k`` prototypes nearest to the image's outputs,
+    weighted by the inverse of their distance. A compressed map in SFA output space: its size is
+    ``n_centres`` x (k outputs + 2), whatever the number of training images; it grows with the
+    area the robot must know (how many places need their own prototype), not with how many
+    times the robot has seen them.
+
+    Its answers are weighted means of training positions, so they lie in the convex hull of the
+    places trained on: an image unlike any training image cannot be placed outside the area
+    (it is placed at the nearest prototypes' places, and :func:`novelty` flags it).
+
+    Parameters
+    ----------
+    n_centres : int
+        Number of prototypes (fewer if there are fewer training outputs: then all of them).
+    k : int
+        Prototypes averaged per prediction (fewer if fewer prototypes remain).
+    seed : int
+        Seed of the k-means.
+
+    Attributes (after fit): ``mean_, std_ (k,)``; ``centres_ (C, k)`` standardised;
+    ``positions_ (C, 2)`` metres.
+    """
+
+    def __init__(self, n_centres: int = 300, k: int = 3, seed: int = 0) -> None:
+        super().__init__()
+        self.n_centres = _check_positive_int(n_centres, "n_centres")
+        self.k = _check_positive_int(k, "k")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValueError(f"seed must be an integer, got {seed!r}")
+        self.seed = int(seed)
+        self.mean_ = self.std_ = self.centres_ = self.positions_ = None
+
+    def _fit(self, x, y):
+        self.mean_, self.std_ = _scaling(x)
+        z = (x - self.mean_) / self.std_
+        centres = z.copy() if len(z) <= self.n_centres else _kmeans(z, self.n_centres, self.seed)
+        assign = nearest(z, centres, 1)[0][:, 0]
+        counts = np.bincount(assign, minlength=len(centres))
+        sums = np.zeros((len(centres), 2))
+        np.add.at(sums, assign, y)
+        used = counts > 0
+        self.centres_ = centres[used]
+        self.positions_ = sums[used] / counts[used, None]
+        self._centres_sq = np.einsum("ij,ij->i", self.centres_, self.centres_)
+
+    def _predict(self, x):
+        z = (x - self.mean_) / self.std_
+        k = min(self.k, len(self.centres_))
+        idx, part = nearest(z, self.centres_, k, self._centres_sq)
+        dist = np.sqrt(np.maximum(part + np.einsum("ij,ij->i", z, z)[:, None], 0.0))
+        # inverse-distance weights; an output on a prototype (distance ~0) takes its place alone
+        w = 1.0 / np.maximum(dist, 1e-12)
+        w /= w.sum(axis=1, keepdims=True)
+        return np.einsum("mk,mkd->md", w, self.positions_[idx])
+
+    def _arrays(self):
+        return [self.mean_, self.std_, self.centres_, self.positions_]
+
+
 class KNNReadout(Readout):
     """Mean position of the ``k`` nearest training outputs (Euclidean, standardised outputs).
 
@@ -362,6 +430,7 @@ READOUTS: dict[str, type[Readout]] = {
     "linear": LinearReadout,
     "quadratic": QuadraticReadout,
     "rbf": RBFReadout,
+    "codebook": CodebookReadout,
     "knn": KNNReadout,
 }
 
