@@ -141,3 +141,86 @@ def test_a_readout_is_a_model_parameter_and_the_map_has_none(year_world):
     # the same SFA model (same outputs), another map from its outputs to the position
     np.testing.assert_array_equal(lin.test_outputs, rbf.test_outputs)
     assert not np.array_equal(lin.pred, rbf.pred)
+
+
+def _with_test_images(ds, test: int, panoramas: np.ndarray):
+    """A copy of dataset ``ds`` whose recording ``test`` shows ``panoramas`` (same poses), with an
+    identity of its own so that no cached feature of ``ds`` is taken for it."""
+    from dataclasses import replace as dc_replace
+
+    recs = list(ds.recordings)
+    recs[test] = dc_replace(recs[test], panoramas=panoramas)
+    manifest = {**ds.manifest, "checksums": {**ds.manifest["checksums"], "altered": f"test {test}"}}
+    return dc_replace(ds, recordings=recs, manifest=manifest)
+
+
+def test_no_answer_outside_the_area_and_unusual_images_are_flagged(world):
+    """A test image unlike any training image (the panoramas turned upside down and inverted) makes
+    the paper's linear readout extrapolate; the answers stay in the area, and the run says by how
+    much the raw answers were outside and how novel each image was."""
+    from sfaloc.world.trajectory import AREA_SIZE
+
+    params = ModelParams(linear_dim=10, n_rows=10)
+    train, test = (0, 1), 2
+    normal = run_method("fourier-position", world, train, test, params=params, use_cache=False)
+    odd = _with_test_images(world, test, 255 - world.recordings[test].panoramas[:, ::-1])
+    wild = run_method("fourier-position", odd, train, test, params=params, use_cache=False)
+    for res in (normal, wild):
+        assert np.abs(res.pred).max() <= AREA_SIZE / 2
+        assert res.errors.max() <= AREA_SIZE * np.sqrt(2)
+        assert res.novelty.shape == res.outside_m.shape == (len(res.true),) and res.novelty.min() >= 0
+        assert res.in_sample_errors.shape == (len(res.train_positions),)
+    print(f"raw answers outside the area: normal {normal.outside_m.max():.1f} m, odd {wild.outside_m.max():.1f} m; "
+          f"novelty median normal {np.median(normal.novelty):.2f}, odd {np.median(wild.novelty):.2f}")
+    assert wild.outside_m.max() > 5.0  # the raw linear answers left the area by metres
+    assert normal.outside_m.max() < 1.0  # a normal image: at most a step beyond the route's edge
+    assert np.median(wild.novelty) > 10 * max(np.median(normal.novelty), 0.1)
+    # the model's error on its own images is below its error on the unseen condition
+    assert normal.in_sample_mean < normal.mean
+    # the codebook readout answers among the training places even unbounded
+    cb = run_method("fourier-position", odd, train, test, params=replace(params, readout="codebook"), use_cache=False)
+    assert cb.outside_m.max() == 0.0
+    assert normal.p95 == pytest.approx(np.percentile(normal.errors, 95))
+
+
+def test_ablations_are_model_parameters(world):
+    """Normalised rows and the one-step (unexpanded) model run end to end and are other models."""
+    from sfaloc.sfa import LinearSFA
+
+    params = ModelParams(linear_dim=10, n_rows=10)
+    base = run_method("fourier-position", world, (0, 1), 2, params=params, use_cache=False)
+    flat = run_method("fourier-position", world, (0, 1), 2, params=replace(params, expansion="none"), use_cache=False)
+    assert isinstance(flat.model, LinearSFA) and flat.test_outputs.shape == base.test_outputs.shape
+    norm = run_method("nn-fourier", world, (0, 1), 2, params=replace(params, normalise=True), use_cache=False)
+    plain = run_method("nn-fourier", world, (0, 1), 2, params=params, use_cache=False)
+    assert not np.array_equal(norm.pred, plain.pred) or norm.novelty.tolist() != plain.novelty.tolist()
+    hier = run_method("hierarchical-position", world, (0, 1), 2, params=replace(params, normalise=True),
+                      use_cache=False)
+    assert np.isfinite(hier.errors).all()
+    with pytest.raises(ValueError, match="unknown expansion 'cubic'"):
+        ModelParams(expansion="cubic")
+    with pytest.raises(ValueError, match="normalise must be True or False"):
+        ModelParams(normalise=1)
+
+
+def test_error_detail_averages_the_repeats():
+    from sfaloc.localization.experiment import RunResult, error_detail
+
+    def run(errors, outside, novelty, in_sample):
+        e = np.asarray(errors, float)
+        z = np.zeros((len(e), 2))
+        return RunResult("m", (0,), 1, z, z, e, z, z, z, np.zeros(0), 0.0, in_sample_errors=np.asarray(in_sample, float),
+                         novelty=np.asarray(novelty, float), outside_m=np.asarray(outside, float))
+
+    results = {("m", 0, 3): run([1, 2, 3, 10], [0, 0, 2.5, 0], [0, 0, 1, 3], [0.5, 0.5]),
+               ("m", 1, 3): run([2, 2, 2, 2], [0, 0, 0, 0.5], [0, 0, 0, 0], [1.0, 2.0]),
+               ("m", 0, 2): run([9, 9, 9, 9], [9, 9, 9, 9], [9, 9, 9, 9], [9, 9]),
+               ("other", 0, 3): run([0, 0, 0, 0], [0] * 4, [0] * 4, [0, 0])}
+    (row,) = error_detail(results, ["m", "missing"], 3)
+    assert row["repeats"] == 2
+    assert row["mean_m"] == pytest.approx((4.0 + 2.0) / 2)
+    assert row["median_m"] == pytest.approx((2.5 + 2.0) / 2)
+    assert row["p95_m"] == pytest.approx((np.percentile([1, 2, 3, 10], 95) + 2.0) / 2)
+    assert row["in_sample_mean_m"] == pytest.approx((0.5 + 1.5) / 2)
+    assert row["outside_max_m"] == 2.5 and row["far_outside_frac"] == pytest.approx(1 / 8)
+    assert row["novelty_median"] == pytest.approx((0.5 + 0.0) / 2)

@@ -48,6 +48,10 @@ _CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
          "pca": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines")}
 
 
+#: The Fourier model's second step (:attr:`ModelParams.expansion`).
+EXPANSIONS = ("quadratic", "none")
+
+
 @dataclass(frozen=True)
 class ModelParams:
     """Parameters of the models (the paper's values where stated, else our defaults).
@@ -70,8 +74,19 @@ class ModelParams:
             recordings' odometry at that error level instead (a drift sweep without rendering;
             :meth:`sfaloc.world.dataset.Dataset.odometry`).
         readout: how the model outputs become positions (:data:`sfaloc.localization.readout.READOUTS`):
-            ``"linear"`` the paper's least squares; ``"rbf"``, ``"quadratic"``, ``"knn"`` ours, beyond
-            the paper. For the SFA models and PCA; the nearest-neighbour map has none.
+            ``"linear"`` the paper's least squares; ``"quadratic"``, ``"rbf"``, ``"codebook"``,
+            ``"knn"`` ours, beyond the paper. For the SFA models and PCA; the nearest-neighbour map
+            has none.
+        expansion: the Fourier model's second step: ``"quadratic"`` the paper's (linear SFA to
+            ``linear_dim``, then quadratic SFA to ``output_dim``); ``"none"`` one linear SFA step
+            straight to ``output_dim`` (an ablation of ours: what the nonlinearity buys).
+        normalise: divide every panorama row by its mean brightness before any method sees it
+            (:func:`sfaloc.localization.fourier.normalise_row_brightness`; an ablation of ours:
+            what a one-line invariance buys, against what SFA learns).
+
+    Every method's answers are kept inside the robot's known area
+    (:data:`sfaloc.world.trajectory.AREA_SIZE`, :func:`sfaloc.localization.readout.bound_to_area`);
+    :attr:`RunResult.outside_m` says by how much each raw answer was outside it.
     """
 
     linear_dim: int = 20
@@ -84,12 +99,18 @@ class ModelParams:
     interleave: bool = False
     odometry_level: float | None = None
     readout: str = "linear"
+    expansion: str = "quadratic"
+    normalise: bool = False
 
     def __post_init__(self):
         from sfaloc.localization.readout import READOUTS
 
         if self.readout not in READOUTS:
             raise ValueError(f"unknown readout {self.readout!r}; choose one of {', '.join(READOUTS)}")
+        if self.expansion not in EXPANSIONS:
+            raise ValueError(f"unknown expansion {self.expansion!r}; choose one of {', '.join(EXPANSIONS)}")
+        if not isinstance(self.normalise, bool):
+            raise ValueError(f"normalise must be True or False, got {self.normalise!r}")
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -110,6 +131,13 @@ class RunResult:
         train_positions: (N_train, 2) true positions of the training images.
         delta: (k,) Delta values of the training outputs in training order (SFA only).
         seconds: training time (fresh computation; from the cache it is the stored value).
+        in_sample_errors: (N_train,) errors of the same model on its own training images, metres
+            (what the readout loses, beside what the unseen condition costs: :attr:`errors`).
+        novelty: (N,) per test image, how far what the method reads of it (SFA outputs, PCA
+            components, or the features for nearest neighbour) lies outside the box of the
+            training images' (:func:`sfaloc.localization.readout.novelty`, training stds; 0 inside).
+        outside_m: (N,) how far each raw answer lay outside the area before it was bounded
+            into it, metres (0 inside). ``pred`` is the bounded answer.
         model_path: where the trained SFA model is cached (``None`` for the baselines or
             without the cache); :meth:`load_model` reads it.
     """
@@ -125,6 +153,9 @@ class RunResult:
     train_positions: np.ndarray
     delta: np.ndarray
     seconds: float
+    in_sample_errors: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    novelty: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    outside_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra: dict = field(default_factory=dict)
     model: object = None
     model_path: str | None = None
@@ -147,6 +178,16 @@ class RunResult:
     def median(self) -> float:
         return float(np.median(self.errors))
 
+    @property
+    def p95(self) -> float:
+        """95th percentile of the test errors, metres."""
+        return float(np.percentile(self.errors, 95))
+
+    @property
+    def in_sample_mean(self) -> float:
+        """Mean error on the model's own training images, metres."""
+        return float(np.mean(self.in_sample_errors))
+
 
 def code_hash(method: str) -> str:
     """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`)."""
@@ -165,18 +206,23 @@ _FEATURES_KEPT = 4
 def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
     """Per-recording model inputs (``kind`` ``"fourier"`` or ``"raw"``): Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
 
+    With ``params.normalise`` the panoramas' rows are divided by their mean brightness first
+    (float32 panoramas for the raw kind).
+
     The Fourier features of a dataset are computed once per process and shared (read-only) by
     every run on it: notebook 06 makes hundreds of runs on the same ten recordings, and
     computing their features was most of each fast run's time.
     """
+    from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
+
+    norm = normalise_row_brightness if params.normalise else (lambda p: p)
     if kind != "fourier":
-        return [r.panoramas for r in ds.recordings]
-    key = (ds.name, dataset_checksum(ds), params.n_rows, params.n_coeffs)
+        return [norm(r.panoramas) for r in ds.recordings]
+    key = (ds.name, dataset_checksum(ds), params.n_rows, params.n_coeffs, params.normalise)
     feats = _FEATURES.get(key)
     if feats is None:
-        from sfaloc.localization.fourier import fourier_features
-
-        feats = [fourier_features(r.panoramas, n_rows=params.n_rows, n_coeffs=params.n_coeffs) for r in ds.recordings]
+        feats = [fourier_features(norm(r.panoramas), n_rows=params.n_rows, n_coeffs=params.n_coeffs)
+                 for r in ds.recordings]
         for f in feats:
             f.flags.writeable = False
         while len(_FEATURES) >= _FEATURES_KEPT:
@@ -191,10 +237,13 @@ def _ordering(method: str) -> str:
 
 def make_model(kind: str, params: ModelParams, seed: int = 0):
     """An unfitted SFA model of ``kind`` (``"fourier"``: the two-step model on Fourier features,
-    ``"hierarchical"``: the network on raw panoramas) with ``params``."""
+    or one linear step with ``params.expansion == "none"``; ``"hierarchical"``: the network on
+    raw panoramas) with ``params``."""
     if kind == "fourier":
-        from sfaloc.sfa import TwoStepSFA
+        from sfaloc.sfa import LinearSFA, TwoStepSFA
 
+        if params.expansion == "none":
+            return LinearSFA(output_dim=params.output_dim)
         return TwoStepSFA(linear_dim=params.linear_dim, output_dim=params.output_dim)
     if kind == "hierarchical":
         from sfaloc.sfa.hierarchy import HierarchicalSFA, HierarchyConfig
@@ -206,9 +255,10 @@ def make_model(kind: str, params: ModelParams, seed: int = 0):
 
 def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int) -> RunResult:
     from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
-    from sfaloc.localization.readout import make_readout
+    from sfaloc.localization.readout import bound_to_area, make_readout, novelty
     from sfaloc.localization.regression import localization_errors
     from sfaloc.localization.reorder import build_sequence, gather
+    from sfaloc.world.trajectory import AREA_SIZE
 
     kind = method.split("-")[0]
     if kind == "nn" and params.readout != "linear":
@@ -231,30 +281,38 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     t0 = time.perf_counter()
     model, delta = None, np.zeros(0)
     if kind == "nn":
-        nn = NearestNeighbourLocalizer().fit(np.concatenate(chunks), train_pos)
-        seconds = time.perf_counter() - t0
-        pred = nn.predict(test_x)
-        train_out = test_out = np.zeros((0, 0))
-    elif kind == "pca":
         train_x = np.concatenate(chunks)
-        pca = PCARegressor(n_components=params.output_dim).fit(train_x, train_pos)
+        nn = NearestNeighbourLocalizer().fit(train_x, train_pos)
         seconds = time.perf_counter() - t0
-        train_out, test_out = pca.transform(train_x), pca.transform(test_x)
-        # the linear readout of PCA's components is PCARegressor's own regression
-        pred = pca.predict(test_x) if params.readout == "linear" else \
-            make_readout(params.readout).fit(train_out, train_pos).predict(test_out)
+        raw, raw_in = nn.predict(test_x), nn.predict(train_x)
+        train_out = test_out = np.zeros((0, 0))
+        novel = novelty(test_x, train_x)  # nearest neighbour reads the features themselves
     else:
-        model = make_model(kind, params, seed).fit(chunks)
-        seconds = time.perf_counter() - t0
-        delta = np.asarray(model.delta_)
-        train_out = np.concatenate([model.transform(c) for c in chunks])
-        test_out = model.transform(test_x)
-        pred = make_readout(params.readout).fit(train_out, train_pos).predict(test_out)
+        if kind == "pca":
+            train_x = np.concatenate(chunks)
+            reader = PCARegressor(n_components=params.output_dim).fit(train_x, train_pos)
+            seconds = time.perf_counter() - t0
+            train_out, test_out = reader.transform(train_x), reader.transform(test_x)
+        else:
+            model = make_model(kind, params, seed).fit(chunks)
+            seconds = time.perf_counter() - t0
+            delta = np.asarray(model.delta_)
+            train_out = np.concatenate([model.transform(c) for c in chunks])
+            test_out = model.transform(test_x)
+        # the linear readout of PCA's components is PCARegressor's own regression
+        readout = reader.regressor_ if kind == "pca" and params.readout == "linear" else \
+            make_readout(params.readout).fit(train_out, train_pos)
+        raw, raw_in = readout.predict(test_out), readout.predict(train_out)
+        novel = novelty(test_out, train_out)
+    half = AREA_SIZE / 2
+    pred = bound_to_area(raw, half)
+    outside = localization_errors(raw, pred)  # distance from each raw answer to the area
     errors = localization_errors(pred, true)
+    in_sample = localization_errors(bound_to_area(raw_in, half), train_pos)
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
-                     train_positions=train_pos, delta=delta, seconds=float(seconds),
-                     extra={"sequence": seq.summary()}, model=model)
+                     train_positions=train_pos, delta=delta, seconds=float(seconds), in_sample_errors=in_sample,
+                     novelty=novel, outside_m=outside, extra={"sequence": seq.summary()}, model=model)
 
 
 def run_method(method: str, ds, train, test: int, params: ModelParams = ModelParams(), seed: int = 0,
@@ -294,8 +352,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
     if slow:
         print(f"{res.seconds:.0f} s", flush=True)
     if use_cache:
-        arrays = {k: getattr(res, k) for k in ("pred", "true", "errors", "train_outputs", "test_outputs",
-                                               "train_positions", "delta")}
+        arrays = {k: getattr(res, k) for k in _ARRAYS}
         meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
                 "key": key}
         if res.model is not None:
@@ -307,10 +364,14 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
     return res
 
 
+_ARRAYS = ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta",
+           "in_sample_errors", "novelty", "outside_m")
+
+
 def _load_result(path: Path) -> RunResult:
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
-        arrays = {k: z[k] for k in ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta")}
+        arrays = {k: z[k] for k in _ARRAYS}
     model_path = str(path.with_name(meta["model_path"])) if meta.get("model_path") else None
     if model_path is not None and not Path(model_path).exists():
         raise ValueError(f"cached model {model_path} is missing")
@@ -372,8 +433,9 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
     ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
     all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
 
-    ``rows``: one dict per (method, repeat, n) with the mean and median error in metres and the
-    training time; ``results``: the matching :class:`RunResult` objects, keyed
+    ``rows``: one dict per (method, repeat, n) with the mean, median and 95th-percentile error and
+    the in-sample mean error in metres, how far the furthest raw answer lay outside the area
+    (``outside_max_m``, before it was bounded) and the training time; ``results``: the matching :class:`RunResult` objects, keyed
     ``(method, repeat, n)``.
     """
     from sfaloc.progress import progress
@@ -391,8 +453,36 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
         res = run_method(method, ds, s["train"], s["test"], params=params, seed=seed + s["repeat"], profile=profile)
         results[(method, s["repeat"], s["n"])] = res
         rows.append({"method": method, "repeat": s["repeat"], "n": s["n"], "test": s["test"],
-                     "mean_m": res.mean, "median_m": res.median, "train_s": res.seconds})
+                     "mean_m": res.mean, "median_m": res.median, "p95_m": res.p95, "in_sample_m": res.in_sample_mean,
+                     "outside_max_m": float(res.outside_m.max()), "train_s": res.seconds})
     return rows, results
+
+
+def error_detail(results: dict, methods, n: int) -> list[dict]:
+    """One row per method: its errors at ``n`` training conditions in detail, over the repeats.
+
+    ``results``: :func:`run_incremental`'s ``{(method, repeat, n): RunResult}``. Each row has the
+    mean over the repeats of the runs' mean, median and 95th-percentile test errors and of their
+    mean error on the training images themselves (``in_sample_mean_m``: what the readout loses,
+    without the unseen condition), the furthest any raw answer lay outside the area before it was
+    bounded (``outside_max_m``), the fraction of test views whose raw answer was more than 1 m
+    outside it (``far_outside_frac``), and the median novelty of the test views
+    (:func:`sfaloc.localization.readout.novelty`). Metres; methods not run at ``n`` are left out.
+    """
+    rows = []
+    for m in methods:
+        runs = [r for (mm, _, nn), r in sorted(results.items(), key=lambda kv: kv[0][1]) if mm == m and nn == n]
+        if not runs:
+            continue
+        rows.append({"method": m, "n": int(n), "repeats": len(runs),
+                     "mean_m": float(np.mean([r.mean for r in runs])),
+                     "median_m": float(np.mean([r.median for r in runs])),
+                     "p95_m": float(np.mean([r.p95 for r in runs])),
+                     "in_sample_mean_m": float(np.mean([r.in_sample_mean for r in runs])),
+                     "outside_max_m": float(max(r.outside_m.max() for r in runs)),
+                     "far_outside_frac": float(np.mean(np.concatenate([r.outside_m > 1.0 for r in runs]))),
+                     "novelty_median": float(np.mean([np.median(r.novelty) for r in runs]))})
+    return rows
 
 
 def delta_of(chunks) -> np.ndarray:

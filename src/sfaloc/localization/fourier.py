@@ -25,7 +25,7 @@ import functools
 import cv2
 import numpy as np
 
-__all__ = ["fourier_features", "row_magnitudes", "dft_basis", "feature_distance", "to_grey", "RGB_TO_GREY"]
+__all__ = ["fourier_features", "row_magnitudes", "dft_basis", "feature_distance", "normalise_row_brightness", "to_grey", "RGB_TO_GREY"]
 
 #: ITU-R BT.601 luma weights for **RGB** channel order (our colour arrays are RGB, not
 #: OpenCV's BGR, so we do not use ``cv2.cvtColor(..., COLOR_BGR2GRAY)``).
@@ -153,6 +153,23 @@ def fourier_features(
         rows = np.ascontiguousarray(small.reshape(n_rows, n_cols, k).transpose(2, 0, 1), dtype=np.float64)
         out[start : start + k] = row_magnitudes(rows.reshape(k * n_rows, n_cols), basis).reshape(k, -1)
     return out
+
+
+def normalise_row_brightness(panoramas: np.ndarray) -> np.ndarray:
+    """Each panorama row divided by its own mean brightness (times 128): a one-line invariance.
+
+    ``(N, H, W)`` or ``(H, W)`` grey (or RGB, made grey first), uint8 or float ->
+    ``(N, H, W)`` float32 with every row's mean 128 (a row that is black everywhere stays 0).
+    A global change of light (a brighter lamp, a redder one seen in grey) scales each row's
+    grey levels; after this it no longer shows, neither in the raw rows nor in their Fourier
+    magnitudes (each magnitude of a row scales with the row). What it cannot remove: shadows
+    and highlights that move within a row, fog's loss of contrast, a snow-white ground.
+    ``ModelParams.normalise`` of :mod:`sfaloc.localization.experiment` applies it before every
+    method (an ablation of ours: what SFA learns against what this buys).
+    """
+    grey = to_grey(panoramas).astype(np.float32)
+    mean = grey.mean(axis=2, keepdims=True)
+    return np.divide(grey * 128.0, mean, out=np.zeros_like(grey), where=mean > 0)
 
 
 def feature_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
