@@ -224,3 +224,30 @@ def test_error_detail_averages_the_repeats():
     assert row["in_sample_mean_m"] == pytest.approx((0.5 + 1.5) / 2)
     assert row["outside_max_m"] == 2.5 and row["far_outside_frac"] == pytest.approx(1 / 8)
     assert row["novelty_median"] == pytest.approx((0.5 + 0.0) / 2)
+
+
+def test_every_readout_of_a_model_shares_its_cached_training(world, tmp_path, monkeypatch):
+    """A second readout of the same SFA model reads the stored model and outputs (no training);
+    its answers equal those of a fresh, uncached run."""
+    from sfaloc import paths
+    from sfaloc.localization import experiment
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)
+    params = ModelParams(linear_dim=6, n_rows=4)
+    lin = run_method("fourier-position", world, (0, 1), 2, params=params, profile="quick")
+    fits = []
+    real = experiment.make_model
+    monkeypatch.setattr(experiment, "make_model", lambda *a, **k: fits.append(a) or real(*a, **k))
+    cb = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"), profile="quick")
+    assert fits == []  # nothing trained again
+    assert cb.model_path == lin.model_path and cb.load_model().nbytes == lin.load_model().nbytes
+    np.testing.assert_array_equal(cb.test_outputs, lin.test_outputs)
+    fresh = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"),
+                       use_cache=False)
+    np.testing.assert_array_equal(cb.pred, fresh.pred)
+    assert len(fits) == 1
+    models = sorted(p.name for p in (tmp_path / "cache" / "quick").glob("*.model.npz"))
+    assert len(models) == 1, models
+    # another model parameter is another model
+    run_method("fourier-position", world, (0, 1), 2, params=replace(params, output_dim=4), profile="quick")
+    assert len(list((tmp_path / "cache" / "quick").glob("*.model.npz"))) == 2

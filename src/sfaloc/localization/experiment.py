@@ -189,9 +189,14 @@ class RunResult:
         return float(np.mean(self.in_sample_errors))
 
 
-def code_hash(method: str) -> str:
-    """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`)."""
-    return code_identity(*_CODE[method.split("-")[0]])
+def code_hash(method: str, readout: bool = True) -> str:
+    """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`).
+
+    ``readout=False``: without the readout module, for the cached model and its outputs, which do
+    not depend on it (a change of a readout re-reads the stored outputs; it trains nothing again).
+    """
+    mods = _CODE[method.split("-")[0]]
+    return code_identity(*(m for m in mods if readout or m != "sfaloc.localization.readout"))
 
 
 def dataset_checksum(ds) -> str:
@@ -253,7 +258,39 @@ def make_model(kind: str, params: ModelParams, seed: int = 0):
     raise ValueError(f"no SFA model of kind {kind!r}; kinds: fourier, hierarchical")
 
 
-def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int) -> RunResult:
+def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, stored):
+    """The SFA model of ``kind`` fitted on ``chunks`` and its outputs: ``(model, model_path, delta,
+    train_out, test_out, seconds)``.
+
+    ``stored``: ``(model_path, outputs_path)`` of the cache, or None. A model and its outputs do
+    not depend on the readout, so every readout of one model shares them: they are read from the
+    cache when there, else fitted and written (model first, then the outputs, each atomically, so
+    that an outputs file always has its model).
+    """
+    if stored is not None and stored[0].exists() and stored[1].exists():
+        try:
+            with np.load(stored[1], allow_pickle=False) as z:
+                out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]))
+            return (None, str(stored[0])) + out
+        except (OSError, ValueError, KeyError):
+            stored[1].unlink(missing_ok=True)  # damaged: fit again
+    t0 = time.perf_counter()
+    model = make_model(kind, params, seed).fit(chunks)
+    seconds = time.perf_counter() - t0
+    delta = np.asarray(model.delta_)
+    train_out = np.concatenate([model.transform(c) for c in chunks])
+    test_out = model.transform(test_x)
+    model_path = None
+    if stored is not None:
+        model.save(stored[0])
+        atomic.write_npz(stored[1], delta=delta, train_outputs=train_out, test_outputs=test_out,
+                         seconds=np.array(seconds))
+        model_path = str(stored[0])
+    return model, model_path, delta, train_out, test_out, seconds
+
+
+def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int,
+                 stored=None) -> RunResult:
     from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
     from sfaloc.localization.readout import bound_to_area, make_readout, novelty
     from sfaloc.localization.regression import localization_errors
@@ -279,7 +316,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     test_x = feats[test][te]
     true = ds.recordings[test].poses[te, :2]
     t0 = time.perf_counter()
-    model, delta = None, np.zeros(0)
+    model, model_path, delta = None, None, np.zeros(0)
     if kind == "nn":
         train_x = np.concatenate(chunks)
         nn = NearestNeighbourLocalizer().fit(train_x, train_pos)
@@ -294,11 +331,8 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
             seconds = time.perf_counter() - t0
             train_out, test_out = reader.transform(train_x), reader.transform(test_x)
         else:
-            model = make_model(kind, params, seed).fit(chunks)
-            seconds = time.perf_counter() - t0
-            delta = np.asarray(model.delta_)
-            train_out = np.concatenate([model.transform(c) for c in chunks])
-            test_out = model.transform(test_x)
+            model, model_path, delta, train_out, test_out, seconds = _model_outputs(kind, params, seed, chunks,
+                                                                                      test_x, stored)
         # the linear readout of PCA's components is PCARegressor's own regression
         readout = reader.regressor_ if kind == "pca" and params.readout == "linear" else \
             make_readout(params.readout).fit(train_out, train_pos)
@@ -312,7 +346,8 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds), in_sample_errors=in_sample,
-                     novelty=novel, outside_m=outside, extra={"sequence": seq.summary()}, model=model)
+                     novelty=novel, outside_m=outside, extra={"sequence": seq.summary()}, model=model,
+                     model_path=model_path)
 
 
 def run_method(method: str, ds, train, test: int, params: ModelParams = ModelParams(), seed: int = 0,
@@ -345,21 +380,24 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
             return _load_result(path)
         except (OSError, ValueError, KeyError):
             path.unlink(missing_ok=True)  # damaged cache entry: recompute
-    slow = method.startswith("hierarchical")
+    stored = None
+    if use_cache and method.split("-")[0] in ("fourier", "hierarchical"):
+        # the model and its outputs, shared by every readout of it (see _model_outputs)
+        model_key = {**key, "params": {**params.to_dict(), "readout": None}, "code": code_hash(method, readout=False)}
+        stem = f"{method}-{digest(model_key, 20)}"
+        stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
+    slow = method.startswith("hierarchical") and not (stored and stored[0].exists() and stored[1].exists())
     if slow:  # the one step that takes long enough (tens of seconds) to announce
         print(f"training {method} on condition(s) {list(train)}, testing on {test} ...", end=" ", flush=True)
-    res = _fit_predict(method, ds, train, test, params, seed)
+    res = _fit_predict(method, ds, train, test, params, seed, stored)
     if slow:
         print(f"{res.seconds:.0f} s", flush=True)
     if use_cache:
         arrays = {k: getattr(res, k) for k in _ARRAYS}
         meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
                 "key": key}
-        if res.model is not None:
-            model_path = path.with_name(path.stem + ".model.npz")
-            res.model.save(model_path)
-            res.model_path = str(model_path)
-            meta["model_path"] = model_path.name
+        if res.model_path is not None:
+            meta["model_path"] = Path(res.model_path).name
         atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
     return res
 

@@ -66,6 +66,12 @@ class SFAModel:
         """The fitted model as (JSON-serialisable metadata, named arrays)."""
         raise NotImplementedError
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the fitted model's arrays (those :meth:`save` writes): what a robot must store."""
+        self._check_fitted("nbytes")
+        return int(sum(np.asarray(a).nbytes for a in self.to_state()[1].values()))
+
     @classmethod
     def from_state(cls, meta: dict, arrays: dict[str, np.ndarray]) -> "SFAModel":
         """A fitted model from the output of :meth:`to_state`."""
