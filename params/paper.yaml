@@ -49,3 +49,12 @@ datasets:
   linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
   n_rows: 30
   hier_ns: [1, 7, 12, 17, 23] # ours: the network at five points of the year (those of table-09-error-summary)
+10-readout:
+  linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
+  n_rows: 30
+  n_repeats: 10        # the orders of notebook 06 (its cache entries are shared)
+  hier_repeats: 3      # as notebook 06's hier_repeats
+11-harder-tests:
+  every: 6             # ours: 47 of the 279 poses per test set (13 sets, ~560 views rendered, a few minutes)
+  linear_dim: 20       # the paper's model (the runs of notebooks 06 and 10, from the cache)
+  n_rows: 30

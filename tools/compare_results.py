@@ -16,7 +16,7 @@ figures folder and compares the two cell by cell:
   unique), columns by header name; a row or column on one side only is a difference;
 * ``claims.md``: the claims are matched by their id (C1, C2, ...) and only the verdict is
   compared (the evidence column is prose with numbers and units);
-* timing tables (``table-07-*``) hold measured times, which differ per machine: they are
+* timing tables (``table-07-*``, ``table-10-cost*``) hold measured times, which differ per machine: they are
   compared and reported but flagged "timing: informational" and do not fail the check
   (``--strict-timing`` makes them count).
 
@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 ABS_TOL, REL_TOL = 0.05, 0.05
 #: tables whose numbers are measured times: reported, but not part of the verdict by default
-INFORMATIONAL = ("table-07-*",)
+INFORMATIONAL = ("table-07-*", "table-10-cost*")
 #: per file: the only columns compared besides the row key (None: all columns)
 ONLY_COLUMNS = {"claims.md": {"verdict"}}
 #: per file: how a row's key is read from its first cell (a regex whose group 1 is the key)

@@ -3,7 +3,7 @@
     .venv/bin/python tools/update_readme.py        (make readme, after make reproduce and make bench)
 
 Replaces the text between ``<!-- results:start -->`` and ``<!-- results:end -->`` with the
-generated tables (error per n, comparisons, timing ratios, claims, the year's tables) and copies the key figures
+generated tables (error per n, comparisons, timing ratios, claims, the year's tables, notebooks 10 and 11's) and copies the key figures
 to ``docs/`` so that the README shows them in a fresh clone; and the text between
 ``<!-- perf:start -->`` and ``<!-- perf:end -->`` with the performance table, from the
 benchmarks' JSON (``build/bench/``) and notebook 07's ``results-07-timing.json``. Nothing in
@@ -41,10 +41,18 @@ YEAR_TABLES = [
     ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run trained on at least half the visits"),
     ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run trained on at least half the visits"),
 ]
+# Beyond the paper (notebooks 10 and 11): the readout question, its cost, and the harder tests.
+BEYOND_TABLES = [
+    ("table-10-readouts.md", "Ours, beyond the paper (notebook 10): every model with every readout on the paper profile's unseen lighting at the largest n; in_sample_mean_m: the error on the model's own training images; stores_training: the readout keeps every training output (its size grows with the training set); mean over the condition orders (hierarchical: the first three)"),
+    ("table-10-targets.md", "Ours: the fixed-size SFA localizers against the nearest-neighbour map, paired over the condition orders (notebook 06's rule)"),
+    ("table-10-cost-summary.md", "Ours: memory and time per frame (features -> position, one frame at a time) with the fewest and the most training recordings, measured in one run"),
+    ("table-11-error-by-test-set.md", "Ours (notebook 11): mean error (m) on harder test sets, rendered under the unseen lighting: between and beside the route, turned round, and with one kind of change the training lightings did not contain; the paper's model is the row without a +readout"),
+]
 # (the year's strip of one place on every visit, fig-09-one-place-over-the-year, is 2 MB: in the
 # report's key figures, not in git)
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
-           "fig-09-error-in-date-order.png"]
+           "fig-09-error-in-date-order.png", "fig-10-readout-answers.png", "fig-10-cost-vs-map-size.png",
+           "fig-11-error-by-test-set.png"]
 
 
 BENCH = ROOT / "build" / "bench"
@@ -188,7 +196,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     or damaged, or the destination that cannot be written."""
     if not fig.is_dir():
         raise ValueError(f"the figures folder {shown(fig)} does not exist; run `make reproduce` first (or give --figures)")
-    missing = [n for n, _ in TABLES + YEAR_TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
+    missing = [n for n, _ in TABLES + YEAR_TABLES + BEYOND_TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
     missing += [n for n in ("results-07-timing.json", "claims.md") if not (fig / n).is_file()]
     if missing:
         raise ValueError(f"run `make reproduce` first; missing in {shown(fig)}/: {', '.join(missing)}")
@@ -199,7 +207,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
         if not path.is_file():
             raise ValueError(f"run `make bench` first; missing {shown(path)}")
     again = "run `make reproduce` again to rewrite it"
-    tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES + YEAR_TABLES}
+    tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES + YEAR_TABLES + BEYOND_TABLES}
     claims = _read_text(fig / "claims.md", again).strip().splitlines()
     timing = _read_json(fig / "results-07-timing.json", again)
     render_d = _read_json(render, "run `make bench` again to rewrite it")
@@ -221,6 +229,14 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
               f"![error in date order](docs/{FIGURES[3]})", ""]
     for name, caption in YEAR_TABLES:
         parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += ["### Beyond the paper: a better readout, its cost, and harder tests (notebooks 10 and 11)", "",
+              "Where each readout of the Fourier model's 8 slow outputs places the unseen lighting's views "
+              "(`fig-10-readout-answers`):", "", f"![readout answers](docs/{FIGURES[4]})", ""]
+    for name, caption in BEYOND_TABLES[:3]:
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += [f"![cost against map size](docs/{FIGURES[5]})", ""]
+    parts += [f"**{BEYOND_TABLES[3][1]}** (`figures/{BEYOND_TABLES[3][0]}`)", "", tables[BEYOND_TABLES[3][0]], "",
+              f"![error by test set](docs/{FIGURES[6]})", ""]
     readme = _replace(readme, START, END, parts, readme_path)
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:

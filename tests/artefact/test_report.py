@@ -62,6 +62,24 @@ def test_c3_evidence_says_which_side_is_better():
     assert "no clear difference" in evidence and "clear: " not in evidence
 
 
+def test_c4_is_judged_with_the_paper_readout_and_with_ours():
+    base = summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 0.8 * CHANCE})
+    base["mean_error_m"]["hierarchical-position+codebook"] = {"5": 0.2}
+    base["mean_error_m"]["nn-fourier"] = {"5": 0.1}
+    claims = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(base))}
+    verdict, evidence = claims["C4"]
+    # the paper's model does not localize; ours does: only partly the paper's claim
+    assert verdict == "partly supported"
+    assert f"{0.8 * CHANCE:.2f} m at n=5 with the paper's linear readout" in evidence
+    assert "with our codebook readout 0.20 m (nearest-neighbour map 0.10 m, 2.0x)" in evidence
+    assert evidence.endswith("only with a readout beyond the paper")
+    base["mean_error_m"]["hierarchical-position"]["5"] = 2.0  # the paper's model localizes too
+    assert verdicts(base)["C4"] == "supported"
+    base["mean_error_m"]["hierarchical-position"]["5"] = 0.9 * CHANCE
+    base["mean_error_m"]["hierarchical-position+codebook"]["5"] = 0.7 * CHANCE
+    assert verdicts(base)["C4"] == "not supported"
+
+
 def test_c1_needs_half_chance_and_c4_untestable_without_hierarchy():
     v = verdicts(summary({1: 6.0, 5: 0.6 * CHANCE}))
     assert v["C1"] == "not supported"

@@ -81,8 +81,8 @@ def test_the_year_gets_its_own_verdicts_below_the_lighting_table(figures):
     assert "fourier-position n=3 clearly better" in year["C3"][1]
     assert "1.00 vs 2.00 m (fourier-position clearly better)" in year["C3"][1]
     # The hierarchical model was run at n = 1 and 2 only: judged at its largest n.
-    assert year["C4"] == ("**supported**", "hierarchical model on raw panoramas: 2.50 m at n=2 "
-                                           "(the largest n it was run at; chance 6.00 m)")
+    assert year["C4"] == ("**supported**", "hierarchical model on raw panoramas: 2.50 m at n=2 with the paper's "
+                                           "linear readout (the largest n it was run at; chance 6.00 m)")
     # The lighting table is notebook 06's, C5 included, and the year's numbers are not in it.
     assert list(lighting) == [c for c, _ in CLAIMS]
     assert lighting["C1"][0] == "**not supported**" and "4.00 m at n=5" in lighting["C1"][1]

@@ -166,7 +166,8 @@ def test_the_repository_readme_round_trips(tmp_path):
     text = (root / "README.md").read_text()
     found = compare_results.readme_tables(text)
     assert [n for n, _, _ in found] == ([n for n, _ in update_readme.TABLES] + ["claims.md"]
-                                        + [n for n, _ in update_readme.YEAR_TABLES])
+                                        + [n for n, _ in update_readme.YEAR_TABLES]
+                                        + [n for n, _ in update_readme.BEYOND_TABLES])
     for name, _, table in found:
         assert table.header and table.rows, f"{name}: no table under its caption in README.md"
         lines = ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in [table.header] + table.rows]

@@ -543,3 +543,29 @@ def test_a_spec_recorded_before_a_field_existed_reads_as_its_default():
     old = json.loads(json.dumps(ident))
     del old["spec"]["route_noise"], old["spec"]["year"]
     assert recorded_identity(old) == ident
+
+
+def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
+    """Views at poses of a recording, rendered again, are that recording's frames; a Condition
+    object renders like the recording index it equals; other conditions differ; a second call
+    reads the cached file."""
+    from sfaloc.world.dataset import make_plan, render_extra_views
+    from sfaloc.world.probes import condition_of_kind
+
+    rec = world.recordings[1]
+    frames = [0, 7]
+    views = render_extra_views(world, rec.poses[frames], condition=1, threads=1)
+    for v, f in zip(views, frames):
+        np.testing.assert_array_equal(v, rec.omni(f))
+    cond = make_plan(world.spec)[2][1]
+    np.testing.assert_array_equal(render_extra_views(world, rec.poses[frames], condition=cond, threads=1), views)
+    fog = render_extra_views(world, rec.poses[frames[:1]], condition=condition_of_kind(cond, "fog"), threads=1)
+    assert np.abs(fog[0].astype(int) - views[0]).mean() > 2
+    import sfaloc.world.render as render
+
+    monkeypatch.setattr(render, "Renderer", None)  # a cached call renders nothing
+    np.testing.assert_array_equal(render_extra_views(world, rec.poses[frames], condition=1), views)
+    with pytest.raises(ValueError, match="condition must be a recording index in 0..2 or a Condition"):
+        render_extra_views(world, rec.poses[frames], condition=3)
+    with pytest.raises(ValueError, match="poses must be finite"):
+        render_extra_views(world, np.full((1, 3), np.nan))

@@ -33,7 +33,7 @@ METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1"
                  "pca-fourier": ("C4", "-.v")}
 #: A method with another readout than the paper's linear one is named ``<method>+<readout>``
 #: (notebook 09): the method's marker, drawn solid in the readout's colour.
-READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6"}
+READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "C1"}
 
 
 def method_style(name: str) -> tuple[str, str]:
@@ -41,6 +41,8 @@ def method_style(name: str) -> tuple[str, str]:
     if name in METHOD_STYLES:
         return METHOD_STYLES[name]
     base, _, readout = name.partition("+")
+    if base in METHOD_STYLES and readout == "linear":  # the paper's readout, named explicitly
+        return METHOD_STYLES[base]
     if base in METHOD_STYLES and readout in READOUT_COLOURS:
         return READOUT_COLOURS[readout], "-" + METHOD_STYLES[base][1][-1]
     return "k", "-o"
@@ -756,5 +758,157 @@ def error_by_visit(labels: Sequence[str], errors: Mapping[str, Sequence[float]],
     ax.set(ylabel="mean error on the visit [m]", ylim=(0, 1.6 * chance),
            title="Error on each test visit of the year (grey: fog, snow or wet ground)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    fig.tight_layout()
+    return fig
+
+
+# --- notebook 10: the readout question ---------------------------------------------------------
+
+
+def outputs_along_route(arc: np.ndarray, outputs: np.ndarray, condition: np.ndarray, n_outputs: int = 4,
+                        title: str = "", unseen: int | None = None) -> "plt.Figure":
+    """The first ``n_outputs`` slow outputs of training images against their place along the route.
+
+    ``arc``: (N,) place of each image as the fraction of the loop from its start (0..1);
+    ``outputs``: (N, k) model outputs; ``condition``: (N,) int, the recording each image is from
+    (one colour each; ``unseen``, the test recording, in black). Where the colours lie on one
+    curve the output ignores the condition; the curves' shapes (sines and cosines of the loop
+    phase, for a loop) are what a readout must read."""
+    fig, axes = plt.subplots(n_outputs, 1, figsize=(8, 1.3 * n_outputs + 0.6), sharex=True, squeeze=False)
+    order = np.argsort(arc, kind="stable")
+    for j, ax in enumerate(axes[:, 0]):
+        for c in np.unique(condition):
+            sel = order[condition[order] == c]
+            test = unseen is not None and int(c) == int(unseen)
+            ax.plot(arc[sel], outputs[sel, j], "x" if test else ".", ms=2.5 if test else 1.5,
+                    color="k" if test else f"C{int(c) % 10}",
+                    label=f"condition {int(c) + 1}" + (" (unseen)" if test else ""), zorder=3 if test else 2)
+        ax.set_ylabel(f"s{j + 1}")
+    axes[-1, 0].set_xlabel("place along the route (fraction of the loop from the start)")
+    axes[0, 0].legend(fontsize=6, ncol=6, markerscale=4, loc="lower left", bbox_to_anchor=(0.0, 1.0),
+                      borderaxespad=0.2, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def output_space(outputs: np.ndarray, arc: np.ndarray, pairs=((0, 1), (0, 2), (1, 2))) -> "plt.Figure":
+    """Scatter plots of pairs of slow outputs, each image coloured by its place along the route.
+
+    ``outputs``: (N, k); ``arc``: (N,) fraction of the loop (a cyclic colour map: the start and
+    the end of the loop, the same place, have the same colour). A loop in the outputs that does not
+    cross itself can be unrolled by a readout; a linear one can only project it."""
+    fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs) + 1.0, 3.4), squeeze=False,
+                             gridspec_kw={"wspace": 0.45})
+    for ax, (a, b) in zip(axes[0], pairs):
+        sc = ax.scatter(outputs[:, a], outputs[:, b], c=arc, cmap="twilight", s=2, vmin=0, vmax=1)
+        ax.set(xlabel=f"s{a + 1}", ylabel=f"s{b + 1}", aspect="equal")
+    fig.colorbar(sc, ax=axes.ravel().tolist(), label="place along the route (fraction of the loop)", shrink=0.8)
+    return fig
+
+
+def readout_answers(route_xy: np.ndarray, true_xy: np.ndarray, answers: Mapping[str, np.ndarray],
+                    half: float = 7.5) -> "plt.Figure":
+    """Where each readout places the test images, over the area (one panel per readout).
+
+    ``route_xy``: (M, 2) the route [m] (grey); ``true_xy``: (N, 2) true positions of the test
+    images; ``answers``: name -> (N, 2) predicted positions [m]. Each answer is joined to its true
+    position by a thin line, coloured by the place along the route; titles give the mean error."""
+    names = list(answers)
+    fig, axes = plt.subplots(1, len(names), figsize=(2.9 * len(names), 3.2), squeeze=False)
+    col = plt.get_cmap("twilight")(np.linspace(0, 1, len(true_xy), endpoint=False))
+    for ax, name in zip(axes[0], names):
+        p = np.asarray(answers[name])
+        ax.plot(*route_xy.T, color="0.75", lw=3, zorder=0)
+        for t, q, c in zip(true_xy, p, col):
+            ax.plot([t[0], q[0]], [t[1], q[1]], color=c, lw=0.5)
+        ax.scatter(*p.T, c=col, s=3, zorder=3)
+        err = float(np.mean(np.hypot(*(p - true_xy).T)))
+        ax.set(xlim=(-half, half), ylim=(-half, half), aspect="equal", xticks=[], yticks=[],
+               title=f"{name}\nmean error {err:.2f} m")
+    fig.tight_layout()
+    return fig
+
+
+def in_sample_vs_unseen(rows: Sequence[Mapping], reference: float | None = None) -> "plt.Figure":
+    """Mean error on the training images (in-sample) and on the unseen condition, per model.
+
+    ``rows``: dicts with ``label``, ``in_sample_mean_m``, ``mean_m`` (metres). ``reference``: the
+    nearest-neighbour map's unseen error [m] (a dashed line). Log scale: the errors span decades;
+    an error below 1 mm (a readout that stores its training images answers them exactly) is
+    drawn at 1 mm."""
+    floor = 1e-3
+    labels = [r["label"] for r in rows]
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 0.32 * len(rows) + 1.2))
+    ax.barh(y - 0.2, [max(r["in_sample_mean_m"], floor) for r in rows], 0.4, color="0.6",
+            label="its own training images")
+    ax.barh(y + 0.2, [max(r["mean_m"], floor) for r in rows], 0.4, color="C0", label="the unseen condition")
+    if reference is not None:
+        ax.axvline(reference, color="C3", ls="--", lw=1, label=f"nearest-neighbour map, unseen ({reference:.2f} m)")
+    ax.set_yticks(y, labels, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.set_xlim(left=floor / 1.5)
+    ax.set_xlabel("mean localization error [m] (log scale; below 1 mm drawn at 1 mm)")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def cost_vs_map_size(rows: Sequence[Mapping]) -> "plt.Figure":
+    """Model memory and time per frame against the number of training recordings, per method.
+
+    ``rows``: :func:`sfaloc.localization.cost.localization_cost` rows (``method``, ``n``,
+    ``model_bytes``, ``seconds_per_frame``, ``mean_m``). Three panels: bytes (log), microseconds per
+    frame (log) and the mean error [m], against n."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+    for m in dict.fromkeys(r["method"] for r in rows):
+        rr = sorted((r for r in rows if r["method"] == m), key=lambda r: r["n"])
+        col, st = method_style(m)
+        n = [r["n"] for r in rr]
+        axes[0].plot(n, [r["model_bytes"] / 1e3 for r in rr], st, color=col, label=m, ms=4)
+        axes[1].plot(n, [r["seconds_per_frame"] * 1e6 for r in rr], st, color=col, ms=4)
+        axes[2].plot(n, [r["mean_m"] for r in rr], st, color=col, ms=4)
+    axes[0].set(yscale="log", ylabel="model size [kB] (log)", title="memory")
+    axes[1].set(yscale="log", ylabel="time per frame [us] (log)", title="features -> position, one frame")
+    axes[2].set(ylabel="mean error on the unseen condition [m]", title="accuracy", ylim=(0, None))
+    for ax in axes:
+        ax.set_xlabel("training recordings n")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+# --- notebook 11: harder tests ---------------------------------------------------------------------
+
+
+def error_by_test_set(rows: Sequence[Mapping], methods: Sequence[str], chance: float) -> "plt.Figure":
+    """Mean error of each localizer on each test set, grouped by test set (notebook 11).
+
+    ``rows``: dicts with ``test_set``, ``method``, ``mean_m`` (metres), in the order of the test sets;
+    ``methods``: the localizers, one bar each per set (the model's colour, :func:`method_style`; hatched
+    with the paper's linear readout, solid with another, ``<method>+<readout>``); ``chance``:
+    the chance level [m] (dashed). Log scale, from 1 cm: the errors span from centimetres to metres."""
+    sets = list(dict.fromkeys(r["test_set"] for r in rows))
+    k = len(methods)
+    h = 0.8 / k
+    fig, ax = plt.subplots(figsize=(8, 0.42 * len(sets) * max(1, k / 3) + 1.4))
+    for j, m in enumerate(methods):
+        vals = [next((r["mean_m"] for r in rows if r["test_set"] == s and r["method"] == m), np.nan) for s in sets]
+        base, _, readout = m.partition("+")
+        col, _ = method_style(base)  # the model's colour; the paper's linear readout hatched, ours solid
+        paper = not readout and not m.startswith("nn")
+        ax.barh(np.arange(len(sets)) - 0.4 + (j + 0.5) * h, np.maximum(vals, 0.01), h, color=col,
+                label=m + (" (the paper's readout)" if paper else ""), hatch="//" if paper else None,
+                edgecolor="white", lw=0.3)
+    ax.axvline(chance, color="k", ls="--", lw=0.8, label=f"chance ({chance:.1f} m)")
+    ax.set_yticks(np.arange(len(sets)), sets, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.set_xlim(0.007, None)
+    ax.set_xlabel("mean localization error [m] (log scale; below 1 cm drawn at 1 cm)")
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(1.01, 0.0), borderaxespad=0)
     fig.tight_layout()
     return fig

@@ -132,13 +132,29 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
     else:
         out.append(("C3", "not testable here", "needs at least two training-set sizes"))
     # The hierarchical model may be trained at some n only (notebook 09): judge it at its largest n.
+    # Judged with the paper's linear readout and with the best of ours (rows hierarchical-position+<readout>):
+    # "performs well" holds outright when the paper's model localizes; only partly when it needs our readout.
     hn = max((n for n in ns if s.mean("hierarchical-position", n) is not None), default=None)
     if hn is not None:
         hp = s.mean("hierarchical-position", hn)
-        ok = hp < 0.5 * chance
-        out.append(("C4", "supported" if ok else "not supported",
-                    f"hierarchical model on raw panoramas: {hp:.2f} m at n={hn} "
-                    f"({'' if hn == last else 'the largest n it was run at; '}chance {chance:.2f} m)"))
+        ours = {m.partition("+")[2]: s.mean(m, hn) for m in s.mean_error_m
+                if m.startswith("hierarchical-position+") and s.mean(m, hn) is not None}
+        ev = (f"hierarchical model on raw panoramas: {hp:.2f} m at n={hn} with the paper's linear readout "
+              f"({'' if hn == last else 'the largest n it was run at; '}chance {chance:.2f} m)")
+        best_ro = min(ours, key=ours.get) if ours else None
+        if best_ro is not None:
+            ev += f"; with our {best_ro} readout {ours[best_ro]:.2f} m"
+            nn = s.mean("nn-fourier", hn)
+            if nn is not None:
+                ev += f" (nearest-neighbour map {nn:.2f} m, {ours[best_ro] / nn:.1f}x)" if nn > 0 else ""
+        if hp < 0.5 * chance:
+            verdict = "supported"
+        elif best_ro is not None and ours[best_ro] < 0.5 * chance:
+            verdict = "partly supported"
+            ev += ": only with a readout beyond the paper"
+        else:
+            verdict = "not supported"
+        out.append(("C4", verdict, ev))
     else:
         out.append(("C4", "not testable here", "hierarchical-position not run"))
     return out
@@ -353,6 +369,14 @@ KEY_FIGURES = [
     ("fig-09-one-place-over-the-year", "The year outdoors: the charging station on every visit of the year"),
     ("fig-09-error-in-date-order", "The year outdoors: error on the next visit against the number of visits so far, "
                                    "in date order from several starting dates"),
+    ("fig-10-readout-answers", "Ours, beyond the paper: where each readout of the Fourier model's slow outputs places "
+                               "the unseen condition's views (the paper's linear readout draws a shrunken loop)"),
+    ("fig-10-in-sample-vs-unseen", "Ours: each model and readout's error on its own training images and on the "
+                                   "unseen condition"),
+    ("fig-10-cost-vs-map-size", "Ours: memory and time per frame against the number of training recordings: "
+                                "the map grows, the SFA model with a fixed-size readout does not"),
+    ("fig-11-error-by-test-set", "Ours: harder tests — beside the route, between its places, turned round, and "
+                                 "under kinds of condition the training lightings did not contain"),
 ]
 
 

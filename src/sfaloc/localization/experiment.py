@@ -258,6 +258,17 @@ def make_model(kind: str, params: ModelParams, seed: int = 0):
     raise ValueError(f"no SFA model of kind {kind!r}; kinds: fourier, hierarchical")
 
 
+def bounded_answers(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A method's raw answers ``(M, 2)`` metres kept inside the robot's area, and by how much each
+    was outside it: ``(pred (M, 2), outside_m (M,))`` (:data:`sfaloc.world.trajectory.AREA_SIZE`)."""
+    from sfaloc.localization.readout import bound_to_area
+    from sfaloc.localization.regression import localization_errors
+    from sfaloc.world.trajectory import AREA_SIZE
+
+    pred = bound_to_area(raw, AREA_SIZE / 2)
+    return pred, localization_errors(raw, pred)
+
+
 def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, stored):
     """The SFA model of ``kind`` fitted on ``chunks`` and its outputs: ``(model, model_path, delta,
     train_out, test_out, seconds)``.
@@ -292,10 +303,9 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
 def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int,
                  stored=None) -> RunResult:
     from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
-    from sfaloc.localization.readout import bound_to_area, make_readout, novelty
+    from sfaloc.localization.readout import make_readout, novelty
     from sfaloc.localization.regression import localization_errors
     from sfaloc.localization.reorder import build_sequence, gather
-    from sfaloc.world.trajectory import AREA_SIZE
 
     kind = method.split("-")[0]
     if kind == "nn" and params.readout != "linear":
@@ -338,11 +348,9 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
             make_readout(params.readout).fit(train_out, train_pos)
         raw, raw_in = readout.predict(test_out), readout.predict(train_out)
         novel = novelty(test_out, train_out)
-    half = AREA_SIZE / 2
-    pred = bound_to_area(raw, half)
-    outside = localization_errors(raw, pred)  # distance from each raw answer to the area
+    pred, outside = bounded_answers(raw)
     errors = localization_errors(pred, true)
-    in_sample = localization_errors(bound_to_area(raw_in, half), train_pos)
+    in_sample = localization_errors(bounded_answers(raw_in)[0], train_pos)
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds), in_sample_errors=in_sample,

@@ -350,8 +350,14 @@ class CodebookReadout(Readout):
     ----------
     n_centres : int
         Number of prototypes (fewer if there are fewer training outputs: then all of them).
+        The default, 500, is our choice: about two per place of the paper's 279-pose route, so
+        that every place has a prototype of its own under several conditions.
     k : int
-        Prototypes averaged per prediction (fewer if fewer prototypes remain).
+        Prototypes averaged per prediction (fewer if fewer prototypes remain). The default, 3,
+        interpolates between neighbouring places; k = 1 snaps every answer to one prototype's
+        place. Both defaults were chosen looking at the paper profile's runs (notebook 10 shows
+        the error for 200 and 500 prototypes and k = 1 and 3 beside them, so that the choice's
+        effect is visible).
     seed : int
         Seed of the k-means.
 
@@ -359,7 +365,7 @@ class CodebookReadout(Readout):
     ``positions_ (C, 2)`` metres.
     """
 
-    def __init__(self, n_centres: int = 300, k: int = 3, seed: int = 0) -> None:
+    def __init__(self, n_centres: int = 500, k: int = 3, seed: int = 0) -> None:
         super().__init__()
         self.n_centres = _check_positive_int(n_centres, "n_centres")
         self.k = _check_positive_int(k, "k")

@@ -163,16 +163,31 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     return path
 
 
-def render_extra_views(ds: Dataset, poses: np.ndarray, condition: int = 0, threads: int = 2) -> np.ndarray:
+def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int = 2) -> np.ndarray:
     """Omnidirectional views of ``ds``'s scene at arbitrary ``poses`` (K, 3) under one condition.
 
-    For measurements the route does not contain (e.g. one place seen at several headings). The
-    renders use the dataset's own scene, resolution, samples and seed, and are cached in
-    ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity.
+    For measurements the route does not contain (e.g. one place seen at several headings, or
+    beside the route under fog: :mod:`sfaloc.world.probes`). ``condition``: the index of one of
+    the dataset's recordings (its condition), or a :class:`~sfaloc.world.conditions.Condition`.
+    The renders use the dataset's own scene, resolution, samples and seed, and are cached in
+    ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity (one file
+    per call: an interrupted call renders its views again, the calls before it are kept).
     Returns (K, R, R, 3) uint8 RGB.
     """
+    from sfaloc.world.conditions import Condition
+
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-    key = digest({"poses": np.round(poses, 6).tolist(), "condition": int(condition), "identity": identity(ds.spec)}, 20)
+    if not np.all(np.isfinite(poses)):
+        raise ValueError("poses must be finite (x, y, yaw) rows")
+    if isinstance(condition, Condition):
+        cond_key = condition.identity_dict()
+    elif isinstance(condition, (int, np.integer)) and not isinstance(condition, bool) \
+            and 0 <= condition < ds.spec.n_conditions:
+        cond_key = int(condition)
+    else:
+        raise ValueError(f"condition must be a recording index in 0..{ds.spec.n_conditions - 1} or a Condition, "
+                         f"got {condition!r}")
+    key = digest({"poses": np.round(poses, 6).tolist(), "condition": cond_key, "identity": identity(ds.spec)}, 20)
     path = ds.path / "extra" / f"views-{key}.npz"
     if path.exists():
         try:
@@ -185,7 +200,7 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition: int = 0, threa
     scene, _, conditions, _ = make_plan(ds.spec)
     with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
                   camera_height=ds.spec.camera_height) as r:
-        r.apply_condition(conditions[condition])
+        r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
         views = np.stack([r.render_view(float(x), float(y), float(yaw)) for x, y, yaw in poses])
     atomic.write_npz(path, views=views)
     return views
