@@ -126,7 +126,7 @@ class Box:
         figures, bench, docs = self.folder("rfigures"), self.folder("bench"), self.folder("docs")
         table = "| n | mean_m |\n|---|---|\n| 1 | 2.00 |\n"
         parts = ["# Project", "", tool.START, ""]
-        for name, caption in tool.TABLES + tool.YEAR_TABLES:
+        for name, caption in tool.TABLES + tool.YEAR_TABLES + tool.BEYOND_TABLES:
             (figures / name).write_text(table)
             parts += [f"**{caption}** (`figures/{name}`)", "", table.strip(), ""]
         claims = "| claim | verdict | evidence |\n|---|---|---|\n| C1: x. | **supported** | e |\n"
@@ -382,7 +382,8 @@ def test_controls_succeed(box):
     assert "| what | measured | goal |" in box.path("README.md").read_text()
     assert sorted(p.name for p in box.path("docs").iterdir()) == sorted(
         ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
-             "fig-09-error-in-date-order.png"])
+         "fig-09-error-in-date-order.png", "fig-10-readout-answers.png", "fig-10-cost-vs-map-size.png",
+         "fig-11-error-by-test-set.png"])
     assert not list(box.root.rglob(".*.tmp*")), "a temporary file of an atomic write was left"
 
 

@@ -332,22 +332,23 @@ def test_bound_to_area():
         bound_to_area(np.zeros((3, 3)), 1.0)
 
 
-def test_novelty_known_values(rng):
-    train = rng.normal(size=(200, 3)) * [1.0, 5.0, 0.2] + [0.0, 10.0, -3.0]
-    np.testing.assert_array_equal(novelty(train, train), np.zeros(200))
-    lo, hi, std, mean = train.min(0), train.max(0), train.std(0), train.mean(0)
-    inside = mean.copy()
-    d = np.array([0.5, 1.0, 3.0, 7.0])
-    beyond_max = np.tile(mean, (4, 1))
-    beyond_max[:, 0] = hi[0] + d * std[0]  # d stds above the max of dimension 0
-    np.testing.assert_allclose(novelty(beyond_max, train), d, rtol=1e-12)
-    mixed = mean.copy()
-    mixed[1] = lo[1] - 2.0 * std[1]  # 2 stds below the min of dimension 1
-    mixed[2] = hi[2] + 0.5 * std[2]  # and 0.5 above the max of dimension 2: the max counts
-    far = mean + 4.0 * std  # 4 stds above the mean: (mean + 4 std - max) / std where that is > 0
-    expected_far = max(0.0, *((mean + 4.0 * std - hi) / std))
-    got = novelty(np.stack([inside, mixed, far]), train)
-    np.testing.assert_allclose(got, [0.0, 2.0, expected_far], rtol=1e-12)
+def test_novelty_known_values():
+    # training outputs on a line, 1 apart in standardised units after scaling: spacing 1
+    train = np.column_stack([np.arange(11.0), np.zeros(11)])  # std of column 0: sqrt(10); column 1 constant
+    sd = np.sqrt(10.0)
+    got = novelty(np.array([[5.0, 0.0], [5.5, 0.0], [5.0, 3 * sd / sd]]), train)
+    # spacing in standardised units: 1 / sd; a point on a training output: 0; half way: 0.5 spacing;
+    # 3 units off in the constant dimension (std 1 there): 3 / (1 / sd) spacings
+    np.testing.assert_allclose(got, [0.0, 0.5, 3.0 * sd], rtol=1e-9)
     assert got.shape == (3,) and got.dtype == np.float64
-    with pytest.raises(ValueError, match="outputs must have 3 columns"):
+    np.testing.assert_allclose(novelty(train, train), np.zeros(11), atol=1e-9)
+    # a view inside the box of the training outputs but far from all of them is novel (a ring)
+    ang = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    ring = np.column_stack([np.cos(ang), np.sin(ang)])
+    centre, on = novelty(np.zeros((1, 2)), ring)[0], novelty(ring[:1] * 1.001, ring)[0]
+    assert centre > 30 and on < 0.5
+    # coinciding training outputs: the spacing is the median of the non-zero ones
+    dup = np.repeat(train, 3, axis=0)
+    np.testing.assert_allclose(novelty(np.array([[5.5, 0.0]]), dup), [0.5], rtol=1e-9)
+    with pytest.raises(ValueError, match="outputs must have 2 columns"):
         novelty(np.zeros((2, 4)), train)

@@ -134,8 +134,9 @@ class RunResult:
         in_sample_errors: (N_train,) errors of the same model on its own training images, metres
             (what the readout loses, beside what the unseen condition costs: :attr:`errors`).
         novelty: (N,) per test image, how far what the method reads of it (SFA outputs, PCA
-            components, or the features for nearest neighbour) lies outside the box of the
-            training images' (:func:`sfaloc.localization.readout.novelty`, training stds; 0 inside).
+            components, or the features for nearest neighbour) lies from the nearest training
+            image's, in units of their typical spacing (:func:`sfaloc.localization.readout.novelty`;
+            about 1 for an image like those trained on).
         outside_m: (N,) how far each raw answer lay outside the area before it was bounded
             into it, metres (0 inside). ``pred`` is the bounded answer.
         model_path: where the trained SFA model is cached (``None`` for the baselines or

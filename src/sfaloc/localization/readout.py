@@ -28,9 +28,9 @@ Standardisation
 Safety measures
     :func:`bound_to_area` clips predictions into the robot's known square area: a readout
     extrapolating from an unusual image can otherwise answer hundreds of metres away.
-    :func:`novelty` says how far an image's outputs lie outside the box of the training
-    outputs, in training standard deviations: 0 inside, large for an image unlike anything
-    trained on, a flag that its position is unreliable.
+    :func:`novelty` says how far an image's outputs lie from the nearest training output, in
+    units of the training outputs' typical spacing: about 1 for an image like those trained on,
+    large for one unlike anything trained on, a flag that its position is unreliable.
 """
 from __future__ import annotations
 
@@ -465,17 +465,28 @@ def bound_to_area(pred: np.ndarray, half_size: float) -> np.ndarray:
 
 
 def novelty(outputs: np.ndarray, train_outputs: np.ndarray) -> np.ndarray:
-    """How far each output vector lies outside the training outputs' range, ``(M,)`` float.
+    """How unlike every training output each output vector is, ``(M,)`` float >= 0.
 
-    For each dimension j: the distance below the training minimum or above the training maximum
-    (0 inside ``[min_j, max_j]``), divided by the training std of dimension j (ddof 0; 1 for a
-    constant dimension); then the maximum over dimensions. 0 means "inside the box of the
-    training outputs"; e.g. 3 means some output is 3 training stds beyond anything seen in
-    training: the image is unlike the training images and its predicted position is unreliable.
+    Both are standardised with the training outputs' mean and std (ddof 0; 1 for a constant
+    dimension). The score of an output is its distance to the nearest training output, divided by
+    the typical spacing of the training outputs: the median, over the distinct training outputs,
+    of the distance to their nearest other one (no spacing when all coincide: then the distance
+    itself). About 1 for a view like those trained on; large for one whose outputs
+    lie away from everything seen in training, even where they stay inside the training range (a
+    foggy view's outputs, measured in notebook 11, lie inside the box of the training outputs but
+    tens of spacings from any of them): a flag that its position is unreliable.
     """
     tr = _as_2d(train_outputs, "train_outputs")
     x = _as_2d(outputs, "outputs", tr.shape[1])
-    lo, hi = tr.min(axis=0), tr.max(axis=0)
-    _, std = _scaling(tr)
-    outside = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)
-    return (outside / std).max(axis=1)
+    mean, std = _scaling(tr)
+    z, t = (x - mean) / std, (tr - mean) / std
+    t_sq = np.einsum("ij,ij->i", t, t)
+    part = nearest(z, t, 1, t_sq)[1][:, 0]
+    dist = np.sqrt(np.maximum(part + np.einsum("ij,ij->i", z, z), 0.0))
+    u = np.unique(t, axis=0)  # copies of one output would make its nearest other output 0 away
+    if len(u) < 2:
+        return dist
+    # the nearest other distinct training output: the second nearest (the first is the output itself)
+    u_sq = np.einsum("ij,ij->i", u, u)
+    spacing = np.sqrt(np.maximum(nearest(u, u, 2, u_sq)[1][:, 1] + u_sq, 0.0))
+    return dist / max(float(np.median(spacing)), 1e-12)
