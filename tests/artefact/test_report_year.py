@@ -145,7 +145,7 @@ def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figur
     bench, docs = tmp_path / "bench", tmp_path / "docs"
     bench.mkdir()
     table = "| n | mean_m |\n|---|---|\n| 1 | 2.00 |\n"
-    for name, _ in update_readme.TABLES + update_readme.YEAR_TABLES:
+    for name, _ in update_readme.TABLES + update_readme.YEAR_TABLES + update_readme.BEYOND_TABLES:
         (figures / name).write_text(table)
     for f in update_readme.FIGURES:
         (figures / f).write_bytes(b"png")
