@@ -247,11 +247,11 @@ def test_timing_bars_and_world_views(rng):
 
 def test_year_figures_one_row_per_visit_and_their_input_checks(rng):
     panos = [rng.integers(0, 255, (6, 60, 3), dtype=np.uint8) for _ in range(4)]
-    fig = plotting.year_strip(panos, [f"visit {k}" for k in range(4)])
+    fig = plotting.panorama_strip(panos, [f"visit {k}" for k in range(4)])
     assert len(fig.axes) == 4 and fig.axes[2].get_ylabel() == "visit 2"
     _done(fig)
     with pytest.raises(ValueError, match="one label per panorama"):
-        plotting.year_strip(panos, ["a"])
+        plotting.panorama_strip(panos, ["a"])
     paths = [rng.normal(0, 5, (30, 2)) for _ in range(2)]
     fig = plotting.year_routes(np.zeros((8, 8, 3)), [-9, 9, -9, 9], paths, [p + 0.1 for p in paths], ["a", "b"])
     assert len(fig.axes) == 2 and len(fig.axes[1].lines) == 2 * 3  # true, odometry and its end per drive
@@ -296,3 +296,35 @@ def test_a_readout_variant_is_drawn_in_its_readouts_colour_with_its_methods_mark
     assert plotting.method_style("fourier-position+rbf") == (plotting.READOUT_COLOURS["rbf"], "-o")
     assert plotting.method_style("hierarchical-position+rbf") == (plotting.READOUT_COLOURS["rbf"], "-^")
     assert plotting.method_style("something-else") == ("k", "-o")
+
+
+def test_notebook_10_and_11_figures_draw_what_they_are_given():
+    import matplotlib.pyplot as plt
+
+    rows = [{"test_set": s, "method": m, "mean_m": v} for s, vals in (("route", (0.05, 0.9)), ("fog", (8.0, 0.004)))
+            for m, v in zip(("fourier-position+codebook", "nn-fourier"), vals)]
+    fig = plotting.error_by_test_set(rows, ["fourier-position+codebook", "nn-fourier"], chance=7.2)
+    bars = [p for p in fig.axes[0].patches]
+    assert len(bars) == 4
+    assert min(b.get_width() for b in bars) == 0.01  # below 1 cm drawn at 1 cm (log axis)
+    assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == ["route", "fog"]
+    plt.close(fig)
+    fig = plotting.in_sample_vs_unseen([{"label": "a", "in_sample_mean_m": 1e-9, "mean_m": 0.5},
+                                        {"label": "b", "in_sample_mean_m": 0.2, "mean_m": 0.3}], reference=0.07)
+    assert sorted(round(p.get_width(), 6) for p in fig.axes[0].patches) == [0.001, 0.2, 0.3, 0.5]
+    plt.close(fig)
+    cost = [{"method": m, "n": n, "model_bytes": b * n if grows else b, "seconds_per_frame": 1e-4, "mean_m": 0.1}
+            for m, b, grows in (("nn-fourier", 1e6, True), ("fourier-position+codebook", 1e5, False)) for n in (1, 2, 3)]
+    fig = plotting.cost_vs_map_size(cost)
+    lines = fig.axes[0].get_lines()
+    assert len(fig.axes) == 3 and len(lines) == 2
+    np.testing.assert_allclose(lines[0].get_ydata(), [1e3, 2e3, 3e3])  # kB
+    plt.close(fig)
+    arc = np.tile(np.linspace(0, 1, 20, endpoint=False), 3)
+    out = np.column_stack([np.cos(2 * np.pi * arc), np.sin(2 * np.pi * arc)])
+    fig = plotting.outputs_along_route(arc, out, np.repeat([0, 1, 2], 20), n_outputs=2, unseen=2)
+    assert len(fig.axes) == 2 and len(fig.axes[0].get_lines()) == 3
+    plt.close(fig)
+    fig = plotting.readout_answers(out * 5, out * 5, {"linear": out * 4, "codebook": out * 5})
+    assert [a.get_title().splitlines()[1] for a in fig.axes] == ["mean error 1.00 m", "mean error 0.00 m"]
+    plt.close(fig)

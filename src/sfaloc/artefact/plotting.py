@@ -593,11 +593,12 @@ def world_views(views: Mapping[int, np.ndarray]) -> "plt.Figure":
     return fig
 
 
-def year_strip(panoramas: Sequence[np.ndarray], labels: Sequence[str],
-               title: str = "One place across the year") -> "plt.Figure":
-    """The same place seen on every visit of the year, one panorama a row in date order
-    (notebook 09; the analogue of the paper's Fig. 2d). ``panoramas``: (60, 600, 3) uint8 RGB
-    each; ``labels``: one line per row (date, time, sky)."""
+def panorama_strip(panoramas: Sequence[np.ndarray], labels: Sequence[str],
+                   title: str = "One place across the year") -> "plt.Figure":
+    """Panoramas one above the other, each with its label: the same place on every visit of the
+    year in date order (notebook 09; the analogue of the paper's Fig. 2d), or one view of every
+    test set (notebook 11). ``panoramas``: (60, 600, 3) uint8 RGB each; ``labels``: one line per
+    row (e.g. date, time, sky)."""
     if len(panoramas) != len(labels) or not len(panoramas):
         raise ValueError(f"need one label per panorama, got {len(panoramas)} panoramas and {len(labels)} labels")
     fig, axes = plt.subplots(len(panoramas), 1, figsize=(7.0, 0.78 * len(panoramas) + 0.5), squeeze=False)
