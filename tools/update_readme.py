@@ -45,7 +45,7 @@ YEAR_TABLES = [
 BEYOND_TABLES = [
     ("table-10-readouts.md", "Ours, beyond the paper (notebook 10): every model with every readout on the paper profile's unseen lighting at the largest n; in_sample_mean_m: the error on the model's own training images; stores_training: the readout keeps every training output (its size grows with the training set); mean over the condition orders (hierarchical: the first three)"),
     ("table-10-targets.md", "Ours: the fixed-size SFA localizers against the nearest-neighbour map, paired over the condition orders (notebook 06's rule)"),
-    ("table-10-cost-summary.md", "Ours: memory and time per frame (features -> position, one frame at a time) with the fewest and the most training recordings, measured in one run"),
+    ("table-10-cost-summary.md", "Ours: memory and time per frame (features -> position, one frame at a time) with the fewest and the most training recordings, measured in one run; the error is that of the natural order's run"),
     ("table-11-error-by-test-set.md", "Ours (notebook 11): mean error (m) on harder test sets, rendered under the unseen lighting: between and beside the route, turned round, and with one kind of change the training lightings did not contain; the paper's model is the row without a +readout"),
 ]
 # (the year's strip of one place on every visit, fig-09-one-place-over-the-year, is 2 MB: in the
