@@ -338,7 +338,7 @@ def report(results: list[TableResult], figures_label: str, readme_label: str, ab
              f"Numbers agree when they differ by at most {abs_tol:g} or by at most {100 * rel_tol:g} % of the "
              "larger; text must be equal; \"—\" only equals \"—\". "
              + ("Timing tables count towards the verdict (--strict-timing)." if strict_timing else
-                "Timing tables (`table-07-*`) are measured times: reported, not part of the verdict."),
+                "Timing tables (`table-07-*`, `table-10-cost*`) are measured times: reported, not part of the verdict."),
              "", f"**Verdict: {verdict}.**", "",
              "| table | rows compared | columns compared | cells compared | cells that differ | status |",
              "|---|---|---|---|---|---|"]
@@ -391,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "compare" / "comparison.md", help="report file")
     ap.add_argument("--abs-tol", type=float, default=ABS_TOL, help=f"absolute tolerance for numbers (default {ABS_TOL})")
     ap.add_argument("--rel-tol", type=float, default=REL_TOL, help=f"relative tolerance, 0.05 = 5 %% (default {REL_TOL})")
-    ap.add_argument("--strict-timing", action="store_true", help="let the timing tables (table-07-*) fail the check too")
+    ap.add_argument("--strict-timing", action="store_true", help="let the timing tables (table-07-*, table-10-cost*) fail the check too")
     args = ap.parse_args(argv)
     for name, value in (("--abs-tol", args.abs_tol), ("--rel-tol", args.rel_tol)):
         if not value >= 0 or math.isinf(value):

@@ -33,7 +33,7 @@ METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1"
                  "pca-fourier": ("C4", "-.v")}
 #: A method with another readout than the paper's linear one is named ``<method>+<readout>``
 #: (notebook 09): the method's marker, drawn solid in the readout's colour.
-READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "C1"}
+READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "k"}  # black: C0-C9 are all taken
 
 
 def method_style(name: str) -> tuple[str, str]:
