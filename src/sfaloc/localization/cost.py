@@ -61,7 +61,7 @@ def localization_cost(ds, ns, readouts=("linear", "rbf", "codebook", "knn"), par
     """
     from dataclasses import replace
 
-    from sfaloc.localization.baselines import NearestNeighbourLocalizer
+    from sfaloc.localization.probe import training_map
 
     n_rec = len(ds.recordings)
     ns = [int(n) for n in ns]
@@ -88,8 +88,7 @@ def localization_cost(ds, ns, readouts=("linear", "rbf", "codebook", "knn"), par
                          "mean_m": res.mean})
         res = run_method("nn-fourier", ds, train, test, params=replace(params, readout="linear"), seed=seed,
                          profile=profile)
-        train_x = np.concatenate([feats[r] for r in train])
-        nn = NearestNeighbourLocalizer().fit(train_x, np.concatenate([ds.recordings[r].poses[:, :2] for r in train]))
+        nn, train_x = training_map(ds, train, params)
         rows.append({"method": "nn-fourier", "n": n, "train_images": len(train_x), "stores_training": True,
                      "model_bytes": int(nn.train_features_.nbytes + nn.train_xy_.nbytes),
                      "seconds_per_frame": time_per_frame(lambda f: nn.predict(f[None]), test_x, repeats),

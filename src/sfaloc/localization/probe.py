@@ -12,7 +12,20 @@ import numpy as np
 
 from sfaloc.localization.experiment import ModelParams, RunResult, bounded_answers, model_inputs
 
-__all__ = ["localize_panoramas", "panoramas_of"]
+__all__ = ["localize_panoramas", "panoramas_of", "training_map"]
+
+
+def training_map(ds, train, params: ModelParams):
+    """The nearest-neighbour map of recordings ``train`` of ``ds``: every view's Fourier features
+    (``params``' rows and magnitudes) with its true position, as the ``nn-fourier`` run stores them
+    (the order of the views does not change a nearest-neighbour answer). Returns
+    ``(map, train_features (N, d))``: a fitted :class:`~sfaloc.localization.baselines.NearestNeighbourLocalizer`."""
+    from sfaloc.localization.baselines import NearestNeighbourLocalizer
+
+    feats = model_inputs(ds, "fourier", params)
+    train_x = np.concatenate([feats[r] for r in train])
+    train_xy = np.concatenate([ds.recordings[r].poses[:, :2] for r in train])
+    return NearestNeighbourLocalizer().fit(train_x, train_xy), train_x
 
 
 def panoramas_of(omni: np.ndarray) -> np.ndarray:
@@ -35,7 +48,6 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     ``{"pred": (K, 2) metres inside the area, "outside_m": (K,), "novelty": (K,)}`` as
     :class:`RunResult` defines them.
     """
-    from sfaloc.localization.baselines import NearestNeighbourLocalizer
     from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
     from sfaloc.localization.readout import make_readout, novelty
 
@@ -52,10 +64,8 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     if kind in ("fourier", "nn"):
         x = fourier_features(x, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
     if kind == "nn":
-        feats = model_inputs(ds, "fourier", params)
-        train_x = np.concatenate([feats[r] for r in res.train])
-        train_xy = np.concatenate([ds.recordings[r].poses[:, :2] for r in res.train])
-        raw = NearestNeighbourLocalizer().fit(train_x, train_xy).predict(x)
+        nn, train_x = training_map(ds, res.train, params)
+        raw = nn.predict(x)
         novel = novelty(x, train_x)
     else:
         out = res.load_model().transform(x)
