@@ -15,7 +15,9 @@ figures folder and compares the two cell by cell:
 * rows are matched by their leading key columns (the fewest first columns whose values are
   unique), columns by header name; a row or column on one side only is a difference;
 * ``claims.md``: the claims are matched by their id (C1, C2, ...) and only the verdict is
-  compared (the evidence column is prose with numbers and units);
+  compared (the evidence column is prose with numbers and units); both of its tables are (the
+  lighting's, and the year's as ``claims.md (table 2)``): a file of several tables is compared
+  table by table, in order;
 * timing tables (``table-07-*``, ``table-10-cost*``) hold measured times, which differ per machine: they are
   compared and reported but flagged "timing: informational" and do not fail the check
   (``--strict-timing`` makes them count).
@@ -106,11 +108,11 @@ def parse_tables(text: str) -> list[Table]:
     return tables
 
 
-def readme_tables(readme_text: str) -> list[tuple[str, str, Table]]:
-    """``(file name, caption, table)`` for each captioned table of the README's results section.
+def readme_blocks(readme_text: str) -> list[tuple[str, str, list[Table]]]:
+    """``(file name, caption, tables)`` for each caption of the README's results section: every
+    table between it and the next caption (``claims.md`` holds two: the lighting's and the year's).
 
-    Raises ``ValueError`` if the section's markers are missing. A caption without a table
-    before the next caption gets an empty table (reported as such).
+    Raises ``ValueError`` if the section's markers are missing.
     """
     if START not in readme_text or END not in readme_text:
         raise ValueError(f"the README has no results section (markers {START} ... {END})")
@@ -123,11 +125,15 @@ def readme_tables(readme_text: str) -> list[tuple[str, str, Table]]:
             blocks.append(current)
         elif current is not None:
             current[2].append(line)
-    out = []
-    for name, caption, body in blocks:
-        tables = parse_tables("\n".join(body))
-        out.append((name, caption, tables[0] if tables else Table([], [])))
-    return out
+    return [(name, caption, parse_tables("\n".join(body))) for name, caption, body in blocks]
+
+
+def readme_tables(readme_text: str) -> list[tuple[str, str, Table]]:
+    """``(file name, caption, table)``: the first table under each caption of the README's
+    results section (:func:`readme_blocks`); a caption without a table gets an empty one
+    (reported as such)."""
+    return [(name, caption, tables[0] if tables else Table([], []))
+            for name, caption, tables in readme_blocks(readme_text)]
 
 
 # --- comparing -------------------------------------------------------------------------------
@@ -284,12 +290,13 @@ def compare(readme_text: str, figures_dir: Path, abs_tol: float = ABS_TOL,
             rel_tol: float = REL_TOL) -> list[TableResult]:
     """Compare every captioned table of the README's results section with ``figures_dir``."""
     results = []
-    for name, caption, table in readme_tables(readme_text):
+    for name, caption, readme in readme_blocks(readme_text):
+        readme = readme or [Table([], [])]
         path = figures_dir / name
         if not path.is_file():
             r = TableResult(name, caption, missing_file=True,
                             informational=any(fnmatch.fnmatch(name, p) for p in INFORMATIONAL))
-            r.rows_readme = len(table.rows)
+            r.rows_readme = len(readme[0].rows)
             results.append(r)
             continue
         try:
@@ -300,8 +307,16 @@ def compare(readme_text: str, figures_dir: Path, abs_tol: float = ABS_TOL,
         except OSError as err:
             raise ValueError(f"{_label(path)} cannot be read ({err.strerror})") from None
         tables = parse_tables(text)
-        results.append(compare_tables(name, caption, table, tables[0] if tables else Table([], []),
-                                      abs_tol, rel_tol))
+        # A file of several tables (claims.md: the lighting's, then the year's) is compared table by
+        # table, in order; the second and later are reported as "<file> (table k)".
+        for k in range(max(len(readme), len(tables))):
+            r = compare_tables(name, caption, readme[k] if k < len(readme) else Table([], []),
+                               tables[k] if k < len(tables) else Table([], []), abs_tol, rel_tol)
+            if k:
+                r.name = f"{name} (table {k + 1})"
+                if k >= len(readme):
+                    r.problems = [f"table {k + 1} of the figures file is not in the README"]
+            results.append(r)
     return results
 
 

@@ -170,9 +170,36 @@ def test_the_repository_readme_round_trips(tmp_path):
                                         + [n for n, _ in update_readme.BEYOND_TABLES])
     for name, _, table in found:
         assert table.header and table.rows, f"{name}: no table under its caption in README.md"
-        lines = ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in [table.header] + table.rows]
-        lines.insert(1, "|" + "---|" * len(table.header))
-        (tmp_path / name).write_text("\n".join(lines) + "\n")
+    for name, _, tables in compare_results.readme_blocks(text):  # every table of a block (claims.md: two)
+        out_lines = []
+        for table in tables:
+            lines = ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in [table.header] + table.rows]
+            lines.insert(1, "|" + "---|" * len(table.header))
+            out_lines += lines + [""]
+        (tmp_path / name).write_text("\n".join(out_lines))
     out = tmp_path / "comparison.md"
     assert compare_results.main(["--figures", str(tmp_path), "--out", str(out)]) == 0
     assert "everything agrees" in out.read_text()
+
+
+YEAR_CLAIMS = """| claim | verdict | evidence |
+|---|---|---|
+| C1: Localization from a single image. | **supported** | best error 1.32 m at n=23 vs chance 7.21 m |"""
+
+
+def test_the_year_claims_table_is_compared_too(setup):
+    """claims.md holds two tables (the lighting's, then the year's): both verdict columns are compared."""
+    readme, figures, out = setup
+    text = readme.read_text().replace(CLAIMS_TABLE + "\n", CLAIMS_TABLE + "\n\n### The year\n\n" + YEAR_CLAIMS + "\n")
+    readme.write_text(text)
+    (figures / "claims.md").write_text("# Claims\n\n" + CLAIMS_TABLE + "\n\n### The year\n\n" + YEAR_CLAIMS + "\n")
+    assert run(setup) == 0
+    assert "| `claims.md (table 2)` | 1 of 1 |" in out.read_text()
+    edit(figures / "claims.md", "| **supported** | best error 1.32 m", "| **partly supported** | best error 1.32 m")
+    assert run(setup) == 1
+    assert "| C1 | verdict | **supported** | **partly supported** | text differs |" in out.read_text()
+    # a figures file with a table the README lacks is a difference, not silence
+    readme.write_text(text.replace("\n### The year\n\n" + YEAR_CLAIMS + "\n", ""))
+    (figures / "claims.md").write_text("# Claims\n\n" + CLAIMS_TABLE + "\n\n### The year\n\n" + YEAR_CLAIMS + "\n")
+    assert run(setup) == 1
+    assert "table 2 of the figures file is not in the README" in out.read_text()
