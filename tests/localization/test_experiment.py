@@ -251,3 +251,22 @@ def test_every_readout_of_a_model_shares_its_cached_training(world, tmp_path, mo
     # another model parameter is another model
     run_method("fourier-position", world, (0, 1), 2, params=replace(params, output_dim=4), profile="quick")
     assert len(list((tmp_path / "cache" / "quick").glob("*.model.npz"))) == 2
+
+
+def test_run_incremental_reads_the_sfa_models_out_again_under_their_own_names(world, tmp_path, monkeypatch):
+    from sfaloc import paths
+    from sfaloc.localization.experiment import method_and_readout, run_incremental
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)  # the cache goes beside the test, not into data/
+
+    params = ModelParams(linear_dim=6, n_rows=4)
+    rows, results = run_incremental(world, ["fourier-position", "nn-fourier"], params=params, profile="quick",
+                                    show_progress=False, readouts=["codebook"])
+    names = [r["method"] for r in rows]
+    assert names == ["fourier-position", "nn-fourier"] * 2 + ["fourier-position+codebook"] * 2  # n = 1, 2
+    assert set(results) == {(m, 0, n) for m in ("fourier-position", "nn-fourier", "fourier-position+codebook")
+                            for n in (1, 2)}
+    alone = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"), profile="quick")
+    np.testing.assert_array_equal(results[("fourier-position+codebook", 0, 2)].pred, alone.pred)
+    assert method_and_readout("hierarchical-position+rbf") == ("hierarchical-position", "rbf")
+    assert method_and_readout("nn-fourier") == ("nn-fourier", "linear")

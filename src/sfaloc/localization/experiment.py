@@ -26,7 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -470,12 +470,28 @@ def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max
     return splits
 
 
+#: The methods that :func:`run_incremental`'s ``readouts`` read out again: the paper's two SFA models.
+READOUT_METHODS = ("fourier-position", "hierarchical-position")
+
+
+def method_and_readout(name: str) -> tuple[str, str]:
+    """``(method, readout)`` of a row name: ``"<method>+<readout>"``, or a method (the paper's linear readout)."""
+    method, _, readout = name.partition("+")
+    return method, readout or "linear"
+
+
 def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
                     params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True,
-                    slow_methods=(), slow_ns=(), slow_repeats: int = 0, orders: str = "permutations"):
+                    slow_methods=(), slow_ns=(), slow_repeats: int = 0, orders: str = "permutations",
+                    readouts=()):
     """Run every method on every incremental split; returns ``(rows, results)``.
 
     ``orders``: how the repeats order the recordings (:func:`incremental_splits`).
+
+    ``readouts``: more readouts (names of :data:`sfaloc.localization.readout.READOUTS`, ours) of
+    the methods of :data:`READOUT_METHODS` among ``methods``, run after them on the same splits:
+    their rows and results are named ``<method>+<readout>`` (:func:`method_and_readout`); each
+    reads the same cached model and outputs as the method's own run, so it trains nothing again.
 
     ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
     all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
@@ -493,13 +509,17 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
             return True
         return (not slow_ns or s["n"] in slow_ns) and (slow_repeats <= 0 or s["repeat"] < slow_repeats)
 
-    jobs = [(m, s) for s in splits for m in methods if wanted(m, s)]
+    jobs = [(m, "linear", s) for s in splits for m in methods if wanted(m, s)]
+    for ro in readouts:
+        jobs += [(m, ro, s) for s in splits for m in methods if m in READOUT_METHODS and wanted(m, s)]
     rows, results = [], {}
     it = progress(jobs, total=len(jobs), desc="incremental runs") if show_progress else jobs
-    for method, s in it:
-        res = run_method(method, ds, s["train"], s["test"], params=params, seed=seed + s["repeat"], profile=profile)
-        results[(method, s["repeat"], s["n"])] = res
-        rows.append({"method": method, "repeat": s["repeat"], "n": s["n"], "test": s["test"],
+    for method, ro, s in it:
+        name = method if ro == "linear" else f"{method}+{ro}"
+        res = run_method(method, ds, s["train"], s["test"], params=replace(params, readout=ro) if ro != "linear" else params,
+                         seed=seed + s["repeat"], profile=profile)
+        results[(name, s["repeat"], s["n"])] = res
+        rows.append({"method": name, "repeat": s["repeat"], "n": s["n"], "test": s["test"],
                      "mean_m": res.mean, "median_m": res.median, "p95_m": res.p95, "in_sample_m": res.in_sample_mean,
                      "outside_max_m": float(res.outside_m.max()), "train_s": res.seconds})
     return rows, results
