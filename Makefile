@@ -61,9 +61,11 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 venv: $(VENV_STAMP)
 .PHONY: venv
 
-lock:  ## re-pin from requirements.in (needs the registry)
+# By default the packages already pinned keep their versions (the lock is the constraint) and only
+# what requirements.in adds is resolved; UPGRADE=1 resolves everything afresh.
+lock:  ## re-pin from requirements.in (needs the registry); UPGRADE=1 lets every package move
 	rm -rf /tmp/sfaloc-lock && $(PYTHON) -m venv /tmp/sfaloc-lock
-	/tmp/sfaloc-lock/bin/pip install --quiet -r requirements.in
+	/tmp/sfaloc-lock/bin/pip install --quiet -r requirements.in $(if $(UPGRADE),,-c requirements.lock)
 	/tmp/sfaloc-lock/bin/pip freeze --exclude-editable | grep -v '^#' > requirements.lock.tmp
 	mv requirements.lock.tmp requirements.lock
 	$(PYTHON) tools/write_environment_yml.py

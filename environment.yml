@@ -18,27 +18,33 @@ dependencies:
       - attrs==26.1.0
       - babel==2.19.0
       - beautifulsoup4==4.15.0
+      - bokeh==3.9.2
       - bpy==5.0.1
       - certifi==2026.10.19.post1
       - cffi==2.1.1
       - charset-normalizer==3.5.3
       - click==8.5.1
+      - cloudpickle==3.1.3
       - comm==0.2.3
       - contourpy==1.3.3
       - cycler==0.12.1
       - Cython==3.3.2
+      - dask==2026.11.0
       - debugpy==1.8.22
       - defusedxml==0.7.1
+      - distributed==2026.11.0
       - entrypoints==0.4.2
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - fonttools==4.69.1
       - fqdn==1.6.0
+      - fsspec==2026.9.0
       - future==1.0.0
       - h11==0.16.0
       - httpcore==1.0.9
       - httpx==0.29.0
       - idna==3.22
+      - importlib_metadata==10.2.0
       - iniconfig==2.3.1
       - ipykernel==7.4.0
       - ipython==9.19.1
@@ -64,11 +70,15 @@ dependencies:
       - jupyterlab_widgets==3.0.17
       - kiwisolver==1.5.1
       - lark==1.3.1
+      - lazy-importer==0.1.0
+      - locket==1.0.0
       - MarkupSafe==3.0.4
       - matplotlib==3.11.2
       - matplotlib-inline==0.2.2
       - MDP==3.6
       - mistune==3.4.0
+      - msgpack==1.2.4
+      - narwhals==2.31.0
       - nbclient==0.11.0
       - nbconvert==7.18.0
       - nbformat==5.11.1
@@ -83,6 +93,7 @@ dependencies:
       - pandocfilters==1.5.1
       - papermill==2.7.0
       - parso==0.8.8
+      - partd==1.4.2
       - pexpect==4.9.0
       - pillow==13.0.0
       - platformdirs==4.14.10
@@ -109,10 +120,13 @@ dependencies:
       - scipy==1.11.4
       - Send2Trash==2.2.0
       - six==1.17.0
+      - sortedcontainers==2.4.0
       - soupsieve==4.1.4
       - stack-data==0.6.3
+      - tblib==3.2.2
       - tenacity==9.2.1
       - terminado==0.19.0
+      - toolz==1.2.0
       - tornado==6.6.2
       - tqdm==4.70.1
       - traitlets==5.16.1
@@ -125,5 +139,8 @@ dependencies:
       - webcolors==25.10.0
       - websocket-client==1.9.2
       - widgetsnbextension==4.0.16
+      - xyzservices==2026.9.1
+      - zict==3.0.0
+      - zipp==4.1.2
       - zstandard==0.26.0
       - -e .

@@ -1,10 +1,15 @@
-"""The dataset's command line: ``python -m sfaloc.world.dataset --profile P [--dataset NAME | --all]``.
+"""The dataset's command line: ``python -m sfaloc.world.dataset --profile P [--dataset NAME | --all]
+[--workers N | --scheduler ADDRESS]``.
 
 Exit codes: 0 done (or ``--verify``: intact), 1 ``--verify`` found problems, 2 bad input or a
-folder that cannot be used (one line saying which and how to fix it), 3 Blender missing.
+folder that cannot be used, a Dask scheduler that cannot be reached or was lost (one line saying which
+and how to fix it; a lost cluster's finished views are kept: the next run resumes), 3 Blender or
+dask.distributed missing.
 """
 from __future__ import annotations
 
+import argparse
+import os
 import signal
 import sys
 
@@ -12,6 +17,7 @@ from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.profiles import dataset_names
+from sfaloc.world.dataset.cluster import BLOCK
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
 from sfaloc.world.dataset.store import verify_dataset
@@ -38,7 +44,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dataset", help="which of the profile's datasets: its main one (default) or a name "
                                       "under its datasets: section")
     ap.add_argument("--all", action="store_true", help="every dataset of the profile, the main one first")
-    ap.add_argument("--threads", type=int, default=2, help="render threads (does not change the images)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="Blender threads per renderer (does not change the images); default 2 here, with --workers "
+                         "the cores shared out among the workers, with --scheduler each worker's core count")
+    where = ap.add_argument_group("rendering on a Dask cluster (the dataset is byte-identical to one rendered here)")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="start a local Dask cluster of N worker processes (one Blender each) and render on it")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="render on the running Dask cluster whose scheduler is at ADDRESS (tcp://host:8786); "
+                            "every worker needs this project's environment (README, 'Rendering on a cluster')")
+    where.add_argument("--block", type=int, default=BLOCK, metavar="VIEWS",
+                       help=f"views per task (default {BLOCK})")
+    where.add_argument("--shared-fs", action=argparse.BooleanOptionalAction, default=None,
+                       help="the workers write the images into the dataset folder themselves (they must see it) "
+                            "instead of sending them back; default: yes with --workers, no with --scheduler")
     ap.add_argument("--overwrite", action="store_true", help="replace a different dataset already in the folder")
     ap.add_argument("--verify", action="store_true", help="only check an existing dataset's files and views")
     args = ap.parse_args(argv)
@@ -46,6 +65,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.all and args.dataset:
             raise ValueError("give --dataset NAME or --all, not both")
+        if args.workers is not None and args.scheduler is not None:
+            raise ValueError("give --workers N (a local cluster) or --scheduler ADDRESS (a running one), not both")
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers must be at least 1, got {args.workers}")
+        threads = args.threads
+        if threads is None:
+            threads = (0 if args.scheduler else max(1, (os.cpu_count() or 1) // args.workers) if args.workers
+                       else 2)
+        elif threads < 1:
+            raise ValueError(f"--threads must be at least 1, got {threads}")
         names = dataset_names(args.profile) if args.all else [args.dataset]
         status = 0
         for wanted in names:
@@ -58,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{shown(dataset_dir(name))}: {'OK' if not problems else 'NOT OK'}")
                 status = status or (1 if problems else 0)
                 continue
-            path = generate_dataset(name, spec, overwrite=args.overwrite, threads=args.threads)
+            path = generate_dataset(name, spec, overwrite=args.overwrite, threads=threads, workers=args.workers,
+                                    scheduler=args.scheduler, shared_fs=args.shared_fs, block=args.block)
             _note(name)
             print(f"dataset complete: {shown(path)}")
     except (ValueError, DatasetError) as err:

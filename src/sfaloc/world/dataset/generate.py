@@ -2,8 +2,12 @@
 then assemble the recordings (:mod:`sfaloc.world.dataset.assemble`)."""
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import itertools
 import shutil
 from pathlib import Path
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -11,9 +15,10 @@ from sfaloc import atomic
 from sfaloc.cache import digest
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
+from sfaloc.world.dataset.cluster import BLOCK, blocks
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
-from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, valid_frames, verify_dataset,
-                                        write_png)
+from sfaloc.world.dataset.store import (Dataset, dataset_folder, encode_png, is_complete, load_dataset, valid_frames,
+                                        verify_dataset, write_bytes)
 
 
 def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
@@ -79,9 +84,46 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
+def render_frames(renderer, condition, route, frames: Sequence[int]) -> Iterator[tuple[int, bytes]]:
+    """(frame, PNG bytes) of each of ``frames`` of ``route`` (a
+    :class:`~sfaloc.world.trajectory.Trajectory`) under ``condition``, rendered by ``renderer``
+    (its condition changed first when it is another). The one render loop of a dataset: in this
+    process and in a cluster's worker (:mod:`sfaloc.world.dataset.cluster`)."""
+    if renderer.condition != condition:
+        renderer.apply_condition(condition)
+    for f in frames:
+        x, y, yaw = route.poses[f]
+        yield f, encode_png(renderer.render_view(float(x), float(y), float(yaw)))
+
+
+class _LocalViews:
+    """The views of a dataset rendered in this process (the default): one Renderer for all."""
+
+    def __init__(self, scene, spec: DatasetSpec, routes, conditions, threads: int):
+        from sfaloc.world.render import Renderer
+
+        self.routes, self.conditions = routes, conditions
+        self.renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
+                                 seed=spec.seed, camera_height=spec.camera_height)
+
+    def top_view(self) -> tuple[bytes, tuple[float, ...]]:
+        self.renderer.apply_condition(self.conditions[0])
+        img, extent = self.renderer.render_top_view()
+        return encode_png(img), extent
+
+    def views(self, todo) -> Iterator[tuple[int, int, bytes]]:
+        for c, f in todo:
+            for _, data in render_frames(self.renderer, self.conditions[c], self.routes[c], [f]):
+                yield c, f, data
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
 def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, threads: int = 2,
                      max_new_frames: int | None = None, show_progress: bool = True,
-                     root: Path | str | None = None) -> Path:
+                     root: Path | str | None = None, workers: int | None = None, scheduler: str | None = None,
+                     shared_fs: bool | None = None, block: int = BLOCK) -> Path:
     """Render (or finish rendering) dataset ``name`` under ``data/`` (or ``<root>/``) and return
     its folder.
 
@@ -89,15 +131,27 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     (returns at once). An incomplete one resumes where it stopped; one whose recordings were
     assembled by other assembling code is re-assembled from its kept frames. ``max_new_frames``
     stops after that many new renders (the dataset stays incomplete: used to test resumption).
-    Raises ValueError for a bad spec or name and DatasetError when the folder holds a different
-    dataset or cannot be written.
+
+    Where the views are rendered: in this process (default, ``threads`` Blender threads), or on a
+    Dask cluster (:mod:`sfaloc.world.dataset.cluster`): a local one of ``workers`` processes, or
+    the running one whose scheduler is at ``scheduler``, in tasks of ``block`` views; ``threads``
+    is then per worker (0: each worker's core count), and ``shared_fs`` says whether the workers
+    write the images into the dataset folder themselves (default: yes for a local cluster, no
+    for a scheduler). The dataset is byte-identical either way.
+
+    Raises ValueError for a bad spec, name or option and DatasetError when the folder holds a
+    different dataset or cannot be written, or the cluster is lost (the next call resumes).
     """
     spec.validate()
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < (0 if workers or scheduler else 1):
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    if workers is not None and scheduler is not None:
+        raise ValueError("give workers (a local cluster) or scheduler (a running one), not both")
+    blocks(((0, 0),), block)  # a bad block size is refused before anything is written
     path = dataset_folder(name, root)
-    if not (path.is_dir() and is_complete(path)
-            and recorded_identity(atomic.read_json(path / "spec.json")) == identity(spec)):
+    local = workers is None and scheduler is None
+    if local and not (path.is_dir() and is_complete(path)
+                      and recorded_identity(atomic.read_json(path / "spec.json")) == identity(spec)):
         import importlib.util
 
         if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
@@ -109,13 +163,13 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     _claim_folder(path, spec, overwrite)
     if is_complete(path):
         return path
-    for folder in [path, *sorted((path / "omni").glob("c*"))]:  # temp files of a run killed mid-write
+    omni_folders = [path / "omni" / f"c{c:02d}" for c in range(spec.n_conditions)]
+    for folder in [path, *omni_folders]:  # temp files of a run killed mid-write
         atomic.sweep_stale(folder)
     scene, routes, conditions, odometry = make_plan(spec)
 
     todo = []
-    for c in range(spec.n_conditions):
-        folder = path / "omni" / f"c{c:02d}"
+    for c, folder in enumerate(omni_folders):
         folder.mkdir(parents=True, exist_ok=True)
         valid = valid_frames(folder)
         todo += [(c, f) for f in range(len(routes[c])) if f"f{f:03d}.png" not in valid]
@@ -123,44 +177,50 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     if todo:  # say so before a render that may take half an hour starts
         total = sum(len(r) for r in routes)
         state = "missing" if len(todo) == total else f"incomplete ({total - len(todo)} of {total} views on disk)"
-        print(f"dataset {name!r} {state}: rendering {len(todo)} views at {spec.resolution} px, {spec.spp} spp, "
-              f"roughly {_duration(len(todo) * seconds_per_view(spec.resolution, spec.spp, threads))}; "
-              "an interrupted render resumes where it stopped", flush=True)
-    renderer = None
-    try:
-        if todo or need_top:
-            from sfaloc.world.render import Renderer
+        where = ("" if local else f" on {workers} local Dask workers" if workers else f" on the Dask cluster at {scheduler}")
+        guess = "" if not local else f", roughly {_duration(len(todo) * seconds_per_view(spec.resolution, spec.spp, threads))}"
+        print(f"dataset {name!r} {state}: rendering {len(todo)} views at {spec.resolution} px, {spec.spp} spp"
+              f"{where}{guess}; an interrupted render resumes where it stopped", flush=True)
+    if todo or need_top:
+        with contextlib.ExitStack() as stack:
+            if local:
+                source = _LocalViews(scene, spec, routes, conditions, threads)
+                stack.callback(source.close)
+            else:
+                from sfaloc.world.dataset.cluster import ClusterViews, cluster_client
 
-            renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
-                                seed=spec.seed, camera_height=spec.camera_height)
-        if need_top:
-            renderer.apply_condition(conditions[0])
-            img, extent = renderer.render_top_view()
-            write_png(path / "top_view.png", img)
-            atomic.write_json(path / "top_view.json", {"extent": [float(e) for e in extent],
-                                                       "sha256": atomic.sha256(path / "top_view.png")})
-        current = None
-        rendered = 0
-        iterator = progress(todo, total=len(todo), desc=f"rendering {name}") if show_progress else todo
-        for c, f in iterator:
-            if max_new_frames is not None and rendered >= max_new_frames:
+                client = stack.enter_context(cluster_client(workers=workers, scheduler=scheduler))
+                source = ClusterViews(client, spec, path, threads, shared_fs=bool(workers) if shared_fs is None
+                                      else shared_fs, block=block)
+                # a worker killed mid-write leaves a temporary file (its pid is dead once it is restarted)
+                stack.callback(lambda: [atomic.sweep_stale(f) for f in omni_folders])
+            if need_top:
+                data, extent = source.top_view()
+                write_bytes(path / "top_view.png", data)
+                atomic.write_json(path / "top_view.json", {"extent": [float(e) for e in extent],
+                                                           "sha256": atomic.sha256(path / "top_view.png")})
+            finished = source.views(todo)
+            if max_new_frames is not None:
+                finished = itertools.islice(finished, max_new_frames)
+            for c, f, data in (progress(finished, total=len(todo), desc=f"rendering {name}")
+                               if show_progress else finished):
+                _store_view(omni_folders[c], f, data)
+            if max_new_frames is not None and max_new_frames < len(todo):
                 return path
-            if current != c:
-                renderer.apply_condition(conditions[c])
-                current = c
-            x, y, yaw = routes[c].poses[f]
-            img = renderer.render_view(float(x), float(y), float(yaw))
-            folder = path / "omni" / f"c{c:02d}"
-            digest = write_png(folder / f"f{f:03d}.png", img)
-            journal = atomic.read_json(folder / "frames.json") or {}
-            journal[f"f{f:03d}.png"] = digest
-            atomic.write_json(folder / "frames.json", journal)
-            rendered += 1
-    finally:
-        if renderer is not None:
-            renderer.close()
     assemble(path, spec, scene, routes, conditions, odometry)
     return path
+
+
+def _store_view(folder: Path, f: int, data: bytes) -> None:
+    """Keep view ``f``'s PNG bytes in ``folder`` (unless a worker wrote the same file already)
+    and enter its checksum in the journal (after the file: a journal entry always has its file)."""
+    name = f"f{f:03d}.png"
+    target = folder / name
+    if not (target.exists() and target.read_bytes() == data):
+        write_bytes(target, data)
+    journal = atomic.read_json(folder / "frames.json") or {}
+    journal[name] = hashlib.sha256(data).hexdigest()
+    atomic.write_json(folder / "frames.json", journal)
 
 
 def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int = 2) -> np.ndarray:

@@ -97,19 +97,29 @@ class Dataset:
         return read_png(self.path / "top_view.png"), tuple(info["extent"])
 
 
-def write_png(path: Path, rgb: np.ndarray, compression: int | None = None) -> str:
-    """Write the (H, W, 3) uint8 RGB image ``rgb`` to ``path`` atomically as PNG (``compression``
-    0..9, default OpenCV's); returns the SHA-256 of the file's bytes."""
+def encode_png(rgb: np.ndarray, compression: int | None = None) -> bytes:
+    """The PNG file bytes of the (H, W, 3) uint8 RGB image ``rgb`` (``compression`` 0..9, default
+    OpenCV's): what :func:`write_png` writes, and what a render worker sends back."""
     import cv2
 
     flags = [] if compression is None else [cv2.IMWRITE_PNG_COMPRESSION, int(compression)]
     ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]), flags)
     if not ok:
-        raise DatasetError(f"could not encode {path}")
-    data = buf.tobytes()
+        raise DatasetError(f"could not encode a {rgb.shape} image as PNG")
+    return buf.tobytes()
+
+
+def write_bytes(path: Path, data: bytes) -> str:
+    """Write ``data`` to ``path`` atomically (temporary file + rename); returns its SHA-256."""
     with atomic.atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return hashlib.sha256(data).hexdigest()
+
+
+def write_png(path: Path, rgb: np.ndarray, compression: int | None = None) -> str:
+    """Write the (H, W, 3) uint8 RGB image ``rgb`` to ``path`` atomically as PNG (``compression``
+    0..9, default OpenCV's); returns the SHA-256 of the file's bytes."""
+    return write_bytes(path, encode_png(rgb, compression))
 
 
 def read_png(path: Path) -> np.ndarray:

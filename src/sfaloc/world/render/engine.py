@@ -29,6 +29,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 import time
@@ -50,7 +51,15 @@ class BpyMissingError(ImportError):
     """Blender's Python module ``bpy`` is not importable."""
 
 
+_BPY_SCRIPTS = re.compile(r"[/\\]bpy[/\\]\d+\.\d+[/\\]scripts([/\\]|$)")
+
+
 def import_bpy():
+    if "bpy" not in sys.modules:
+        # A process started by multiprocessing's spawn (a Dask worker of a LocalCluster) inherits its
+        # parent's sys.path, which holds bpy's own script folders once the parent has imported bpy;
+        # found first, bpy/5.0/scripts/modules/bpy would shadow the bpy module (bpy puts them back).
+        sys.path[:] = [p for p in sys.path if not _BPY_SCRIPTS.search(p)]
     try:
         import bpy  # noqa: F401
     except ImportError as e:  # pragma: no cover - depends on the environment

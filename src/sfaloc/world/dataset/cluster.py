@@ -1,0 +1,242 @@
+"""Rendering a dataset's views on a Dask cluster (``dask.distributed``) instead of in this process.
+
+    python -m sfaloc.world.dataset --profile paper --workers 2          # a LocalCluster here
+    python -m sfaloc.world.dataset --profile paper --scheduler tcp://host:8786   # a running cluster
+
+What runs where:
+
+* The **client** (this process) plans the dataset, hands out the views still missing in tasks of
+  ``block`` contiguous views of one recording, and is the only writer of the journal
+  (``omni/cNN/frames.json``), the recordings and the manifest; it writes in the same order and
+  form as a serial render, so the dataset is byte-identical to one (``tests/world/test_cluster.py``).
+* A **worker** process holds one :class:`~sfaloc.world.render.Renderer` (bpy has one scene per
+  process): built for the first task of a dataset, kept for the next, its condition changed
+  only when a task is of another recording. A lock keeps a worker started with more than one
+  thread to one render at a time. Before its first render a worker checks that its code draws
+  the same dataset (renderer version, plan hash) as the client's, so that a cluster running
+  another checkout fails at once instead of mixing worlds.
+* The images come back one of two ways (``shared_fs``): the worker sends the PNG bytes to the
+  client, which writes them (the default with ``--scheduler``: the workers need not see the
+  dataset folder; ~70-180 kB per paper view on the network); or the worker writes the PNG into
+  the dataset folder itself, atomically, and sends its checksum, which the client checks against
+  the file it sees (the default with ``--workers``, where the workers share this machine's disk; a
+  worker that cannot see the folder is reported, with the option that fixes it).
+
+Faults: a worker that dies mid-task (killed, out of memory) loses nothing but that task, which
+the scheduler gives to another worker (up to ``distributed.scheduler.allowed-failures`` times,
+3 by default; then :class:`~sfaloc.world.dataset.spec.DatasetError`); its half-written PNG is a
+temporary file, removed when the render ends. A scheduler that goes away stops the command
+with a :class:`DatasetError` that says how many views are kept; the next run resumes from the
+journal, with a cluster or without.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan
+from sfaloc.world.dataset.store import encode_png, write_bytes
+
+#: Views per task unless told otherwise: a few seconds of work at the paper's 300 px, small
+#: against the ~1-5 ms a task costs the scheduler, and fine-grained enough to spread 2 790 views.
+BLOCK = 10
+WORKER_WAIT_S = 120  # for the first worker to join it
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError as err:  # pragma: no cover - depends on the environment
+        raise ImportError(f"rendering on a Dask cluster needs dask.distributed, which is not importable here "
+                          f"({err}); run `make venv` (installs it from requirements.lock) and use "
+                          ".venv/bin/python") from err
+    return distributed
+
+
+def blocks(todo: Sequence[tuple[int, int]], size: int = BLOCK) -> list[tuple[int, list[int]]]:
+    """The views ``todo`` ((recording, frame) pairs, in render order) as tasks: (recording,
+    frames) of at most ``size`` frames that follow each other in the recording."""
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise ValueError(f"block must be an integer >= 1 (views per task), got {size!r}")
+    out: list[tuple[int, list[int]]] = []
+    for c, f in todo:
+        if out and out[-1][0] == c and len(out[-1][1]) < size and out[-1][1][-1] == f - 1:
+            out[-1][1].append(f)
+        else:
+            out.append((c, [f]))
+    return out
+
+
+@contextlib.contextmanager
+def cluster_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[object]:
+    """A ``distributed.Client``: of a new ``LocalCluster`` of ``workers`` single-threaded worker
+    processes (closed again on exit), or of the running scheduler at ``scheduler``
+    (``tcp://host:8786``; the cluster is left running). Prints the dashboard's address.
+    DatasetError when the scheduler cannot be reached or no worker joins it."""
+    distributed = _distributed()
+    if (workers is None) == (scheduler is None):
+        raise ValueError("give workers=N (a local cluster) or scheduler=ADDRESS, one of them")
+    cluster = None
+    if scheduler is None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        # one task at a time per process: bpy has one scene per process
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        client = distributed.Client(cluster)
+        print(f"Dask: a local cluster of {workers} worker process(es); dashboard {client.dashboard_link}", flush=True)
+    else:
+        try:
+            client = distributed.Client(scheduler)  # waits distributed.comm.timeouts.connect (30 s)
+        except (OSError, TimeoutError) as err:
+            raise DatasetError(f"cannot reach the Dask scheduler at {scheduler!r} ({err}). Start one "
+                               "(`dask scheduler`, then `dask worker ADDRESS --nthreads 1` on each machine; "
+                               "README, 'Rendering on a cluster'), check the address, or leave --scheduler out "
+                               "to render here") from None
+        print(f"Dask: scheduler {scheduler}; dashboard {client.dashboard_link}", flush=True)
+        try:
+            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+        except (TimeoutError, OSError):
+            client.close()
+            raise DatasetError(f"no Dask worker joined the scheduler at {scheduler!r} within {WORKER_WAIT_S} s; "
+                               f"start one on each machine: dask worker {scheduler} --nthreads 1") from None
+    try:
+        yield client
+    finally:
+        with contextlib.suppress(Exception):
+            client.close()
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close()
+
+
+# --- in a worker ---------------------------------------------------------------------------------
+
+_held: dict = {}  # this worker process's renderer: {"key", "renderer", "routes", "conditions"}
+_one_render = threading.Lock()
+
+
+def _renderer_for(spec_dict: dict, ident: dict, threads: int) -> dict:
+    """This process's renderer for the dataset ``spec_dict`` (built on first use, kept after)."""
+    key = (repr(sorted(spec_dict.items())), threads)
+    if _held.get("key") != key:
+        if _held.get("renderer") is not None:
+            _held.pop("renderer").close()
+        _held.clear()
+        spec = DatasetSpec.from_dict(spec_dict)
+        if identity(spec) != ident:
+            raise DatasetError(f"the Dask worker on {os.uname().nodename} (pid {os.getpid()}) runs code that draws "
+                               "another dataset from the same parameters (another renderer version or plan): "
+                               "install the same checkout of this project on every worker")
+        from sfaloc.world.render import Renderer
+
+        scene, routes, conditions, _ = make_plan(spec)
+        renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, seed=spec.seed,
+                            camera_height=spec.camera_height, threads=threads or (os.cpu_count() or 1))
+        _held.update(key=key, renderer=renderer, routes=routes, conditions=conditions)
+    return _held
+
+
+def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], threads: int,
+                 folder: str | None) -> tuple[int, list[tuple[int, bytes | None, str]]]:
+    """A task: render ``frames`` of recording ``c``. Returns ``(c, [(frame, png bytes or None,
+    sha256), ...])``; with ``folder`` (a shared file system) the PNGs are written there
+    (atomically) and not sent back. ``threads`` 0: as many Blender threads as the machine has cores."""
+    import hashlib
+
+    from sfaloc.world.dataset.generate import render_frames
+
+    with _one_render:
+        held = _renderer_for(spec_dict, ident, threads)
+        out = []
+        for f, data in render_frames(held["renderer"], held["conditions"][c], held["routes"][c], frames):
+            if folder is None:
+                out.append((f, data, hashlib.sha256(data).hexdigest()))
+            else:
+                out.append((f, None, write_bytes(Path(folder) / f"f{f:03d}.png", data)))
+        return c, out
+
+
+def render_top(spec_dict: dict, ident: dict, threads: int) -> tuple[bytes, tuple[float, ...]]:
+    """A task: the dataset's top view as (PNG bytes, extent) (:meth:`Renderer.render_top_view`)."""
+    with _one_render:
+        held = _renderer_for(spec_dict, ident, threads)
+        renderer = held["renderer"]
+        renderer.apply_condition(held["conditions"][0])
+        img, extent = renderer.render_top_view()
+        return encode_png(img), tuple(float(e) for e in extent)
+
+
+# --- in the client -------------------------------------------------------------------------------
+
+def _lost(client, err: BaseException, address: str) -> DatasetError:
+    return DatasetError(f"lost the connection to the Dask scheduler{' at ' + address if address else ''} "
+                        f"({type(err).__name__}); every view finished so far is kept in the journal: run the same "
+                        "command again to resume (with a cluster, or without --workers/--scheduler to render here)")
+
+
+class ClusterViews:
+    """The views of one dataset rendered on ``client``'s cluster (see the module docstring).
+
+    ``folder`` is the dataset folder the workers write into when ``shared_fs``; ``threads`` the
+    Blender threads per worker (0: each worker's core count)."""
+
+    def __init__(self, client, spec: DatasetSpec, folder: Path, threads: int, shared_fs: bool, block: int = BLOCK):
+        self.client, self.spec, self.folder = client, spec, Path(folder)
+        self.threads, self.shared_fs, self.block = int(threads), bool(shared_fs), block
+        self._args = (spec.to_dict(), identity(spec))
+        self._address = getattr(getattr(client, "scheduler", None), "address", "") or ""
+
+    def top_view(self) -> tuple[bytes, tuple[float, ...]]:
+        """(PNG bytes, extent) of the top view, rendered by a worker."""
+        try:
+            return self.client.submit(render_top, *self._args, self.threads, pure=False).result()
+        except _connection_errors() as err:
+            raise _lost(self.client, err, self._address) from None
+
+    def views(self, todo: Sequence[tuple[int, int]]) -> Iterator[tuple[int, int, bytes]]:
+        """(recording, frame, PNG bytes) of every view of ``todo``, in the order they finish. In
+        the shared-file-system mode the PNG is already in place: its bytes are read back (and
+        checked against the worker's checksum) for the journal."""
+        import hashlib
+
+        distributed = _distributed()
+        futures = [self.client.submit(render_block, *self._args, c, frames, self.threads,
+                                      str(self.folder / "omni" / f"c{c:02d}") if self.shared_fs else None,
+                                      pure=False)
+                   for c, frames in blocks(todo, self.block)]
+        try:
+            for future in distributed.as_completed(futures):
+                c, done = future.result()
+                for f, data, digest in done:
+                    if data is None:
+                        path = self.folder / "omni" / f"c{c:02d}" / f"f{f:03d}.png"
+                        try:
+                            data = path.read_bytes()
+                        except FileNotFoundError:
+                            raise DatasetError(
+                                f"a Dask worker wrote {path}, but this machine does not see it: the workers do not "
+                                "share the dataset folder's file system; pass --no-shared-fs (the workers then "
+                                "send the images back)") from None
+                        if hashlib.sha256(data).hexdigest() != digest:
+                            raise DatasetError(f"{path} differs from what the worker wrote (another writer, or a "
+                                               "file system that does not share the folder); run again")
+                    yield c, f, data
+        except distributed.client.FutureCancelledError as err:
+            raise _lost(self.client, err, self._address) from None
+        except distributed.KilledWorker as err:
+            raise DatasetError(f"a render task killed every worker that ran it ({err}); look at the workers' logs "
+                               "(out of memory?). The views finished so far are kept: the next run resumes") from None
+        except _connection_errors() as err:
+            raise _lost(self.client, err, self._address) from None
+        finally:
+            self.client.cancel(futures)
+
+
+def _connection_errors() -> tuple[type[BaseException], ...]:
+    distributed = _distributed()
+    from distributed.comm.core import CommClosedError
+
+    return (distributed.client.FutureCancelledError, CommClosedError, TimeoutError, OSError)

@@ -1,0 +1,185 @@
+"""Rendering on a Dask cluster: byte-identical to a serial render, a worker killed mid-task, the
+scheduler lost, and the command line's answers to bad cluster options."""
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset
+from sfaloc.world.dataset.cluster import blocks
+
+distributed = pytest.importorskip("distributed")
+
+# Three recordings (so that a worker changes condition between tasks) of 12 views: long enough
+# (~2-4 s on two workers) for a worker to be killed while there is work left.
+SMALL = DatasetSpec(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
+
+
+def _files(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _journaled(folder: Path) -> int:
+    total = 0
+    for j in folder.glob("omni/c*/frames.json"):
+        try:
+            total += len(json.loads(j.read_text()))
+        except ValueError:  # being replaced right now
+            pass
+    return total
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """The small dataset rendered in-process: what every cluster render must equal."""
+    root = tmp_path_factory.mktemp("serial")
+    generate_dataset("small", SMALL, show_progress=False, root=root)
+    return _files(root / "small")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two single-threaded worker processes, each restarted by its nanny when killed."""
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cl:
+        yield cl
+
+
+def test_blocks_are_contiguous_views_of_one_recording():
+    todo = [(0, 0), (0, 1), (0, 2), (0, 4), (1, 0), (1, 1), (1, 2)]
+    assert blocks(todo, 2) == [(0, [0, 1]), (0, [2]), (0, [4]), (1, [0, 1]), (1, [2])]
+    assert blocks([], 3) == []
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError, match="block"):
+            blocks(todo, bad)
+
+
+def test_a_worker_of_another_checkout_is_refused_before_it_renders():
+    from sfaloc.world.dataset.cluster import _renderer_for
+    from sfaloc.world.dataset.spec import identity
+
+    ident = {**identity(SMALL), "render_version": -1}
+    with pytest.raises(DatasetError, match="same checkout"):
+        _renderer_for(SMALL.to_dict(), ident, 1)
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_two_local_workers_render_the_serial_dataset_byte_for_byte(serial, tmp_path, capsys):
+    path = generate_dataset("small", SMALL, root=tmp_path, workers=2, block=3, show_progress=False)
+    assert _files(path) == serial  # the PNGs, journals, recordings, top view, manifest
+    out = capsys.readouterr().out
+    assert "local cluster of 2 worker" in out and "dashboard http" in out
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_workers_that_send_the_images_back_give_the_same_bytes(serial, cluster, tmp_path):
+    path = generate_dataset("small", SMALL, root=tmp_path, scheduler=cluster.scheduler_address, block=4,
+                            shared_fs=False, show_progress=False)
+    assert _files(path) == serial
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_a_worker_killed_mid_task_loses_nothing(serial, cluster, tmp_path):
+    outcome = {}
+
+    def render():
+        try:
+            outcome["path"] = generate_dataset("small", SMALL, root=tmp_path, scheduler=cluster.scheduler_address,
+                                               block=2, shared_fs=True, show_progress=False)
+        except BaseException as err:  # reported by the assertion below
+            outcome["error"] = err
+
+    with distributed.Client(cluster) as client:
+        thread = threading.Thread(target=render)
+        thread.start()
+        killed, deadline = None, time.time() + 120
+        while killed is None and thread.is_alive() and time.time() < deadline:
+            busy = [addr for addr, keys in client.processing().items()
+                    if any(str(k).startswith("render_block") for k in keys)]
+            if busy and _journaled(tmp_path / "small") >= 1:
+                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                os.kill(pid, signal.SIGKILL)  # a worker in the middle of its task
+                killed = pid
+            time.sleep(0.02)
+        thread.join(300)
+    assert killed is not None, "the render ended before a worker could be killed"
+    assert "error" not in outcome, outcome.get("error")
+    assert _files(outcome["path"]) == serial  # the task was done again elsewhere, nothing half-written
+    assert [p.name for p in outcome["path"].rglob(".*")] == []  # no temporary file of the killed write
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_a_lost_scheduler_stops_with_a_clear_error_and_the_next_run_resumes(serial, tmp_path):
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", address.rsplit(":", 1)[1], "--dashboard-address", ":0"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    outcome = {}
+
+    def render():
+        try:
+            generate_dataset("small", SMALL, root=tmp_path, scheduler=address, block=2, show_progress=False)
+        except BaseException as err:
+            outcome["error"] = err
+
+    try:
+        thread = threading.Thread(target=render)
+        thread.start()
+        deadline = time.time() + 120
+        while thread.is_alive() and _journaled(tmp_path / "small") < 2 and time.time() < deadline:
+            time.sleep(0.02)
+        scheduler.kill()
+        thread.join(120)
+    finally:
+        for p in (scheduler, worker):
+            p.kill()
+            p.wait()
+    err = outcome.get("error")
+    assert isinstance(err, DatasetError), err
+    assert "lost the connection to the Dask scheduler" in str(err) and "resume" in str(err)
+    kept = _journaled(tmp_path / "small")
+    assert 2 <= kept < 36 and not (tmp_path / "small" / "manifest.json").exists()
+    path = generate_dataset("small", SMALL, root=tmp_path, show_progress=False)  # resumes here, in-process
+    assert _files(path) == serial
+
+
+def _cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "sfaloc.world.dataset", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=120)
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--workers", "0"], "--workers must be at least 1"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "not both"),
+    (["--workers", "2", "--block", "0"], "block must be an integer >= 1"),
+])
+def test_the_command_line_refuses_bad_cluster_options(args, says, tmp_path):
+    done = _cli("--profile", "quick", *args, env={"SFALOC_DATA": str(tmp_path)})
+    assert done.returncode == 2 and says in done.stderr and "Traceback" not in done.stderr, done.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_an_unreachable_scheduler_is_one_line_with_the_way_out(tmp_path):
+    done = _cli("--profile", "quick", "--scheduler", f"tcp://127.0.0.1:{_free_port()}",
+                env={"SFALOC_DATA": str(tmp_path), "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"})
+    assert done.returncode == 2, done.stderr
+    assert "cannot reach the Dask scheduler" in done.stderr and "dask scheduler" in done.stderr
+    assert "Traceback" not in done.stderr
