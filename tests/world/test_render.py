@@ -63,6 +63,19 @@ def test_deterministic_for_a_seed(renderer, views):
     assert again.tobytes() == views[0, 1].tobytes()
 
 
+def test_a_block_of_views_in_one_render_equals_the_views_one_by_one(renderer, views):
+    renderer.apply_condition(CONDS[1])
+    block = renderer.render_views([*POSES, POSES[0]])
+    assert [b.tobytes() for b in block] == [views[1, 0].tobytes(), views[1, 1].tobytes(), views[1, 0].tobytes()]
+    # the camera is not left animated: a single view afterwards is still its own pose's
+    assert renderer.render_view(*POSES[1]).tobytes() == views[1, 1].tobytes()
+    assert renderer.render_views([]) == []
+    import bpy
+
+    assert renderer._cam.animation_data is None or renderer._cam.animation_data.action is None
+    assert len(bpy.data.actions) == 0  # no keyframes left behind per block
+
+
 def test_identical_across_processes_and_threads(views):
     """A fresh process with 1 thread renders the same bytes (what dataset resume relies on)."""
     code = (

@@ -84,25 +84,25 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
-def render_frames(renderer, condition, route, frames: Sequence[int]) -> Iterator[tuple[int, bytes]]:
+def render_frames(renderer, condition, route, frames: Sequence[int]) -> list[tuple[int, bytes]]:
     """(frame, PNG bytes) of each of ``frames`` of ``route`` (a
-    :class:`~sfaloc.world.trajectory.Trajectory`) under ``condition``, rendered by ``renderer``
-    (its condition changed first when it is another). The one render loop of a dataset: in this
-    process and in a cluster's worker (:mod:`sfaloc.world.dataset.cluster`)."""
+    :class:`~sfaloc.world.trajectory.Trajectory`) under ``condition``, rendered by ``renderer`` in
+    one call (:meth:`~sfaloc.world.render.Renderer.render_views`; its condition changed first
+    when it is another). The one render loop of a dataset: in this process and in a cluster's
+    worker (:mod:`sfaloc.world.dataset.cluster`)."""
     if renderer.condition != condition:
         renderer.apply_condition(condition)
-    for f in frames:
-        x, y, yaw = route.poses[f]
-        yield f, encode_png(renderer.render_view(float(x), float(y), float(yaw)))
+    images = renderer.render_views([route.poses[f] for f in frames])
+    return [(f, encode_png(img)) for f, img in zip(frames, images)]
 
 
 class _LocalViews:
     """The views of a dataset rendered in this process (the default): one Renderer for all."""
 
-    def __init__(self, scene, spec: DatasetSpec, routes, conditions, threads: int):
+    def __init__(self, scene, spec: DatasetSpec, routes, conditions, threads: int, block: int = BLOCK):
         from sfaloc.world.render import Renderer
 
-        self.routes, self.conditions = routes, conditions
+        self.routes, self.conditions, self.block = routes, conditions, block
         self.renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
                                  seed=spec.seed, camera_height=spec.camera_height)
 
@@ -112,8 +112,10 @@ class _LocalViews:
         return encode_png(img), extent
 
     def views(self, todo) -> Iterator[tuple[int, int, bytes]]:
-        for c, f in todo:
-            for _, data in render_frames(self.renderer, self.conditions[c], self.routes[c], [f]):
+        """(recording, frame, PNG bytes) of every view of ``todo``, rendered block by block (a stop
+        loses at most the block being rendered)."""
+        for c, frames in blocks(todo, self.block):
+            for f, data in render_frames(self.renderer, self.conditions[c], self.routes[c], frames):
                 yield c, f, data
 
     def close(self) -> None:
@@ -184,7 +186,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     if todo or need_top:
         with contextlib.ExitStack() as stack:
             if local:
-                source = _LocalViews(scene, spec, routes, conditions, threads)
+                source = _LocalViews(scene, spec, routes, conditions, threads, block)
                 stack.callback(source.close)
             else:
                 from sfaloc.world.dataset.cluster import ClusterViews, cluster_client
@@ -261,7 +263,7 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
                   camera_height=ds.spec.camera_height) as r:
         r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
-        views = np.stack([r.render_view(float(x), float(y), float(yaw)) for x, y, yaw in poses])
+        views = np.stack(r.render_views(poses))
     atomic.write_npz(path, views=views)
     return views
 

@@ -223,6 +223,27 @@ class Renderer:
         cameras.pose_robot_camera(self._cam, x, y, yaw, self.camera_height)
         return engine.render_still(self._bpy, self._sc, self._cam, self.resolution, self._tmpdir)
 
+    def render_views(self, poses) -> list[np.ndarray]:
+        """The views at ``poses`` ((x, y, yaw) rows, as :meth:`render_view` takes them), rendered
+        in one call (:func:`~sfaloc.world.render.engine.render_sequence`): each image is bit for
+        bit :meth:`render_view`'s, the block costs less than rendering them one by one."""
+        self._check()
+        poses = [tuple(float(v) for v in p) for p in poses]
+        if not poses:
+            return []
+        cam = self._cam
+        try:
+            for i, (x, y, yaw) in enumerate(poses, start=1):
+                cameras.pose_robot_camera(cam, x, y, yaw, self.camera_height)
+                cam.keyframe_insert("location", frame=i)
+                cam.keyframe_insert("rotation_euler", frame=i)
+            return engine.render_sequence(self._bpy, self._sc, cam, self.resolution, self._tmpdir, len(poses))
+        finally:
+            action = cam.animation_data.action if cam.animation_data else None
+            cam.animation_data_clear()  # the next render poses the camera itself
+            if action is not None:
+                self._bpy.data.actions.remove(action)
+
     def render_top_view(self, size_px: int = 400) -> tuple[np.ndarray, tuple[float, float, float, float]]:
         """Orthographic top view of the whole ground: (uint8 RGB image, (xmin, xmax, ymin, ymax)).
 

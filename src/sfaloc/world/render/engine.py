@@ -260,6 +260,38 @@ def render_still(bpy, sc, camera, size: int, folder: str) -> np.ndarray:
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
+def render_sequence(bpy, sc, camera, size: int, folder: str, n: int) -> list[np.ndarray]:
+    """Render frames 1..``n`` of ``camera`` (its poses keyframed by the caller) at ``size`` x
+    ``size`` px in one animation render: uint8 RGB images, in frame order.
+
+    One render call for a block of views instead of one per view: Blender prepares the render
+    (pipeline, session, denoiser) once per call, which ``make bench`` measures as ~15 % of a
+    frame. The seed is not animated, so every frame is bit for bit the single render of its pose
+    (tested)."""
+    sc.camera = camera
+    sc.render.resolution_x = sc.render.resolution_y = size
+    sc.frame_start, sc.frame_end = 1, n
+    prefix = os.path.join(folder, "block_")
+    sc.render.filepath = prefix
+    try:
+        with quiet():
+            bpy.ops.render.render(animation=True)
+        images = []
+        for i in range(1, n + 1):
+            path = f"{prefix}{i:04d}.png"
+            img = cv2.imread(path, cv2.IMREAD_COLOR)
+            if img is None or img.shape[:2] != (size, size):
+                raise RuntimeError(f"Blender did not write the expected {size} x {size} frame {path}")
+            images.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+        return images
+    finally:
+        for i in range(1, n + 1):
+            with contextlib.suppress(OSError):
+                os.remove(f"{prefix}{i:04d}.png")
+        sc.frame_start = sc.frame_end = 1
+        sc.frame_set(1)
+
+
 def render_linear(bpy, sc, camera, size: int, folder: str, spp: int, exposure: float) -> np.ndarray:
     """Render ``camera`` at ``size`` x ``size`` px with ``spp`` samples, not denoised, in linear
     light: float32 RGB scene-referred values (the Raw view transform at film ``exposure`` stops
