@@ -28,7 +28,7 @@ help:  ## list the verbs
 	@echo "make run PROFILE=name   the chain on your own params/<name>.yaml, into build/<name>/"
 	@echo "make test       unit tests + every notebook and its student copy on quick defaults (what CI runs)"
 	@echo "make test-fast  the unit tests that render nothing (a minute or two: the edit-test loop)"
-	@echo "make bench      benchmarks: rendering, unwrap, SFA vs MDP, model timings"
+	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, unwrap, SFA vs MDP"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
 	@echo "make compare    compare figures/ with the README's published numbers (after make reproduce)"
@@ -75,6 +75,9 @@ lock:  ## re-pin from requirements.in (needs the registry); UPGRADE=1 lets every
 # notebooks and the report; the paper profile's figures go to figures/, the quick one's to
 # build/quick/figures/.
 GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profiles.py
+# Where the dataset is rendered (the bytes are the same either way): here by default;
+# DATASET_ARGS="--workers 2" or "--scheduler tcp://host:8786" renders on a Dask cluster (README).
+DATASET_ARGS ?=
 
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
@@ -86,8 +89,8 @@ define PROFILE_RULES
 build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
 	@mkdir -p $$(@D)
-	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1)" && \
-	  $(VPY) -m sfaloc.world.dataset --profile $(1) && \
+	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS)" && \
+	  $(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS) && \
 	  echo "[done] dataset ($(1)) in $$$$(( $$$$(date +%s) - t0 )) s"
 	@touch $$@
 
@@ -133,6 +136,7 @@ $(VENV)/.bench-installed: $(VENV_STAMP) benchmarks/requirements-bench.txt
 bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios; also to build/bench/*.json for make readme)
 	$(VPY) benchmarks/bench_render.py --json build/bench/render.json
 	$(VPY) benchmarks/bench_sfa.py --json build/bench/sfa.json
+	$(VPY) benchmarks/bench_cluster.py --json build/bench/cluster.json
 
 compare: $(VENV_STAMP)  ## compare figures/ with the README's published numbers (after make reproduce)
 	$(VPY) tools/compare_results.py

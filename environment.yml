@@ -30,6 +30,7 @@ dependencies:
       - cycler==0.12.1
       - Cython==3.3.2
       - dask==2026.11.0
+      - dask-jobqueue==0.9.0
       - debugpy==1.8.22
       - defusedxml==0.7.1
       - distributed==2026.11.0

@@ -11,11 +11,22 @@ Prints, side by side in one run:
 * the Fourier-magnitude distance check for each paper spp, on the Fourier model's 450 features
   (:func:`sfaloc.localization.fourier.fourier_features` of the grey panorama): the distance
   between one place seen at two headings (should be ~0: orientation invariance, only render noise
-  and resampling) versus two places 0.5 m apart (should be several times larger).
+  and resampling) versus two places 0.5 m apart (should be several times larger);
+* where a paper-profile frame's time goes (``--breakdown``): scene sync and render set-up (a
+  9 x 9 px render), path tracing, denoising, the PNG round trip through Blender's file, and the
+  per-call set-up that rendering a block of views in one call saves;
+* candidates for a faster frame, each timed paired against the frame as the dataset renders it
+  (a block of views in one call), with the two fidelity measures: the mean absolute difference
+  of the 600 x 60 RGB panorama to a high-sample reference render (64 spp, best denoiser; 0..255)
+  and the heading-vs-place ratio above. The candidates (render only the band the panorama
+  reads, light tree off, no denoising prefilter, adaptive sampling, 3 spp) are tried here and
+  not adopted by the dataset unless they keep both measures (README, Performance).
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import os
 import time
 
@@ -24,6 +35,7 @@ import numpy as np
 from sfaloc import atomic
 from sfaloc.world.conditions import Condition
 from sfaloc.localization.fourier import fourier_features
+from sfaloc.world.dataset import profile_spec
 from sfaloc.world.render import Renderer
 from sfaloc.world.scene import make_scene
 from sfaloc.world.unwrap import make_unwrap_maps, to_grey, unwrap
@@ -40,16 +52,19 @@ def features(pano_rgb: np.ndarray) -> np.ndarray:
 
 
 def time_renders(r: Renderer, frames: int, threads: int) -> tuple[float, float]:
+    """(wall, cpu / threads) s per frame of ``frames`` views rendered as the dataset renders them:
+    in one call (:meth:`Renderer.render_views`)."""
     r.render_view(0.0, 0.0, 0.0)  # warm-up: scene sync, shader compile
+    poses = [(0.3 * i - 2.0, 0.2 * i, 0.7 * i) for i in range(frames)]
     t0, c0 = time.perf_counter(), time.process_time()
-    for i in range(frames):
-        r.render_view(0.3 * i - 2.0, 0.2 * i, 0.7 * i)
+    r.render_views(poses)
     wall = (time.perf_counter() - t0) / frames
     cpu = (time.process_time() - c0) / frames / threads
     return wall, cpu
 
 
 def distance_check(r: Renderer, maps) -> tuple[float, float]:
+    """(mean feature distance of one place at two headings, of two places STEP apart)."""
     same, near = [], []
     for x, y in PLACES:
         f = [features(unwrap(r.render_view(x, y, h), maps)) for h in HEADINGS]
@@ -59,12 +74,172 @@ def distance_check(r: Renderer, maps) -> tuple[float, float]:
     return float(np.mean(same)), float(np.mean(near))
 
 
+# --- where a frame's time goes, and candidates for a faster one ------------------------------------
+
+BLOCK_POSES = [(0.3 * i - 2.0, 0.2 * i, 0.7 * i) for i in range(6)]  # one block of a recording
+BAND_MARGIN_DEG = 5.0  # the band candidate renders the panorama's band plus this on either side
+
+
+def _block_time(r: Renderer) -> float:
+    """s per view of a block of views rendered in one call (what the dataset does)."""
+    t0 = time.perf_counter()
+    r.render_views(BLOCK_POSES)
+    return (time.perf_counter() - t0) / len(BLOCK_POSES)
+
+
+def _single_time(r: Renderer) -> float:
+    """s per view of the same views, one render call each (the dataset before blocks)."""
+    t0 = time.perf_counter()
+    for p in BLOCK_POSES:
+        r.render_view(*p)
+    return (time.perf_counter() - t0) / len(BLOCK_POSES)
+
+
+@contextlib.contextmanager
+def _cycles(r: Renderer, **settings):
+    """Cycles settings changed for the block, put back afterwards."""
+    cy = r._sc.cycles
+    saved = {k: getattr(cy, k) for k in settings}
+    try:
+        for k, v in settings.items():
+            setattr(cy, k, v)
+        yield
+    finally:
+        for k, v in saved.items():
+            setattr(cy, k, v)
+
+
+def _band_shell(r: Renderer):
+    """The band candidate: a holdout shell 5 cm around the camera, seen by camera rays only,
+    covering the sky above the panorama's top elevation and the ground below its bottom one (plus
+    BAND_MARGIN_DEG): those pixels are stored black and cost one short ray. Hidden until used."""
+    import bmesh
+
+    from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, ELEV_TOP_DEG
+
+    bpy = r._bpy
+    me, bm = bpy.data.meshes.new("band_shell"), bmesh.new()
+    radius, n = 0.05, 128
+
+    def cap(elevations):
+        rings = [[bm.verts.new((radius * math.cos(math.radians(e)) * math.cos(a),
+                                radius * math.cos(math.radians(e)) * math.sin(a),
+                                -radius * math.sin(math.radians(e))))  # the camera looks along its -z
+                  for a in np.linspace(0, 2 * math.pi, n, endpoint=False)] for e in elevations]
+        for r0, r1 in zip(rings[:-1], rings[1:]):
+            for i in range(n):
+                bm.faces.new((r0[i], r0[(i + 1) % n], r1[(i + 1) % n], r1[i]))
+
+    cap(np.linspace(ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, 16))
+    cap(np.linspace(-89.9, ELEV_BOTTOM_DEG - BAND_MARGIN_DEG, 24))
+    bm.to_mesh(me)
+    bm.free()
+    mat = bpy.data.materials.new("band_shell")
+    nt = mat.node_tree
+    nt.nodes.clear()
+    nt.links.new(nt.nodes.new("ShaderNodeHoldout").outputs[0], nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+    me.materials.append(mat)
+    ob = bpy.data.objects.new("band_shell", me)
+    r._sc.collection.objects.link(ob)
+    for ray in ("diffuse", "glossy", "transmission", "volume_scatter", "shadow"):
+        setattr(ob, f"visible_{ray}", False)
+    ob.parent = r._cam
+    ob.hide_render = True
+    return ob
+
+
+@contextlib.contextmanager
+def _shown(ob):
+    ob.hide_render = False
+    try:
+        yield
+    finally:
+        ob.hide_render = True
+
+
+def breakdown(r: Renderer, rounds: int = 2) -> dict:
+    """Where a frame's time goes (s per frame): see the module docstring."""
+    best = lambda f: min(f() for _ in range(rounds))  # noqa: E731 - the least disturbed of a few runs
+    block, single = best(lambda: _block_time(r)), best(lambda: _single_time(r))
+    with _cycles(r, use_denoising=False):
+        no_denoise = best(lambda: _block_time(r))
+        size = r.resolution
+        r.resolution = 9
+        try:
+            setup = best(lambda: _block_time(r))
+        finally:
+            r.resolution = size
+    img = r.render_view(0.0, 0.0, 0.0)
+    import cv2
+
+    t0 = time.perf_counter()
+    for _ in range(20):
+        path = os.path.join(r._tmpdir, "png.png")
+        cv2.imwrite(path, img, [cv2.IMWRITE_PNG_COMPRESSION, 0])
+        cv2.imread(path, cv2.IMREAD_COLOR)
+        os.remove(path)
+    png = (time.perf_counter() - t0) / 20
+    return {"frame_one_call_each_s": single, "frame_block_s": block, "setup_s": setup,
+            "path_tracing_s": no_denoise - setup, "denoising_s": block - no_denoise, "png_round_trip_s": png,
+            "per_call_setup_saved_s": single - block}
+
+
+def candidates(r: Renderer, maps, rounds: int = 2) -> list[dict]:
+    """Each candidate: s/frame paired against today's block, and the two fidelity measures."""
+    refs = []
+    with _cycles(r, samples=64, denoising_quality="HIGH", denoising_prefilter="ACCURATE"):
+        refs = [unwrap(v, maps).astype(float) for v in r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])]
+
+    def fidelity() -> dict:
+        views = r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])
+        mad = float(np.mean([np.abs(unwrap(v, maps) - ref).mean() for v, ref in zip(views, refs)]))
+        same, near = distance_check(r, maps)
+        return {"mad_to_reference": mad, "ratio": near / same}
+
+    shell = _band_shell(r)
+    band = lambda: _shown(shell)  # noqa: E731
+    trials = [("today: a block of views in one call", []),
+              ("band only (sky and low ground stored black)", [band]),
+              ("light tree off", [lambda: _cycles(r, use_light_tree=False)]),
+              ("no denoising prefilter", [lambda: _cycles(r, denoising_prefilter="NONE")]),
+              ("adaptive sampling (threshold 0.05)", [lambda: _cycles(r, use_adaptive_sampling=True,
+                                                                      adaptive_threshold=0.05, adaptive_min_samples=2)]),
+              (f"{r.spp - 1} spp", [lambda: _cycles(r, samples=r.spp - 1)]),
+              ("band only + light tree off", [band, lambda: _cycles(r, use_light_tree=False)])]
+
+    @contextlib.contextmanager
+    def applied(changes):
+        with contextlib.ExitStack() as stack:
+            for change in changes:
+                stack.enter_context(change())
+            yield
+
+    out = []
+    for name, changes in trials:
+        ratios, times = [], []
+        for _ in range(rounds):
+            base = _block_time(r)
+            with applied(changes):
+                t = _block_time(r)
+            ratios.append(base / t)
+            times.append(t)
+        with applied(changes):
+            fid = fidelity()
+        out.append({"candidate": name, "s_per_frame": float(np.median(times)),
+                    "speed_vs_today": float(np.median(ratios)), **fid})
+        print(f"  {name:<46}{out[-1]['s_per_frame']:>8.3f} s/frame  x{out[-1]['speed_vs_today']:.2f}  "
+              f"MAD to reference {fid['mad_to_reference']:.3f}  heading/place ratio {fid['ratio']:.2f}", flush=True)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", type=int, default=4, help="timed frames per setting")
     ap.add_argument("--spp", type=int, nargs="+", default=[4, 6, 8], help="paper-setting spp to compare (include params/paper.yaml's spp: make readme reports it)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-check", action="store_true", help="skip the Fourier distance check")
+    ap.add_argument("--no-candidates", action="store_true",
+                    help="skip the frame's breakdown and the candidates for a faster frame (~2 min)")
     ap.add_argument("--json", help="also write the figures to this JSON file (make bench: build/bench/render.json)")
     a = ap.parse_args()
 
@@ -75,6 +250,10 @@ def main() -> None:
     print(f"{'setting':<22}{'s/frame (wall)':>16}{'frames/s':>10}{'s/frame (cpu/threads)':>24}")
     settings = [("quick 150px", 150, 2), ("quick 150px", 150, 4)] + [("paper 300px", 300, s) for s in a.spp]
     checks, renders = {}, []
+    split, trials = None, []
+    paper_spp = profile_spec("paper")[1].spp
+    if paper_spp not in a.spp:
+        a.spp.append(paper_spp)
     for name, res, spp in settings:
         with Renderer(scene, resolution=res, spp=spp, threads=a.threads, seed=SEED,
                       camera_height=CAMERA_HEIGHT) as r:
@@ -84,6 +263,17 @@ def main() -> None:
             renders.append({"resolution": res, "spp": spp, "wall_s_per_frame": wall, "cpu_s_per_frame": cpu})
             if res == 300 and not a.no_check:
                 checks[spp] = distance_check(r, make_unwrap_maps(300))
+            if res == 300 and spp == paper_spp and not a.no_candidates:
+                split = breakdown(r)
+                print(f"where a paper frame's time goes ({paper_spp} spp, s/frame): one render call per view "
+                      f"{split['frame_one_call_each_s']:.3f}, a block of {len(BLOCK_POSES)} in one call "
+                      f"{split['frame_block_s']:.3f} (x{split['frame_one_call_each_s'] / split['frame_block_s']:.2f}); "
+                      f"of a block's frame: scene sync + set-up {split['setup_s']:.3f}, path tracing "
+                      f"{split['path_tracing_s']:.3f}, denoising {split['denoising_s']:.3f}, PNG round trip "
+                      f"{split['png_round_trip_s']:.4f}", flush=True)
+                print("candidates for a faster frame (paired against today's block; fidelity: MAD of the panorama "
+                      "to a 64-spp reference, lower is better; heading/place ratio, higher is better):", flush=True)
+                trials = candidates(r, make_unwrap_maps(300))
 
     maps = make_unwrap_maps(300)
     img = np.random.default_rng(0).integers(0, 256, (300, 300, 3), dtype=np.uint8)
@@ -110,7 +300,8 @@ def main() -> None:
         atomic.write_json(a.json, {
             "date": time.strftime("%Y-%m-%d"), "threads": a.threads, "frames": a.frames, "renders": renders,
             "unwrap_ms": 1e3 * t_unwrap, "unwrap_features_ms": 1e3 * t_feat,
-            "distance_check": [{"spp": spp, "same_place": same, "neighbour": near} for spp, (same, near) in checks.items()]})
+            "distance_check": [{"spp": spp, "same_place": same, "neighbour": near} for spp, (same, near) in checks.items()],
+            "paper_spp": paper_spp, "breakdown": split, "candidates": trials})
         print(f"results -> {a.json}")
 
 

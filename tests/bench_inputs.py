@@ -4,8 +4,21 @@ import json
 from pathlib import Path
 
 
+CLUSTER = {"date": "2026-12-16", "spp": 4, "block": 10, "identical": True, "two_over_one": 1.03,
+           "runs": [{"way": "in-process, 2 threads", "threads": 2, "views_per_s": 2.4, "start_up_s": 1.4},
+                    {"way": "1 local worker, 2 threads", "workers": 1, "threads": 2, "views_per_s": 2.2,
+                     "start_up_s": 3.5},
+                    {"way": "2 local workers, 1 thread each", "workers": 2, "threads": 1, "views_per_s": 2.3,
+                     "start_up_s": 5.0}],
+           "png_bytes": 109000.0, "client_s_per_view": 0.001, "scheduler_s_per_task": 0.003, "network_bytes_s": 125e6,
+           "client_limit_views_per_s": 1000.0,
+           "model": [{"machines": n, "views_per_s": 2.2 * n} for n in (1, 2, 4, 8, 16, 32, 64)]}
+
+
 def write_bench(bench: Path, spp: int = 4) -> None:
-    """``render.json`` (a 300 px render at ``spp``, the paper profile's) and ``sfa.json`` in ``bench``."""
+    """``render.json`` (a 300 px render at ``spp``, the paper profile's), ``sfa.json`` and
+    ``cluster.json`` in ``bench``."""
+    (bench / "cluster.json").write_text(json.dumps(CLUSTER))
     (bench / "render.json").write_text(json.dumps(
         {"date": "2026-12-16", "threads": 2, "renders": [{"resolution": 300, "spp": spp, "wall_s_per_frame": 0.7}],
          "unwrap_ms": 0.25, "unwrap_features_ms": 0.4, "distance_check": []}))

@@ -63,8 +63,61 @@ def _met(ok: bool, goal: str) -> str:
     return f"{goal}: {'met' if ok else '**not met**'}"
 
 
-def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int) -> list[str]:
-    """The performance table (Markdown lines) from bench_render/bench_sfa JSON and notebook 07's results.
+FIDELITY_TOLERANCE = 0.005
+
+
+def frame_rows(render: dict) -> list[str]:
+    """Rows of bench_render's breakdown of a paper frame and its candidates for a faster one (none
+    when the JSON has no breakdown: ``--no-candidates``). A candidate keeps the fidelity when
+    neither measure is worse than today's frame's by more than ``FIDELITY_TOLERANCE`` (0.5 %: a
+    candidate that changes no pixel, such as adaptive sampling at 4 spp, measures the same up to
+    rounding)."""
+    split, trials = render.get("breakdown"), render.get("candidates") or []
+    if not split:
+        return []
+    single, block = split["frame_one_call_each_s"], split["frame_block_s"]
+    speed = single / block
+    rows = [f"| paper frame: one render call per view (the dataset until 2026-12) vs a block of views in one call "
+            f"(now; the same pixels) | {single:.2f} vs {block:.2f} s/frame (x{speed:.2f}); of a block's frame: scene "
+            f"sync + set-up {split['setup_s']:.3f} s, path tracing {split['path_tracing_s']:.3f} s, denoising "
+            f"{split['denoising_s']:.3f} s, PNG round trip {split['png_round_trip_s']:.4f} s | "
+            f"{_met(speed >= 1.5, '>= 1.5x faster at equal fidelity')} |"]
+    today = next((t for t in trials if t["candidate"].startswith("today")), None)
+    for t in trials:
+        if t is today:
+            continue
+        kept = (t["mad_to_reference"] <= today["mad_to_reference"] * (1 + FIDELITY_TOLERANCE)
+                and t["ratio"] >= today["ratio"] * (1 - FIDELITY_TOLERANCE))
+        rows.append(f"| candidate for a faster frame: {t['candidate']} | x{t['speed_vs_today']:.2f} vs today's block; "
+                    f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
+                    f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}) | "
+                    f"fidelity kept (within {100 * FIDELITY_TOLERANCE:.1f} %): {'yes' if kept else '**no**'} |")
+    return rows
+
+
+def cluster_rows(cluster: dict) -> list[str]:
+    """Rows of bench_cluster's views per second (in-process, 1 and 2 local workers) and its model
+    of N machines."""
+    rates = " / ".join(f"{r['views_per_s']:.2f}" for r in cluster["runs"])
+    model = ", ".join(f"{m['machines']}: {m['views_per_s']:.0f}" for m in cluster["model"] if m["machines"] in (2, 8, 32))
+    one = next(r for r in cluster["runs"] if r.get("workers") == 1)
+    starts = " / ".join(f"{r['start_up_s']:.1f}" for r in cluster["runs"])
+    return [
+        f"| dataset render at 300 px, {cluster['spp']} spp, views/s once running: in-process (2 threads) / 1 local "
+        f"Dask worker (2 threads) / 2 local workers (1 thread each) | {rates}; 2 workers / 1 worker "
+        f"x{cluster['two_over_one']:.2f}; start-up {starts} s; "
+        f"the three datasets byte-identical: {'yes' if cluster['identical'] else '**no**'} | "
+        f"{_met(bool(cluster['identical']), 'byte-identical')} |",
+        f"| model of N machines (each at one worker's {one['views_per_s']:.2f} views/s; the client caps it at "
+        f"{cluster['client_limit_views_per_s']:.0f} views/s: {1e3 * cluster['client_s_per_view']:.1f} ms of work and "
+        f"{cluster['png_bytes'] / 1e3:.0f} kB per view at {8 * cluster['network_bytes_s'] / 1e9:.0f} Gbit/s; "
+        f"{1e3 * cluster['scheduler_s_per_task']:.1f} ms of scheduling per task of {cluster['block']} views) | "
+        f"N = {model} views/s | — |"]
+
+
+def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, cluster: dict | None = None) -> list[str]:
+    """The performance table (Markdown lines) from bench_render/bench_sfa/bench_cluster JSON and
+    notebook 07's results.
 
     ``paper_spp``: the samples per pixel of the paper profile (``params/paper.yaml``), whose
     rendering time and Fourier distance check the table reports.
@@ -77,6 +130,9 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int) -> l
                          f"(params/paper.yaml); run `make bench` again")
     rows.append(f"| rendering, paper profile (300 x 300, {paper_spp} spp, {render['threads']} threads) | "
                 f"{paper:.2f} s/frame ({1 / paper:.2f} frames/s) | {_met(paper <= 1.0, '<= 1 s/frame')} |")
+    rows += frame_rows(render)
+    if cluster is not None:
+        rows += cluster_rows(cluster)
     quick = by.get((150, 2))
     if quick is not None:
         rows.append(f"| rendering, quick setting (150 px, 2 spp) | {quick:.2f} s/frame | — |")
@@ -149,6 +205,7 @@ def _read_text(path: Path, remedy: str) -> str:
 #: The top-level fields each JSON input must have (what :func:`performance_rows` reads).
 _FIELDS = {"render.json": ("threads", "renders", "unwrap_ms", "unwrap_features_ms", "date"),
            "sfa.json": ("shape", "models", "floor", "date"),
+           "cluster.json": ("runs", "model", "identical", "two_over_one", "date"),
            "results-07-timing.json": ("threads", "runs")}
 
 
@@ -202,8 +259,8 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
         raise ValueError(f"run `make reproduce` first; missing in {shown(fig)}/: {', '.join(missing)}")
     if not readme_path.is_file():
         raise ValueError(f"--readme {shown(readme_path)} does not exist; give the README to fill (default README.md)")
-    render, sfa = bench / "render.json", bench / "sfa.json"
-    for path in (render, sfa):
+    render, sfa, cluster = bench / "render.json", bench / "sfa.json", bench / "cluster.json"
+    for path in (render, sfa, cluster):
         if not path.is_file():
             raise ValueError(f"run `make bench` first; missing {shown(path)}")
     again = "run `make reproduce` again to rewrite it"
@@ -212,6 +269,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     timing = _read_json(fig / "results-07-timing.json", again)
     render_d = _read_json(render, "run `make bench` again to rewrite it")
     sfa_d = _read_json(sfa, "run `make bench` again to rewrite it")
+    cluster_d = _read_json(cluster, "run `make bench` again to rewrite it")
     readme = _read_text(readme_path, "give the README to fill with --readme")
     copies = [(fig / f, docs / f) for f in FIGURES]
     for _, dst in copies:
@@ -240,12 +298,12 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     readme = _replace(readme, START, END, parts, readme_path)
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
-        rows = performance_rows(render_d, sfa_d, timing, paper_spp)
+        rows = performance_rows(render_d, sfa_d, timing, paper_spp, cluster_d)
     except (KeyError, TypeError, IndexError, ZeroDivisionError) as err:
-        raise ValueError(f"{shown(render)}, {shown(sfa)} or {shown(fig / 'results-07-timing.json')} lacks what the "
+        raise ValueError(f"{shown(render)}, {shown(sfa)}, {shown(cluster)} or {shown(fig / 'results-07-timing.json')} lacks what the "
                          f"performance table needs ({type(err).__name__}: {err}); run `make bench` and "
                          "`make reproduce` again") from None
-    dates = sorted({str(render_d["date"]), str(sfa_d["date"])})
+    dates = sorted({str(render_d["date"]), str(sfa_d["date"]), str(cluster_d["date"])})
     note = (f"From `make bench` on {' and '.join(dates)} (`build/bench/*.json`) and notebook 07 of the last "
             "`make reproduce`; ratios are measured side by side in one run. Re-run both to measure your machine.")
     return copies, _replace(readme, PERF_START, PERF_END, [note, ""] + rows, readme_path)

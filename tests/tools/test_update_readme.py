@@ -56,3 +56,31 @@ def test_comparison_captions_explain_the_better_column():
     for name in ("table-06-comparisons.md", "table-08-differences-largest-n.md"):
         assert "better: the method with the smaller mean error" in captions[name]
         assert "no clear difference" in captions[name] and "clear:" not in captions[name]
+
+
+def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
+    import sys
+
+    sys.path.insert(0, str(TOOL.parents[1] / "tests"))
+    from bench_inputs import CLUSTER
+
+    today = {"candidate": "today: a block of views in one call", "speed_vs_today": 1.0, "mad_to_reference": 2.0,
+             "ratio": 5.0}
+    render = {"breakdown": {"frame_one_call_each_s": 0.6, "frame_block_s": 0.5, "setup_s": 0.01,
+                            "path_tracing_s": 0.4, "denoising_s": 0.06, "png_round_trip_s": 0.003},
+              "candidates": [today,
+                             {"candidate": "band only", "speed_vs_today": 1.3, "mad_to_reference": 2.05, "ratio": 5.0},
+                             {"candidate": "same pixels", "speed_vs_today": 0.9, "mad_to_reference": 2.005,
+                              "ratio": 4.99}]}
+    rows = update_readme.frame_rows(render)
+    assert "0.60 vs 0.50 s/frame (x1.20)" in rows[0] and ">= 1.5x faster at equal fidelity: **not met**" in rows[0]
+    assert "fidelity kept (within 0.5 %): **no**" in row(rows, "candidate for a faster frame: band only")
+    assert "fidelity kept (within 0.5 %): yes" in row(rows, "candidate for a faster frame: same pixels")
+    assert not any("today:" in r for r in rows)
+    render["breakdown"]["frame_one_call_each_s"] = 0.8
+    assert "(x1.60)" in update_readme.frame_rows(render)[0] and ": met" in update_readme.frame_rows(render)[0]
+    assert update_readme.frame_rows({"renders": []}) == []  # bench_render --no-candidates
+    rows = update_readme.cluster_rows(CLUSTER)
+    assert "2.40 / 2.20 / 2.30; 2 workers / 1 worker x1.03" in rows[0] and "byte-identical: met" in rows[0]
+    assert "N = 2: 4, 8: 18, 32: 70 views/s" in rows[1] and "caps it at 1000 views/s" in rows[1]
+    assert "byte-identical: **not met**" in update_readme.cluster_rows({**CLUSTER, "identical": False})[0]

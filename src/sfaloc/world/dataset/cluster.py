@@ -32,6 +32,7 @@ journal, with a cluster or without.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import threading
 from pathlib import Path
@@ -102,6 +103,11 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
             client.close()
             raise DatasetError(f"no Dask worker joined the scheduler at {scheduler!r} within {WORKER_WAIT_S} s; "
                                f"start one on each machine: dask worker {scheduler} --nthreads 1") from None
+    # The client logs a traceback of its attempts to reconnect when the scheduler is gone; the
+    # command says that in one line of its own (ClusterViews), so those records are not shown.
+    client_log = logging.getLogger("distributed.client")
+    level = client_log.level
+    client_log.setLevel(logging.CRITICAL)
     try:
         yield client
     finally:
@@ -110,6 +116,7 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
         if cluster is not None:
             with contextlib.suppress(Exception):
                 cluster.close()
+        client_log.setLevel(level)
 
 
 # --- in a worker ---------------------------------------------------------------------------------
@@ -134,16 +141,26 @@ def _renderer_for(spec_dict: dict, ident: dict, threads: int) -> dict:
 
         scene, routes, conditions, _ = make_plan(spec)
         renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, seed=spec.seed,
-                            camera_height=spec.camera_height, threads=threads or (os.cpu_count() or 1))
+                            camera_height=spec.camera_height, threads=threads or _cores())
         _held.update(key=key, renderer=renderer, routes=routes, conditions=conditions)
     return _held
+
+
+def _cores() -> int:
+    """The cores this process may use: its CPU affinity (what a batch queue such as SLURM grants),
+    not the machine's count."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - no affinity on this platform
+        return os.cpu_count() or 1
 
 
 def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], threads: int,
                  folder: str | None) -> tuple[int, list[tuple[int, bytes | None, str]]]:
     """A task: render ``frames`` of recording ``c``. Returns ``(c, [(frame, png bytes or None,
     sha256), ...])``; with ``folder`` (a shared file system) the PNGs are written there
-    (atomically) and not sent back. ``threads`` 0: as many Blender threads as the machine has cores."""
+    (atomically) and not sent back. ``threads`` 0: as many Blender threads as this worker may use
+    cores (:func:`_cores`)."""
     import hashlib
 
     from sfaloc.world.dataset.generate import render_frames
