@@ -183,3 +183,17 @@ def test_an_unreachable_scheduler_is_one_line_with_the_way_out(tmp_path):
     assert done.returncode == 2, done.stderr
     assert "cannot reach the Dask scheduler" in done.stderr and "dask scheduler" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_only_a_lost_scheduler_is_reported_as_lost():
+    from types import SimpleNamespace
+
+    from sfaloc.world.dataset.cluster import ClusterViews
+
+    views = ClusterViews.__new__(ClusterViews)
+    views.client = SimpleNamespace(status="running")
+    assert not views._is_lost(OSError(28, "No space left on device"))  # a worker's own error: passed on as it is
+    assert not views._is_lost(ValueError("a bug"))
+    assert views._is_lost(distributed.client.FutureCancelledError("k", "scheduler-connection-lost"))
+    views.client.status = "closed"
+    assert views._is_lost(OSError("connection refused"))

@@ -2,6 +2,7 @@
 
     python -m sfaloc.world.dataset --profile paper          # 10 recordings x 279 views, 300 x 300
     python -m sfaloc.world.dataset --profile quick --all    # quick's dataset and its seeded worlds
+    python -m sfaloc.world.dataset --profile paper --workers 2   # on a local Dask cluster
 
 Layout of ``data/<name>/`` (one folder per dataset):
 
@@ -24,8 +25,13 @@ first frame without a valid journal entry; since Cycles renders are deterministi
 seed, the result is byte-identical to an uninterrupted run. A damaged or truncated file is
 detected by its checksum and redone.
 
+Where the views are rendered: in this process by default, or on a Dask cluster (``--workers N``
+for a local one, ``--scheduler ADDRESS`` for a running one: :mod:`~sfaloc.world.dataset.cluster`);
+the dataset is byte-identical either way.
+
 The package, one job a module: :mod:`~sfaloc.world.dataset.spec` (what a dataset is: spec,
-plan, identity), :mod:`~sfaloc.world.dataset.generate` (render the missing views),
+plan, identity), :mod:`~sfaloc.world.dataset.generate` (render the missing views, block by
+block), :mod:`~sfaloc.world.dataset.cluster` (the same on a Dask cluster),
 :mod:`~sfaloc.world.dataset.assemble` (frames -> recordings + manifest),
 :mod:`~sfaloc.world.dataset.store` (load, verify, the journal) and the command line in
 ``__main__``.

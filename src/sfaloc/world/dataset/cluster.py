@@ -210,8 +210,10 @@ class ClusterViews:
         """(PNG bytes, extent) of the top view, rendered by a worker."""
         try:
             return self.client.submit(render_top, *self._args, self.threads, pure=False).result()
-        except _connection_errors() as err:
-            raise _lost(self.client, err, self._address) from None
+        except Exception as err:
+            if self._is_lost(err):
+                raise _lost(self.client, err, self._address) from None
+            raise
 
     def views(self, todo: Sequence[tuple[int, int]]) -> Iterator[tuple[int, int, bytes]]:
         """(recording, frame, PNG bytes) of every view of ``todo``, in the order they finish. In
@@ -241,19 +243,21 @@ class ClusterViews:
                             raise DatasetError(f"{path} differs from what the worker wrote (another writer, or a "
                                                "file system that does not share the folder); run again")
                     yield c, f, data
-        except distributed.client.FutureCancelledError as err:
-            raise _lost(self.client, err, self._address) from None
         except distributed.KilledWorker as err:
             raise DatasetError(f"a render task killed every worker that ran it ({err}); look at the workers' logs "
                                "(out of memory?). The views finished so far are kept: the next run resumes") from None
-        except _connection_errors() as err:
-            raise _lost(self.client, err, self._address) from None
+        except Exception as err:
+            if self._is_lost(err):
+                raise _lost(self.client, err, self._address) from None
+            raise  # a task's own error (e.g. a worker of another checkout: DatasetError), as it is
         finally:
-            self.client.cancel(futures)
+            with contextlib.suppress(Exception):
+                self.client.cancel(futures)
 
-
-def _connection_errors() -> tuple[type[BaseException], ...]:
-    distributed = _distributed()
-    from distributed.comm.core import CommClosedError
-
-    return (distributed.client.FutureCancelledError, CommClosedError, TimeoutError, OSError)
+    def _is_lost(self, err: BaseException) -> bool:
+        """Whether ``err`` means the scheduler is gone (not a task's own error, which may be an
+        OSError too: a worker's full disk)."""
+        distributed = _distributed()
+        if isinstance(err, distributed.client.FutureCancelledError):
+            return True
+        return isinstance(err, (OSError, TimeoutError)) and self.client.status != "running"

@@ -263,7 +263,7 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
                   camera_height=ds.spec.camera_height) as r:
         r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
-        views = np.stack(r.render_views(poses))
+        views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK])])
     atomic.write_npz(path, views=views)
     return views
 

@@ -6,6 +6,9 @@
 * :meth:`Renderer.render_view`: the robot camera, an equidistant fisheye of 240 deg looking
   straight up (+z) from ``camera_height`` above the ground, turned with the robot's yaw about
   the vertical axis (geometry and azimuth convention: :mod:`sfaloc.world.unwrap`);
+* :meth:`Renderer.render_views`: a block of such views in one render call (an animation of the
+  camera's poses), bit for bit the same images, cheaper than one call each (what the dataset
+  uses; ``make bench`` measures the difference);
 * :meth:`Renderer.render_top_view`: an orthographic top view of the whole ground for figures.
 
 :meth:`Renderer.apply_condition` sets lights, sky, materials, movable objects, which transient
