@@ -33,8 +33,8 @@ import numpy as np
 
 from sfaloc import atomic
 from sfaloc.world.dataset import DatasetSpec, generate_dataset, profile_spec
-from sfaloc.world.dataset.cluster import BLOCK
-from sfaloc.world.dataset.generate import _store_view
+from sfaloc.world.dataset.views import BLOCK
+from sfaloc.world.dataset.generate import store_view
 
 NETWORK_BYTES_S = 125e6  # the model's network: 1 Gbit/s to the client, our assumption (stated in the output)
 
@@ -51,7 +51,7 @@ def _client_s_per_view(folder: Path, n: int) -> float:
         target = Path(tmp)
         t0 = time.perf_counter()
         for f, d in enumerate(data):
-            _store_view(target, f, d)
+            store_view(target, f, d)
         return (time.perf_counter() - t0) / len(data)
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset
-from sfaloc.world.dataset.cluster import blocks
+from sfaloc.world.dataset.views import blocks
 
 distributed = pytest.importorskip("distributed")
 

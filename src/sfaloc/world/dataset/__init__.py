@@ -31,7 +31,8 @@ the dataset is byte-identical either way.
 
 The package, one job a module: :mod:`~sfaloc.world.dataset.spec` (what a dataset is: spec,
 plan, identity), :mod:`~sfaloc.world.dataset.generate` (render the missing views, block by
-block), :mod:`~sfaloc.world.dataset.cluster` (the same on a Dask cluster),
+block), :mod:`~sfaloc.world.dataset.views` (the blocks and the render of one, shared by both),
+:mod:`~sfaloc.world.dataset.cluster` (the same on a Dask cluster),
 :mod:`~sfaloc.world.dataset.assemble` (frames -> recordings + manifest),
 :mod:`~sfaloc.world.dataset.store` (load, verify, the journal) and the command line in
 ``__main__``.

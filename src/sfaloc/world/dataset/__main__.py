@@ -17,7 +17,7 @@ from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.profiles import dataset_names
-from sfaloc.world.dataset.cluster import BLOCK
+from sfaloc.world.dataset.views import BLOCK
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
 from sfaloc.world.dataset.store import verify_dataset

@@ -40,10 +40,8 @@ from typing import Iterator, Sequence
 
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan
 from sfaloc.world.dataset.store import encode_png, write_bytes
+from sfaloc.world.dataset.views import BLOCK, blocks, render_frames
 
-#: Views per task unless told otherwise: a few seconds of work at the paper's 300 px, small
-#: against the ~1-5 ms a task costs the scheduler, and fine-grained enough to spread 2 790 views.
-BLOCK = 10
 WORKER_WAIT_S = 120  # for the first worker to join it
 
 
@@ -55,20 +53,6 @@ def _distributed():
                           f"({err}); run `make venv` (installs it from requirements.lock) and use "
                           ".venv/bin/python") from err
     return distributed
-
-
-def blocks(todo: Sequence[tuple[int, int]], size: int = BLOCK) -> list[tuple[int, list[int]]]:
-    """The views ``todo`` ((recording, frame) pairs, in render order) as tasks: (recording,
-    frames) of at most ``size`` frames that follow each other in the recording."""
-    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-        raise ValueError(f"block must be an integer >= 1 (views per task), got {size!r}")
-    out: list[tuple[int, list[int]]] = []
-    for c, f in todo:
-        if out and out[-1][0] == c and len(out[-1][1]) < size and out[-1][1][-1] == f - 1:
-            out[-1][1].append(f)
-        else:
-            out.append((c, [f]))
-    return out
 
 
 @contextlib.contextmanager
@@ -162,8 +146,6 @@ def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], thread
     (atomically) and not sent back. ``threads`` 0: as many Blender threads as this worker may use
     cores (:func:`_cores`)."""
     import hashlib
-
-    from sfaloc.world.dataset.generate import render_frames
 
     with _one_render:
         held = _renderer_for(spec_dict, ident, threads)

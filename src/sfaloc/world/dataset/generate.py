@@ -7,7 +7,7 @@ import hashlib
 import itertools
 import shutil
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterator
 
 import numpy as np
 
@@ -15,10 +15,10 @@ from sfaloc import atomic
 from sfaloc.cache import digest
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
-from sfaloc.world.dataset.cluster import BLOCK, blocks
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
 from sfaloc.world.dataset.store import (Dataset, dataset_folder, encode_png, is_complete, load_dataset, valid_frames,
                                         verify_dataset, write_bytes)
+from sfaloc.world.dataset.views import BLOCK, blocks, render_frames
 
 
 def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
@@ -82,18 +82,6 @@ def seconds_per_view(resolution: int, spp: int, threads: int = 2) -> float:
 
 def _duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
-
-
-def render_frames(renderer, condition, route, frames: Sequence[int]) -> list[tuple[int, bytes]]:
-    """(frame, PNG bytes) of each of ``frames`` of ``route`` (a
-    :class:`~sfaloc.world.trajectory.Trajectory`) under ``condition``, rendered by ``renderer`` in
-    one call (:meth:`~sfaloc.world.render.Renderer.render_views`; its condition changed first
-    when it is another). The one render loop of a dataset: in this process and in a cluster's
-    worker (:mod:`sfaloc.world.dataset.cluster`)."""
-    if renderer.condition != condition:
-        renderer.apply_condition(condition)
-    images = renderer.render_views([route.poses[f] for f in frames])
-    return [(f, encode_png(img)) for f, img in zip(frames, images)]
 
 
 class _LocalViews:
@@ -206,14 +194,14 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
                 finished = itertools.islice(finished, max_new_frames)
             for c, f, data in (progress(finished, total=len(todo), desc=f"rendering {name}")
                                if show_progress else finished):
-                _store_view(omni_folders[c], f, data)
+                store_view(omni_folders[c], f, data)
             if max_new_frames is not None and max_new_frames < len(todo):
                 return path
     assemble(path, spec, scene, routes, conditions, odometry)
     return path
 
 
-def _store_view(folder: Path, f: int, data: bytes) -> None:
+def store_view(folder: Path, f: int, data: bytes) -> None:
     """Keep view ``f``'s PNG bytes in ``folder`` (unless a worker wrote the same file already)
     and enter its checksum in the journal (after the file: a journal entry always has its file)."""
     name = f"f{f:03d}.png"
