@@ -197,3 +197,24 @@ def test_only_a_lost_scheduler_is_reported_as_lost():
     assert views._is_lost(distributed.client.FutureCancelledError("k", "scheduler-connection-lost"))
     views.client.status = "closed"
     assert views._is_lost(OSError("connection refused"))
+
+
+@pytest.mark.slow
+@pytest.mark.blender
+def test_every_dataset_of_a_profile_on_a_local_cluster_from_the_command_line(serial, tmp_path):
+    """`--all --workers 2`: the profile's main dataset and its other worlds, each as a serial render makes it."""
+    (tmp_path / "params").mkdir()
+    small = ", ".join(f"{k}: {v}" for k, v in SMALL.to_dict().items() if k in ("seed", "n_conditions", "n_poses",
+                                                                                "resolution", "spp"))
+    (tmp_path / "params" / "mine.yaml").write_text(
+        f"dataset: {{name: small, {small}}}\ndatasets:\n  other: {{seed: 4, n_conditions: 2, n_poses: 3, "
+        "resolution: 96, spp: 1}\n")
+    done = _cli("--profile", "mine", "--all", "--workers", "2",
+                env={"SFALOC_PARAMS": str(tmp_path / "params"), "SFALOC_DATA": str(tmp_path / "data")})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("local cluster of 2 worker") == 2 and "dashboard http" in done.stdout
+    assert _files(tmp_path / "data" / "small") == serial
+    ref = tmp_path / "ref"
+    generate_dataset("other", DatasetSpec(seed=4, n_conditions=2, n_poses=3, resolution=96, spp=1), root=ref,
+                     show_progress=False)
+    assert _files(tmp_path / "data" / "other") == _files(ref / "other")
