@@ -9,7 +9,6 @@ dask.distributed missing.
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 
@@ -17,10 +16,11 @@ from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.profiles import dataset_names
-from sfaloc.world.dataset.views import BLOCK
+from sfaloc.world.dataset.cluster import usable_cores
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
 from sfaloc.world.dataset.store import verify_dataset
+from sfaloc.world.dataset.views import BLOCK
 
 
 def _note(name: str) -> None:
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--all", action="store_true", help="every dataset of the profile, the main one first")
     ap.add_argument("--threads", type=int, default=None,
                     help="Blender threads per renderer (does not change the images); default 2 here, with --workers "
-                         "the cores shared out among the workers, with --scheduler each worker's core count")
+                         "the cores shared out among the workers, with --scheduler the cores each worker may use")
     where = ap.add_argument_group("rendering on a Dask cluster (the dataset is byte-identical to one rendered here)")
     where.add_argument("--workers", type=int, metavar="N",
                        help="start a local Dask cluster of N worker processes (one Blender each) and render on it")
@@ -71,8 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--workers must be at least 1, got {args.workers}")
         threads = args.threads
         if threads is None:
-            threads = (0 if args.scheduler else max(1, (os.cpu_count() or 1) // args.workers) if args.workers
-                       else 2)
+            threads = 0 if args.scheduler else max(1, usable_cores() // args.workers) if args.workers else 2
         elif threads < 1:
             raise ValueError(f"--threads must be at least 1, got {threads}")
         names = dataset_names(args.profile) if args.all else [args.dataset]

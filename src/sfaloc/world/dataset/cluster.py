@@ -17,10 +17,11 @@ What runs where:
   another checkout fails at once instead of mixing worlds.
 * The images come back one of two ways (``shared_fs``): the worker sends the PNG bytes to the
   client, which writes them (the default with ``--scheduler``: the workers need not see the
-  dataset folder; ~70-180 kB per paper view on the network); or the worker writes the PNG into
-  the dataset folder itself, atomically, and sends its checksum, which the client checks against
-  the file it sees (the default with ``--workers``, where the workers share this machine's disk; a
-  worker that cannot see the folder is reported, with the option that fixes it).
+  dataset folder; about 110 kB a paper view on the network, ``make bench``); or the worker
+  writes the PNG into the dataset folder itself, atomically, and sends its checksum, which the
+  client checks against the file it sees (the default with ``--workers``, where the workers share
+  this machine's disk; a worker that cannot see the folder is reported, with the option that
+  fixes it).
 
 Faults: a worker that dies mid-task (killed, out of memory) loses nothing but that task, which
 the scheduler gives to another worker (up to ``distributed.scheduler.allowed-failures`` times,
@@ -125,12 +126,12 @@ def _renderer_for(spec_dict: dict, ident: dict, threads: int) -> dict:
 
         scene, routes, conditions, _ = make_plan(spec)
         renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, seed=spec.seed,
-                            camera_height=spec.camera_height, threads=threads or _cores())
+                            camera_height=spec.camera_height, threads=threads or usable_cores())
         _held.update(key=key, renderer=renderer, routes=routes, conditions=conditions)
     return _held
 
 
-def _cores() -> int:
+def usable_cores() -> int:
     """The cores this process may use: its CPU affinity (what a batch queue such as SLURM grants),
     not the machine's count."""
     try:
@@ -144,7 +145,7 @@ def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], thread
     """A task: render ``frames`` of recording ``c``. Returns ``(c, [(frame, png bytes or None,
     sha256), ...])``; with ``folder`` (a shared file system) the PNGs are written there
     (atomically) and not sent back. ``threads`` 0: as many Blender threads as this worker may use
-    cores (:func:`_cores`)."""
+    cores (:func:`usable_cores`)."""
     import hashlib
 
     with _one_render:
