@@ -40,8 +40,8 @@ from pathlib import Path
 from typing import Iterator, Sequence
 
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan
-from sfaloc.world.dataset.store import encode_png, write_bytes
-from sfaloc.world.dataset.views import BLOCK, blocks, render_frames
+from sfaloc.world.dataset.store import write_bytes
+from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
 
 WORKER_WAIT_S = 120  # for the first worker to join it
 
@@ -122,11 +122,8 @@ def _renderer_for(spec_dict: dict, ident: dict, threads: int) -> dict:
             raise DatasetError(f"the Dask worker on {os.uname().nodename} (pid {os.getpid()}) runs code that draws "
                                "another dataset from the same parameters (another renderer version or plan): "
                                "install the same checkout of this project on every worker")
-        from sfaloc.world.render import Renderer
-
         scene, routes, conditions, _ = make_plan(spec)
-        renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, seed=spec.seed,
-                            camera_height=spec.camera_height, threads=threads or usable_cores())
+        renderer = spec_renderer(spec, scene, threads or usable_cores())
         _held.update(key=key, renderer=renderer, routes=routes, conditions=conditions)
     return _held
 
@@ -159,14 +156,11 @@ def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], thread
         return c, out
 
 
-def render_top(spec_dict: dict, ident: dict, threads: int) -> tuple[bytes, tuple[float, ...]]:
-    """A task: the dataset's top view as (PNG bytes, extent) (:meth:`Renderer.render_top_view`)."""
+def top_view_task(spec_dict: dict, ident: dict, threads: int) -> tuple[bytes, tuple[float, ...]]:
+    """A task: the dataset's top view as (PNG bytes, extent) (:func:`~sfaloc.world.dataset.views.render_top`)."""
     with _one_render:
         held = _renderer_for(spec_dict, ident, threads)
-        renderer = held["renderer"]
-        renderer.apply_condition(held["conditions"][0])
-        img, extent = renderer.render_top_view()
-        return encode_png(img), tuple(float(e) for e in extent)
+        return render_top(held["renderer"], held["conditions"])
 
 
 # --- in the client -------------------------------------------------------------------------------
@@ -192,7 +186,7 @@ class ClusterViews:
     def top_view(self) -> tuple[bytes, tuple[float, ...]]:
         """(PNG bytes, extent) of the top view, rendered by a worker."""
         try:
-            return self.client.submit(render_top, *self._args, self.threads, pure=False).result()
+            return self.client.submit(top_view_task, *self._args, self.threads, pure=False).result()
         except Exception as err:
             if self._is_lost(err):
                 raise _lost(self.client, err, self._address) from None

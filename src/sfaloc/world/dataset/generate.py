@@ -16,9 +16,9 @@ from sfaloc.cache import digest
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
-from sfaloc.world.dataset.store import (Dataset, dataset_folder, encode_png, is_complete, load_dataset, valid_frames,
+from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, valid_frames,
                                         verify_dataset, write_bytes)
-from sfaloc.world.dataset.views import BLOCK, blocks, render_frames
+from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
 
 
 def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
@@ -88,16 +88,11 @@ class _LocalViews:
     """The views of a dataset rendered in this process (the default): one Renderer for all."""
 
     def __init__(self, scene, spec: DatasetSpec, routes, conditions, threads: int, block: int = BLOCK):
-        from sfaloc.world.render import Renderer
-
         self.routes, self.conditions, self.block = routes, conditions, block
-        self.renderer = Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads,
-                                 seed=spec.seed, camera_height=spec.camera_height)
+        self.renderer = spec_renderer(spec, scene, threads)
 
     def top_view(self) -> tuple[bytes, tuple[float, ...]]:
-        self.renderer.apply_condition(self.conditions[0])
-        img, extent = self.renderer.render_top_view()
-        return encode_png(img), extent
+        return render_top(self.renderer, self.conditions)
 
     def views(self, todo) -> Iterator[tuple[int, int, bytes]]:
         """(recording, frame, PNG bytes) of every view of ``todo``, rendered block by block (a stop
@@ -245,11 +240,8 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
                 return z["views"]
         except (OSError, ValueError, KeyError):
             path.unlink(missing_ok=True)  # damaged: render again
-    from sfaloc.world.render import Renderer
-
     scene, _, conditions, _ = make_plan(ds.spec)
-    with Renderer(scene, resolution=ds.spec.resolution, spp=ds.spec.spp, threads=threads, seed=ds.spec.seed,
-                  camera_height=ds.spec.camera_height) as r:
+    with spec_renderer(ds.spec, scene, threads) as r:
         r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
         views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK])])
     atomic.write_npz(path, views=views)

@@ -1,5 +1,6 @@
-"""A dataset's render loop, shared by this process and a cluster's workers: the views still to
-render cut into blocks of contiguous views of one recording, and a block rendered in one call."""
+"""A dataset's render loop, shared by this process and a cluster's workers: the renderer a spec
+asks for, the views still to render cut into blocks of contiguous views of one recording, a block
+rendered in one call, and the top view."""
 from __future__ import annotations
 
 from typing import Sequence
@@ -36,3 +37,21 @@ def render_frames(renderer, condition, route, frames: Sequence[int]) -> list[tup
         renderer.apply_condition(condition)
     images = renderer.render_views([route.poses[f] for f in frames])
     return [(f, encode_png(img)) for f, img in zip(frames, images)]
+
+
+def spec_renderer(spec, scene, threads: int):
+    """The :class:`~sfaloc.world.render.Renderer` of dataset spec ``spec`` (its resolution,
+    samples, seed, camera height) for ``scene`` (``make_plan(spec)``'s), with ``threads`` Blender
+    threads (the images do not depend on them)."""
+    from sfaloc.world.render import Renderer
+
+    return Renderer(scene, resolution=spec.resolution, spp=spec.spp, threads=threads, seed=spec.seed,
+                    camera_height=spec.camera_height)
+
+
+def render_top(renderer, conditions) -> tuple[bytes, tuple[float, ...]]:
+    """(PNG bytes, extent (xmin, xmax, ymin, ymax) in metres) of the dataset's top view, under its
+    first recording's condition."""
+    renderer.apply_condition(conditions[0])
+    img, extent = renderer.render_top_view()
+    return encode_png(img), tuple(float(e) for e in extent)

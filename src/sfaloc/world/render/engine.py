@@ -244,11 +244,15 @@ def _render_file(bpy, sc, camera, size: int, path: str, flags: int) -> np.ndarra
     sc.render.filepath = path
     with quiet():
         bpy.ops.render.render(write_still=True)
+    return _read_back(path, size, flags)
+
+
+def _read_back(path: str, size: int, flags: int) -> np.ndarray:
+    """The image Blender wrote to ``path``, read with OpenCV ``flags`` (BGR), the file removed;
+    RuntimeError when there is no ``size`` x ``size`` image there."""
     img = cv2.imread(path, flags)
-    try:
+    with contextlib.suppress(OSError):
         os.remove(path)
-    except OSError:
-        pass
     if img is None or img.shape[:2] != (size, size):
         raise RuntimeError(f"Blender did not write the expected {size} x {size} image to {path}")
     return img
@@ -276,14 +280,8 @@ def render_sequence(bpy, sc, camera, size: int, folder: str, n: int) -> list[np.
     try:
         with quiet():
             bpy.ops.render.render(animation=True)
-        images = []
-        for i in range(1, n + 1):
-            path = f"{prefix}{i:04d}.png"
-            img = cv2.imread(path, cv2.IMREAD_COLOR)
-            if img is None or img.shape[:2] != (size, size):
-                raise RuntimeError(f"Blender did not write the expected {size} x {size} frame {path}")
-            images.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
-        return images
+        return [cv2.cvtColor(_read_back(f"{prefix}{i:04d}.png", size, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+                for i in range(1, n + 1)]
     finally:
         for i in range(1, n + 1):
             with contextlib.suppress(OSError):
