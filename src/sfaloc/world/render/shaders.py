@@ -46,6 +46,7 @@ MEADOW_LENGTH_DARKEN = 0.35
 WET_ROUGHNESS = 0.12
 LEAF_GAP_SCALE = 3.0  # 1/m: the noise of the gaps in a thinning crown (patches of ~0.2-0.4 m)
 LEAF_GAP_RANGE = (0.3, 0.7)  # the noise's values mapped onto 0..1 (it rarely leaves this range)
+LEAF_GAP_TOP = 0.995  # the mapped gap noise's top (strictly inside 0..1: cover 1 leaves no gap, 0 no leaf)
 
 Colour = tuple[float, float, float]
 
@@ -220,17 +221,32 @@ def _wet_film(g: _Graph, surface):
     return wet.outputs[0]
 
 
+def _gated(g: _Graph, factor, condition: str, compare: str, threshold: float):
+    """``factor`` times (``condition`` ``compare`` ``threshold``: 1 or 0), for an effect whose
+    ``factor`` is 0 anyway where the comparison is false. The value is the same bit for bit
+    (x 1 or 0 x 0), but Cycles folds constants when it compiles a shader: with the gate false
+    the effect's nodes (its noise, a Transparent BSDF) are dropped, so they cost no time in a
+    condition without the effect (``make bench``)."""
+    gate = g.new("ShaderNodeMath"); gate.operation = compare
+    g.link(g.cond.outputs[condition], gate.inputs[0]); gate.inputs[1].default_value = threshold
+    out = g.new("ShaderNodeMath"); out.operation = "MULTIPLY"
+    g.link(factor, out.inputs[0]); g.link(gate.outputs[0], out.inputs[1])
+    return out.outputs[0]
+
+
 def _leaf_gaps(g: _Graph, surface):
     """``surface`` made transparent where the gap noise exceeds ``leaf_cover`` (module docstring)."""
     gap = g.new("ShaderNodeMapRange"); gap.clamp = True
     g.link(g.noise(LEAF_GAP_SCALE, 3.0, 0.5), gap.inputs["Value"])
     gap.inputs["From Min"].default_value, gap.inputs["From Max"].default_value = LEAF_GAP_RANGE
     # strictly inside 0..1: cover 1 leaves no gap, cover 0 no leaf
-    gap.inputs["To Min"].default_value, gap.inputs["To Max"].default_value = 0.005, 0.995
+    gap.inputs["To Min"].default_value, gap.inputs["To Max"].default_value = 0.005, LEAF_GAP_TOP
     bare = g.new("ShaderNodeMath"); bare.operation = "GREATER_THAN"  # 1 where noise > cover
     g.link(gap.outputs["Result"], bare.inputs[0]); g.link(g.cond.outputs["leaf_cover"], bare.inputs[1])
     holes = g.new("ShaderNodeMixShader")
-    g.link(bare.outputs[0], holes.inputs[0]); g.link(surface, holes.inputs[1])
+    # no gap can exceed a cover of the gap's top value or more: the gate drops the gaps from the shader
+    g.link(_gated(g, bare.outputs[0], "leaf_cover", "LESS_THAN", LEAF_GAP_TOP), holes.inputs[0])
+    g.link(surface, holes.inputs[1])
     g.link(g.new("ShaderNodeBsdfTransparent").outputs[0], holes.inputs[2])
     return holes.outputs[0]
 
@@ -286,7 +302,7 @@ class Shaders:
         L(neg.outputs[0], patchy.inputs[2])
         amount = N("ShaderNodeMath"); amount.operation = "MULTIPLY"; amount.use_clamp = True
         L(up.outputs["Result"], amount.inputs[0]); L(patchy.outputs[0], amount.inputs[1])
-        col = g.mix_col(amount.outputs[0], base, SNOW_COLOUR)
+        col = g.mix_col(_gated(g, amount.outputs[0], "snow", "GREATER_THAN", 0.0), base, SNOW_COLOUR)
 
         if kind == "glass":
             bsdf = N("ShaderNodeBsdfPrincipled")
