@@ -18,9 +18,12 @@ Prints, side by side in one run:
 * candidates for a faster frame, each timed paired against the frame as the dataset renders it
   (a block of views in one call), with the two fidelity measures: the mean absolute difference
   of the 600 x 60 RGB panorama to a high-sample reference render (64 spp, best denoiser; 0..255)
-  and the heading-vs-place ratio above. The candidates (render only the band the panorama
-  reads, light tree off, no denoising prefilter, adaptive sampling, 3 spp) are tried here and
-  not adopted by the dataset unless they keep both measures (README, Performance).
+  and the heading-vs-place ratio above; and a third, the spread of a local change (how much of a
+  car coming into view the denoiser carries into the band more than 45 deg away from it). The
+  candidates (render only the band the panorama reads, light tree off, no denoising prefilter,
+  adaptive sampling, 3 spp; and, in new renderers since Cycles reads the world's sampling only
+  when it first syncs a scene, the sky not sampled as a lamp, alone and with the others) are
+  tried here and not adopted by the dataset unless they keep the measures (README, Performance).
 """
 from __future__ import annotations
 
@@ -109,10 +112,11 @@ def _cycles(r: Renderer, **settings):
             setattr(cy, k, v)
 
 
-def _band_shell(r: Renderer):
+def _band_shell(r: Renderer, sky: bool = True):
     """The band candidate: a holdout shell 5 cm around the camera, seen by camera rays only,
-    covering the sky above the panorama's top elevation and the ground below its bottom one (plus
-    BAND_MARGIN_DEG): those pixels are stored black and cost one short ray. Hidden until used."""
+    covering the sky above the panorama's top elevation (unless not ``sky``) and the ground below
+    its bottom one (plus BAND_MARGIN_DEG): those pixels are stored black and cost one short ray.
+    Hidden until used."""
     import bmesh
 
     from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, ELEV_TOP_DEG
@@ -130,7 +134,8 @@ def _band_shell(r: Renderer):
             for i in range(n):
                 bm.faces.new((r0[i], r0[(i + 1) % n], r1[(i + 1) % n], r1[i]))
 
-    cap(np.linspace(ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, 16))
+    if sky:
+        cap(np.linspace(ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, 16))
     cap(np.linspace(-89.9, ELEV_BOTTOM_DEG - BAND_MARGIN_DEG, 24))
     bm.to_mesh(me)
     bm.free()
@@ -184,17 +189,55 @@ def breakdown(r: Renderer, rounds: int = 2) -> dict:
             "per_call_setup_saved_s": single - block}
 
 
-def candidates(r: Renderer, maps, rounds: int = 2) -> list[dict]:
-    """Each candidate: s/frame paired against today's block, and the two fidelity measures."""
-    refs = []
-    with _cycles(r, samples=64, denoising_quality="HIGH", denoising_prefilter="ACCURATE"):
-        refs = [unwrap(v, maps).astype(float) for v in r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])]
+SPREAD_POSE = (-7.0, 4.0, 0.0)  # sees make_scene(0)'s car (a transient object) 5.6 m away
+SPREAD_AWAY_DEG = 45.0  # the spread is measured this far and more in azimuth from the car
 
+
+def spread(r: Renderer) -> float:
+    """Mean |difference| (0..255) of the band the panorama reads, more than SPREAD_AWAY_DEG in
+    azimuth away from the car, between the view at SPREAD_POSE with the car and without it: how far
+    the denoiser carries a local change (path tracing alone changes almost nothing there, as the
+    car's light and shadow do not reach it). Lower is better; ``r``'s condition is put back."""
+    import dataclasses
+
+    from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, ELEV_TOP_DEG, pixel_directions
+
+    cond = r.condition
+    x, y, yaw = SPREAD_POSE
+    car = r.scene.by_name("car").position
+    el, az = pixel_directions(r.resolution)
+    off = np.degrees(np.abs(np.angle(np.exp(1j * (az + yaw - math.atan2(car[1] - y, car[0] - x))))))
+    with np.errstate(invalid="ignore"):
+        away = (el >= ELEV_BOTTOM_DEG) & (el <= ELEV_TOP_DEG) & (off > SPREAD_AWAY_DEG)
+    try:
+        views = []
+        for present in ((), ("car",)):
+            r.apply_condition(dataclasses.replace(cond, present=present))
+            views.append(r.render_view(x, y, yaw).astype(float))
+    finally:
+        r.apply_condition(cond)
+    return float(np.abs(views[1] - views[0])[away].mean())
+
+
+def _fidelity(r: Renderer, maps, refs) -> dict:
+    """The fidelity measures of ``r``'s frame: MAD of the panorama to ``refs``, the heading/place
+    ratio, and the spread of a local change."""
+    views = r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])
+    mad = float(np.mean([np.abs(unwrap(v, maps) - ref).mean() for v, ref in zip(views, refs)]))
+    same, near = distance_check(r, maps)
+    return {"mad_to_reference": mad, "ratio": near / same, "spread": spread(r)}
+
+
+def reference(r: Renderer, maps) -> list[np.ndarray]:
+    """The high-sample reference panoramas (64 spp, best denoiser) of PLACES, float."""
+    with _cycles(r, samples=64, denoising_quality="HIGH", denoising_prefilter="ACCURATE"):
+        return [unwrap(v, maps).astype(float) for v in r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])]
+
+
+def candidates(r: Renderer, maps, refs, rounds: int = 2) -> list[dict]:
+    """Each candidate: s/frame paired against today's block, and the fidelity measures."""
     def fidelity() -> dict:
-        views = r.render_views([(x, y, HEADINGS[0]) for x, y in PLACES])
-        mad = float(np.mean([np.abs(unwrap(v, maps) - ref).mean() for v, ref in zip(views, refs)]))
-        same, near = distance_check(r, maps)
-        return {"mad_to_reference": mad, "ratio": near / same}
+        return _fidelity(r, maps, refs)
 
     shell = _band_shell(r)
     band = lambda: _shown(shell)  # noqa: E731
@@ -225,10 +268,53 @@ def candidates(r: Renderer, maps, rounds: int = 2) -> list[dict]:
             times.append(t)
         with applied(changes):
             fid = fidelity()
-        out.append({"candidate": name, "s_per_frame": float(np.median(times)),
-                    "speed_vs_today": float(np.median(ratios)), **fid})
-        print(f"  {name:<46}{out[-1]['s_per_frame']:>8.3f} s/frame  x{out[-1]['speed_vs_today']:.2f}  "
-              f"MAD to reference {fid['mad_to_reference']:.3f}  heading/place ratio {fid['ratio']:.2f}", flush=True)
+        out.append(_report(name, times, ratios, fid))
+    return out
+
+
+def _report(name: str, times, ratios, fid: dict) -> dict:
+    row = {"candidate": name, "s_per_frame": float(np.median(times)), "speed_vs_today": float(np.median(ratios)), **fid}
+    print(f"  {name:<58}{row['s_per_frame']:>7.3f} s/frame  x{row['speed_vs_today']:.2f}  MAD to reference "
+          f"{fid['mad_to_reference']:.3f}  heading/place ratio {fid['ratio']:.2f}  spread {fid['spread']:.3f}", flush=True)
+    return row
+
+
+def _sky_not_a_lamp(r: Renderer) -> None:
+    r._sc.world.cycles.sampling_method = "NONE"
+
+
+#: Candidates that Cycles reads only when it first syncs a scene (the world's sampling): each is
+#: set on a new Renderer before its first render, and timed against a new Renderer of today's
+#: frame, alternately (bpy has one scene per process).
+FRESH = [
+    ("sky not sampled as a lamp (lit through bounce rays only)", [_sky_not_a_lamp]),
+    ("sky not a lamp + light tree off", [_sky_not_a_lamp, lambda r: setattr(r._sc.cycles, "use_light_tree", False)]),
+    ("sky not a lamp + light tree off + ground below -15 deg black",
+     [_sky_not_a_lamp, lambda r: setattr(r._sc.cycles, "use_light_tree", False),
+      lambda r: setattr(_band_shell(r, sky=False), "hide_render", False)]),
+]
+
+
+def fresh_candidates(make, maps, refs, rounds: int = 2) -> list[dict]:
+    """:data:`FRESH`, each paired against today's frame in new renderers; ``make()`` -> a
+    Renderer with the bench's condition applied (not yet rendered)."""
+    def timed(changes):
+        with make() as r:
+            for change in changes:
+                change(r)
+            r.render_views(BLOCK_POSES[:1])  # the first sync
+            t = min(_block_time(r) for _ in range(2))
+            return t, (_fidelity(r, maps, refs) if changes else None)
+
+    out = []
+    for name, changes in FRESH:
+        ratios, times = [], []
+        for _ in range(rounds):
+            base, _ = timed([])
+            t, fid = timed(changes)
+            ratios.append(base / t)
+            times.append(t)
+        out.append(_report(name, times, ratios, fid))
     return out
 
 
@@ -272,8 +358,17 @@ def main() -> None:
                       f"{split['path_tracing_s']:.3f}, denoising {split['denoising_s']:.3f}, PNG round trip "
                       f"{split['png_round_trip_s']:.4f}", flush=True)
                 print("candidates for a faster frame (paired against today's block; fidelity: MAD of the panorama "
-                      "to a 64-spp reference, lower is better; heading/place ratio, higher is better):", flush=True)
-                trials = candidates(r, make_unwrap_maps(300))
+                      "to a 64-spp reference, lower is better; heading/place ratio, higher is better; spread of a local change, "
+                      "lower is better):", flush=True)
+                refs = reference(r, make_unwrap_maps(300))
+                trials = candidates(r, make_unwrap_maps(300), refs)
+    if trials:
+        def make():
+            r = Renderer(scene, resolution=300, spp=paper_spp, threads=a.threads, seed=SEED,
+                         camera_height=CAMERA_HEIGHT)
+            r.apply_condition(cond)
+            return r
+        trials += fresh_candidates(make, make_unwrap_maps(300), refs)
 
     maps = make_unwrap_maps(300)
     img = np.random.default_rng(0).integers(0, 256, (300, 300, 3), dtype=np.uint8)

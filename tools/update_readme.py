@@ -71,7 +71,7 @@ def frame_rows(render: dict) -> list[str]:
     when the JSON has no breakdown: ``--no-candidates``). A candidate keeps the fidelity when
     neither measure is worse than today's frame's by more than ``FIDELITY_TOLERANCE`` (0.5 %: a
     candidate that changes no pixel, such as adaptive sampling at 4 spp, measures the same up to
-    rounding)."""
+    rounding); the spread of a local change, where the JSON has it, is shown beside them."""
     split, trials = render.get("breakdown"), render.get("candidates") or []
     if not split:
         return []
@@ -88,9 +88,11 @@ def frame_rows(render: dict) -> list[str]:
             continue
         kept = (t["mad_to_reference"] <= today["mad_to_reference"] * (1 + FIDELITY_TOLERANCE)
                 and t["ratio"] >= today["ratio"] * (1 - FIDELITY_TOLERANCE))
+        spread = (f", spread of a local change {t['spread']:.3f} ({today['spread']:.3f})"
+                  if "spread" in t and "spread" in today else "")
         rows.append(f"| candidate for a faster frame: {t['candidate']} | x{t['speed_vs_today']:.2f} vs today's block; "
                     f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
-                    f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}) | "
+                    f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread} | "
                     f"fidelity kept (within {100 * FIDELITY_TOLERANCE:.1f} %): {'yes' if kept else '**no**'} |")
     return rows
 

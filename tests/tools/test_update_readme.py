@@ -73,6 +73,11 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
                              {"candidate": "same pixels", "speed_vs_today": 0.9, "mad_to_reference": 2.005,
                               "ratio": 4.99}]}
     rows = update_readme.frame_rows(render)
+    assert not any("spread" in r for r in rows)  # a JSON of before the spread measure
+    today["spread"], render["candidates"][1]["spread"] = 0.06, 0.09
+    assert "ratio 5.00 (5.00), spread of a local change 0.090 (0.060) |" in row(
+        update_readme.frame_rows(render), "candidate for a faster frame: band only")
+    rows = update_readme.frame_rows(render)
     assert "0.60 vs 0.50 s/frame (x1.20)" in rows[0] and ">= 1.5x faster at equal fidelity: **not met**" in rows[0]
     assert "fidelity kept (within 0.5 %): **no**" in row(rows, "candidate for a faster frame: band only")
     assert "fidelity kept (within 0.5 %): yes" in row(rows, "candidate for a faster frame: same pixels")
