@@ -20,8 +20,8 @@ What runs where:
   dataset folder; about 110 kB a paper view on the network, ``make bench``); or the worker
   writes the PNG into the dataset folder itself, atomically, and sends its checksum, which the
   client checks against the file it sees (the default with ``--workers``, where the workers share
-  this machine's disk; a worker that cannot see the folder is reported, with the option that
-  fixes it).
+  this machine's disk; a worker that cannot see the folder, or a file the client cannot see, is
+  reported before any more is rendered, with the option that fixes it).
 
 Faults: a worker that dies mid-task (killed, out of memory) loses nothing but that task, which
 the scheduler gives to another worker (up to ``distributed.scheduler.allowed-failures`` times,
@@ -144,7 +144,12 @@ def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], thread
     (atomically) and not sent back. ``threads`` 0: as many Blender threads as this worker may use
     cores (:func:`usable_cores`)."""
     import hashlib
+    import socket
 
+    if folder is not None and not Path(folder).is_dir():  # the client made it: this worker does not see it
+        raise DatasetError(
+            f"the Dask worker on {socket.gethostname()} does not see the dataset folder {folder}: the workers do "
+            "not share this machine's file system; pass --no-shared-fs (the workers then send the images back)")
     with _one_render:
         held = _renderer_for(spec_dict, ident, threads)
         out = []
