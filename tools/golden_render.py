@@ -68,11 +68,13 @@ CASES = [
 
 #: Off the goldens' machine: the largest mean |difference| (grey levels, over all pixels and
 #: channels) and the largest 99th percentile of the per-pixel difference (max over channels) that
-#: a case may show. Chosen from measurements on these cases (RENDER_VERSION 1): moving the camera
-#: by 1e-5 m / 1e-5 rad, a stand-in for another CPU's floating point, gives at most mean 0.09,
-#: p99 2 (1e-4: 0.27, 5; threads and reruns: identical); a 10 % greener lawn and meadow gives mean
-#: up to 1.7, repainting one box p99 13 in the view that sees it. The mean catches a change
-#: spread over the image, the percentile one confined to an object.
+#: a case may show. Chosen from measurements on these cases (RENDER_VERSION 1), measured again for
+#: version 2 (2026-12-16): moving the camera by 1e-5 m / 1e-5 rad, a stand-in for another CPU's
+#: floating point, gives at most mean 0.12, p99 2 (1e-4: 0.35, 7; threads and reruns: identical);
+#: the lawn and meadow 2 / 4 / 6 levels greener give mean 0.26 / 0.52 / 0.77 in the default view
+#: (v1: a 10 % greener lawn and meadow up to 1.7), repainting one box p99 13 in the view that sees
+#: it (v1). The mean catches a change spread over the image, the percentile one confined to an
+#: object.
 TOLERANCE = {"mean": 0.4, "p99": 8.0}
 
 
