@@ -24,6 +24,7 @@ from typing import Callable
 import nbformat
 from bench_inputs import write_bench  # tests/bench_inputs.py
 import pytest
+from tools_loader import load_tool  # tests/tools_loader.py
 from nbformat import v4
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -118,11 +119,7 @@ class Box:
 
     # -- the README tools' inputs: a README with both sections, tables, figures, benchmarks --
     def readme_inputs(self) -> dict[str, Path]:
-        import importlib.util
-
-        spec = importlib.util.spec_from_file_location("update_readme_for_tests", ROOT / "tools" / "update_readme.py")
-        tool = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(tool)
+        tool = load_tool("update_readme", alias="update_readme_for_tests")
         figures, bench, docs = self.folder("rfigures"), self.folder("bench"), self.folder("docs")
         table = "| n | mean_m |\n|---|---|\n| 1 | 2.00 |\n"
         parts = ["# Project", "", tool.START, ""]

@@ -1,13 +1,12 @@
 """The claims file's second table: C1-C4 on the year outdoors, from notebook 09's
 ``results-09-year.json`` (an :class:`IncrementalSummary`, as notebook 06 writes), below the
 lighting experiment's table, which it leaves as it was; and the README tools still read it."""
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
 from bench_inputs import write_bench  # tests/bench_inputs.py
+from tools_loader import load_tool as load_tools_module  # tests/tools_loader.py
 
 from sfaloc.artefact.report import CLAIMS, YEAR_HEADING, claims_markdown, paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
@@ -129,11 +128,7 @@ def test_a_damaged_year_file_names_itself_and_how_to_remake_it(figures, text, ma
 
 
 def load_tool(name: str):
-    spec = importlib.util.spec_from_file_location(f"{name}_for_year_tests", ROOT / "tools" / f"{name}.py")
-    tool = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = tool  # its dataclasses look their module up
-    spec.loader.exec_module(tool)
-    return tool
+    return load_tools_module(name, alias=f"{name}_for_year_tests")
 
 
 def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figures, tmp_path):

@@ -1,6 +1,5 @@
 """tools/check_renders.py: a dataset re-rendered by the code that made it is byte-identical; a
 changed pixel, another renderer version and bad input are each reported as such."""
-import importlib.util
 import json
 from pathlib import Path
 
@@ -9,19 +8,16 @@ import pytest
 from sfaloc import atomic
 from sfaloc.world.dataset import DatasetSpec, generate_dataset
 from sfaloc.world.dataset.store import read_png, write_png
+from tools_loader import load_tool  # tests/tools_loader.py
 
 pytestmark = [pytest.mark.slow, pytest.mark.blender]
 
-TOOL = Path(__file__).resolve().parents[2] / "tools" / "check_renders.py"
 TINY = DatasetSpec(seed=5, n_conditions=2, n_poses=5, resolution=72, spp=1)
 
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location("check_renders", TOOL)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_tool("check_renders")
 
 
 @pytest.fixture()

@@ -1,15 +1,11 @@
 """tools/compare_results.py: a new run's figures/ tables against the README's published ones."""
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
+from tools_loader import load_tool  # tests/tools_loader.py
 
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "compare_results.py"
-spec = importlib.util.spec_from_file_location("compare_results", TOOL)
-compare_results = importlib.util.module_from_spec(spec)
-sys.modules[spec.name] = compare_results  # dataclasses look their module up there
-spec.loader.exec_module(compare_results)
+compare_results = load_tool("compare_results")
 
 ERROR = """| n_train_conditions | fourier-position mean_m | hierarchical-position mean_m |
 |---|---|---|
@@ -160,9 +156,7 @@ def test_the_repository_readme_round_trips(tmp_path):
     """The README's own results section: every table tools/update_readme.py writes is found, and
     a figures folder holding the same tables agrees with it."""
     root = TOOL.parents[1]
-    spec_u = importlib.util.spec_from_file_location("update_readme", root / "tools" / "update_readme.py")
-    update_readme = importlib.util.module_from_spec(spec_u)
-    spec_u.loader.exec_module(update_readme)
+    update_readme = load_tool("update_readme", root=root)
     text = (root / "README.md").read_text()
     found = compare_results.readme_tables(text)
     assert [n for n, _, _ in found] == ([n for n, _ in update_readme.TABLES] + ["claims.md"]

@@ -1,13 +1,11 @@
 """The README's performance table is computed from benchmark and timing results, goals included."""
-import importlib.util
-
-import pytest
 from pathlib import Path
 
+import pytest
+from tools_loader import load_tool  # tests/tools_loader.py
+
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "update_readme.py"
-spec = importlib.util.spec_from_file_location("update_readme", TOOL)
-update_readme = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(update_readme)
+update_readme = load_tool("update_readme")
 
 
 def inputs(ours_s=0.05, fourier_total_s=1.9e-4):

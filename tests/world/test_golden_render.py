@@ -7,26 +7,21 @@ A change that alters pixels fails here until RENDER_VERSION is bumped and the go
 """
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from tools_loader import load_tool  # tests/tools_loader.py
 
 pytestmark = [pytest.mark.slow, pytest.mark.blender]
 
-TOOL = Path(__file__).resolve().parents[2] / "tools" / "golden_render.py"
 ADVICE = ("rendered pixels changed without a RENDER_VERSION bump: if intended, bump RENDER_VERSION in "
           "src/sfaloc/world/render/__init__.py and run `.venv/bin/python tools/golden_render.py --write`")
 
 
 @pytest.fixture(scope="module")
 def golden():
-    spec = importlib.util.spec_from_file_location("golden_render", TOOL)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_tool("golden_render")
 
 
 @pytest.fixture(scope="module")
