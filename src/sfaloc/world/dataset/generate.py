@@ -74,10 +74,13 @@ def _describe_difference(old: dict, new: dict) -> str:
 
 
 def seconds_per_view(resolution: int, spp: int, threads: int = 2) -> float:
-    """A rough render time per view (s) for the start-of-render message: a line through two
-    timings of ``make bench`` on the 2-core development machine (fixed cost + pixels x samples),
-    scaled by the thread count. Only for telling a user what to expect, never for a result."""
-    return (0.08 + 1.56e-6 * resolution ** 2 * spp) * 2 / max(1, min(threads, 2))
+    """A rough render time per view (s) for the start-of-render message: on the 2-core
+    development machine (2026-12-16), a line (fixed cost + pixels x samples) through ``make
+    bench``'s frames at 150 px, 2 spp and 300 px, 4 spp (0.060 and 0.275 s), plus the 0.034 s a
+    view costs the dataset step beyond its frame (the paper dataset's 2 790 views took 861 s in a
+    fresh clone's ``make reproduce``); scaled by the thread count. Only for telling a user what
+    to expect, never for a result."""
+    return (0.063 + 6.8e-7 * resolution ** 2 * spp) * 2 / max(1, min(threads, 2))
 
 
 def _duration(seconds: float) -> str:
