@@ -1,10 +1,8 @@
 """The README's performance table is computed from benchmark and timing results, goals included."""
-from pathlib import Path
-
 import pytest
+from bench_inputs import CLUSTER  # tests/bench_inputs.py
 from tools_loader import load_tool  # tests/tools_loader.py
 
-TOOL = Path(__file__).resolve().parents[2] / "tools" / "update_readme.py"
 update_readme = load_tool("update_readme")
 
 
@@ -57,11 +55,6 @@ def test_comparison_captions_explain_the_better_column():
 
 
 def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
-    import sys
-
-    sys.path.insert(0, str(TOOL.parents[1] / "tests"))
-    from bench_inputs import CLUSTER
-
     today = {"candidate": "today: a block of views in one call", "speed_vs_today": 1.0, "mad_to_reference": 2.0,
              "ratio": 5.0}
     render = {"breakdown": {"frame_one_call_each_s": 0.6, "frame_block_s": 0.5, "setup_s": 0.01,

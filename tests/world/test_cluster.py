@@ -124,6 +124,19 @@ def _free_port() -> int:
 
 
 
+def _scheduler_and_worker(worker_prefix: list[str] = ()) -> tuple[str, subprocess.Popen, subprocess.Popen]:
+    """(address, scheduler, worker): a ``dask scheduler`` process on a free local port and one
+    single-threaded ``dask worker`` of it, started behind ``worker_prefix`` (a command that runs
+    the rest); the caller kills both."""
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", address.rsplit(":", 1)[1], "--dashboard-address", ":0"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([*worker_prefix, sys.executable, "-m", "distributed.cli.dask_worker", address,
+                               "--nthreads", "1", "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return address, scheduler, worker
+
+
 def _private_mounts_work() -> bool:
     """Whether this machine lets a process have its own mounts (a user and mount namespace)."""
     try:
@@ -133,18 +146,14 @@ def _private_mounts_work() -> bool:
 
 
 @pytest.mark.slow
+@pytest.mark.blender
 @pytest.mark.skipif(not _private_mounts_work(), reason="needs unshare -rm (user and mount namespaces)")
 def test_workers_that_do_not_share_the_folder_are_told_to_send_the_images_back(serial, tmp_path):
     """A worker with a file system of its own (here: a private, empty tmpfs over the dataset root,
     in a mount namespace) cannot write where the client reads: the shared-file-system mode stops
     with the option that fixes it, and that option renders the serial dataset byte for byte."""
-    address = f"tcp://127.0.0.1:{_free_port()}"
-    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                  "--port", address.rsplit(":", 1)[1], "--dashboard-address", ":0"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker = subprocess.Popen(["unshare", "-rm", "sh", "-c", f'mount -t tmpfs none "{tmp_path}" && exec "$@"', "sh",
-                               sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    private = ["unshare", "-rm", "sh", "-c", f'mount -t tmpfs none "{tmp_path}" && exec "$@"', "sh"]
+    address, scheduler, worker = _scheduler_and_worker(worker_prefix=private)
     try:
         with pytest.raises(DatasetError, match="does not see the dataset folder.*--no-shared-fs"):
             generate_dataset("small", SMALL, root=tmp_path, scheduler=address, shared_fs=True, block=4,
@@ -162,12 +171,7 @@ def test_workers_that_do_not_share_the_folder_are_told_to_send_the_images_back(s
 @pytest.mark.slow
 @pytest.mark.blender
 def test_a_lost_scheduler_stops_with_a_clear_error_and_the_next_run_resumes(serial, tmp_path):
-    address = f"tcp://127.0.0.1:{_free_port()}"
-    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                  "--port", address.rsplit(":", 1)[1], "--dashboard-address", ":0"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    address, scheduler, worker = _scheduler_and_worker()
     outcome = {}
 
     def render():
