@@ -22,7 +22,8 @@ Prints, side by side in one run:
   car coming into view the denoiser carries into the band more than 45 deg away from it). The
   candidates (render only the band the panorama reads, light tree off, no denoising prefilter,
   adaptive sampling, 3 spp; and, in new renderers since Cycles reads the world's sampling only
-  when it first syncs a scene, the sky not sampled as a lamp, alone and with the others) are
+  when it first syncs a scene, 3 spp with blue-noise sampling, the fast GI approximation, the
+  sky not sampled as a lamp, alone and with the others) are
   tried here and not adopted by the dataset unless they keep the measures (README, Performance).
 """
 from __future__ import annotations
@@ -287,6 +288,9 @@ def _sky_not_a_lamp(r: Renderer) -> None:
 #: set on a new Renderer before its first render, and timed against a new Renderer of today's
 #: frame, alternately (bpy has one scene per process).
 FRESH = [
+    ("3 spp with blue-noise sampling", [lambda r: setattr(r._sc.cycles, "sampling_pattern", "BLUE_NOISE"),
+                                        lambda r: setattr(r._sc.cycles, "samples", r.spp - 1)]),
+    ("fast GI approximation (ambient occlusion replaces the bounce)", [lambda r: setattr(r._sc.cycles, "use_fast_gi", True)]),
     ("sky not sampled as a lamp (lit through bounce rays only)", [_sky_not_a_lamp]),
     ("sky not a lamp + light tree off", [_sky_not_a_lamp, lambda r: setattr(r._sc.cycles, "use_light_tree", False)]),
     ("sky not a lamp + light tree off + ground below -15 deg black",

@@ -1,5 +1,6 @@
-"""Benchmark results as ``make bench`` writes them (``build/bench/render.json``, ``sfa.json``): the
-smallest files ``tools/update_readme.py`` accepts, for the tests that fill a README."""
+"""Benchmark results as ``make bench`` writes them (``build/bench/render.json``, ``sfa.json``,
+``cluster.json``, ``dataset_step.json``): the smallest files ``tools/update_readme.py`` accepts,
+for the tests that fill a README."""
 import json
 from pathlib import Path
 
@@ -15,10 +16,15 @@ CLUSTER = {"date": "2026-12-16", "spp": 4, "block": 10, "identical": True, "two_
            "model": [{"machines": n, "views_per_s": 2.2 * n} for n in (1, 2, 4, 8, 16, 32, 64)]}
 
 
+STEP = {"date": "2026-12-16", "baseline": "097d479", "head": "abc1234", "dirty": False, "conditions": 2, "poses": 279,
+        "rounds": [{"baseline_s_per_view": 0.35, "this_tree_s_per_view": 0.31}], "speed_vs_baseline": 1.13}
+
+
 def write_bench(bench: Path, spp: int = 4) -> None:
-    """``render.json`` (a 300 px render at ``spp``, the paper profile's), ``sfa.json`` and
-    ``cluster.json`` in ``bench``."""
+    """``render.json`` (a 300 px render at ``spp``, the paper profile's), ``sfa.json``,
+    ``cluster.json`` and ``dataset_step.json`` in ``bench``."""
     (bench / "cluster.json").write_text(json.dumps(CLUSTER))
+    (bench / "dataset_step.json").write_text(json.dumps(STEP))
     (bench / "render.json").write_text(json.dumps(
         {"date": "2026-12-16", "threads": 2, "renders": [{"resolution": 300, "spp": spp, "wall_s_per_frame": 0.7}],
          "unwrap_ms": 0.25, "unwrap_features_ms": 0.4, "distance_check": []}))

@@ -15,6 +15,7 @@ with one line ``error: ...`` naming the file, exit 2, and neither README.md nor 
 ``--figures``, ``--bench``, ``--readme`` and ``--docs`` point it at other folders (the tests do).
 """
 import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -80,8 +81,7 @@ def frame_rows(render: dict) -> list[str]:
     rows = [f"| paper frame: one render call per view (the dataset until 2026-12) vs a block of views in one call "
             f"(now; the same pixels) | {single:.2f} vs {block:.2f} s/frame (x{speed:.2f}); of a block's frame: scene "
             f"sync + set-up {split['setup_s']:.3f} s, path tracing {split['path_tracing_s']:.3f} s, denoising "
-            f"{split['denoising_s']:.3f} s, PNG round trip {split['png_round_trip_s']:.4f} s | "
-            f"{_met(speed >= 1.5, '>= 1.5x faster at equal fidelity')} |"]
+            f"{split['denoising_s']:.3f} s, PNG round trip {split['png_round_trip_s']:.4f} s | — |"]
     today = next((t for t in trials if t["candidate"].startswith("today")), None)
     for t in trials:
         if t is today:
@@ -95,6 +95,19 @@ def frame_rows(render: dict) -> list[str]:
                     f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread} | "
                     f"fidelity kept (within {100 * FIDELITY_TOLERANCE:.1f} %): {'yes' if kept else '**no**'} |")
     return rows
+
+
+def step_rows(step: dict) -> list[str]:
+    """The row of bench_dataset_step: the dataset step's seconds per view, the baseline revision's
+    code against this tree's, alternately in one run; the goal is 1.5x."""
+    base = statistics.median(r["baseline_s_per_view"] for r in step["rounds"])
+    this = statistics.median(r["this_tree_s_per_view"] for r in step["rounds"])
+    pairs = len(step["rounds"])
+    return [f"| the frame as the dataset step renders it (s/view, everything included; {step['conditions']} recordings x "
+            f"{step['poses']} views at the paper profile's settings): the code of {step['baseline']} (the day the goal was "
+            f"set) vs this tree ({step['head']}), alternately, {pairs} pair{'s' if pairs > 1 else ''} in one run | "
+            f"{base:.3f} vs {this:.3f} s/view (x{step['speed_vs_baseline']:.2f}) | "
+            f"{_met(step['speed_vs_baseline'] >= 1.5, '>= 1.5x faster at equal fidelity')} |"]
 
 
 def cluster_rows(cluster: dict) -> list[str]:
@@ -117,9 +130,10 @@ def cluster_rows(cluster: dict) -> list[str]:
         f"N = {model} views/s | — |"]
 
 
-def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, cluster: dict | None = None) -> list[str]:
-    """The performance table (Markdown lines) from bench_render/bench_sfa/bench_cluster JSON and
-    notebook 07's results.
+def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, cluster: dict | None = None,
+                     step: dict | None = None) -> list[str]:
+    """The performance table (Markdown lines) from bench_render/bench_sfa/bench_cluster/
+    bench_dataset_step JSON and notebook 07's results.
 
     ``paper_spp``: the samples per pixel of the paper profile (``params/paper.yaml``), whose
     rendering time and Fourier distance check the table reports.
@@ -132,6 +146,8 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
                          f"(params/paper.yaml); run `make bench` again")
     rows.append(f"| rendering, paper profile (300 x 300, {paper_spp} spp, {render['threads']} threads) | "
                 f"{paper:.2f} s/frame ({1 / paper:.2f} frames/s) | {_met(paper <= 1.0, '<= 1 s/frame')} |")
+    if step is not None:
+        rows += step_rows(step)
     rows += frame_rows(render)
     if cluster is not None:
         rows += cluster_rows(cluster)
@@ -208,6 +224,7 @@ def _read_text(path: Path, remedy: str) -> str:
 _FIELDS = {"render.json": ("threads", "renders", "unwrap_ms", "unwrap_features_ms", "date"),
            "sfa.json": ("shape", "models", "floor", "date"),
            "cluster.json": ("runs", "model", "identical", "two_over_one", "date"),
+           "dataset_step.json": ("baseline", "head", "rounds", "speed_vs_baseline", "conditions", "poses", "date"),
            "results-07-timing.json": ("threads", "runs")}
 
 
@@ -261,8 +278,8 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
         raise ValueError(f"run `make reproduce` first; missing in {shown(fig)}/: {', '.join(missing)}")
     if not readme_path.is_file():
         raise ValueError(f"--readme {shown(readme_path)} does not exist; give the README to fill (default README.md)")
-    render, sfa, cluster = bench / "render.json", bench / "sfa.json", bench / "cluster.json"
-    for path in (render, sfa, cluster):
+    render, sfa, cluster, step = (bench / n for n in ("render.json", "sfa.json", "cluster.json", "dataset_step.json"))
+    for path in (render, sfa, cluster, step):
         if not path.is_file():
             raise ValueError(f"run `make bench` first; missing {shown(path)}")
     again = "run `make reproduce` again to rewrite it"
@@ -272,6 +289,7 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     render_d = _read_json(render, "run `make bench` again to rewrite it")
     sfa_d = _read_json(sfa, "run `make bench` again to rewrite it")
     cluster_d = _read_json(cluster, "run `make bench` again to rewrite it")
+    step_d = _read_json(step, "run `make bench` again to rewrite it")
     readme = _read_text(readme_path, "give the README to fill with --readme")
     copies = [(fig / f, docs / f) for f in FIGURES]
     for _, dst in copies:
@@ -300,12 +318,13 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     readme = _replace(readme, START, END, parts, readme_path)
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
-        rows = performance_rows(render_d, sfa_d, timing, paper_spp, cluster_d)
+        rows = performance_rows(render_d, sfa_d, timing, paper_spp, cluster_d, step_d)
     except (KeyError, TypeError, IndexError, ZeroDivisionError) as err:
-        raise ValueError(f"{shown(render)}, {shown(sfa)}, {shown(cluster)} or {shown(fig / 'results-07-timing.json')} lacks what the "
+        raise ValueError(f"{shown(render)}, {shown(sfa)}, {shown(cluster)}, {shown(step)} or "
+                         f"{shown(fig / 'results-07-timing.json')} lacks what the "
                          f"performance table needs ({type(err).__name__}: {err}); run `make bench` and "
                          "`make reproduce` again") from None
-    dates = sorted({str(render_d["date"]), str(sfa_d["date"]), str(cluster_d["date"])})
+    dates = sorted({str(d["date"]) for d in (render_d, sfa_d, cluster_d, step_d)})
     note = (f"From `make bench` on {' and '.join(dates)} (`build/bench/*.json`) and notebook 07 of the last "
             "`make reproduce`; ratios are measured side by side in one run. Re-run both to measure your machine.")
     return copies, _replace(readme, PERF_START, PERF_END, [note, ""] + rows, readme_path)

@@ -1,6 +1,6 @@
 """The README's performance table is computed from benchmark and timing results, goals included."""
 import pytest
-from bench_inputs import CLUSTER  # tests/bench_inputs.py
+from bench_inputs import CLUSTER, STEP  # tests/bench_inputs.py
 from tools_loader import load_tool  # tests/tools_loader.py
 
 update_readme = load_tool("update_readme")
@@ -69,13 +69,20 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
     assert "ratio 5.00 (5.00), spread of a local change 0.090 (0.060) |" in row(
         update_readme.frame_rows(render), "candidate for a faster frame: band only")
     rows = update_readme.frame_rows(render)
-    assert "0.60 vs 0.50 s/frame (x1.20)" in rows[0] and ">= 1.5x faster at equal fidelity: **not met**" in rows[0]
+    assert "0.60 vs 0.50 s/frame (x1.20)" in rows[0] and rows[0].endswith("| — |")  # the goal is the step's row
     assert "fidelity kept (within 0.5 %): **no**" in row(rows, "candidate for a faster frame: band only")
     assert "fidelity kept (within 0.5 %): yes" in row(rows, "candidate for a faster frame: same pixels")
     assert not any("today:" in r for r in rows)
-    render["breakdown"]["frame_one_call_each_s"] = 0.8
-    assert "(x1.60)" in update_readme.frame_rows(render)[0] and ": met" in update_readme.frame_rows(render)[0]
     assert update_readme.frame_rows({"renders": []}) == []  # bench_render --no-candidates
+    step = {**STEP, "rounds": [{"baseline_s_per_view": 0.36, "this_tree_s_per_view": 0.30},
+                               {"baseline_s_per_view": 0.34, "this_tree_s_per_view": 0.32},
+                               {"baseline_s_per_view": 0.35, "this_tree_s_per_view": 0.31}], "speed_vs_baseline": 1.13}
+    (step_row,) = update_readme.step_rows(step)
+    assert "2 recordings x 279 views" in step_row and "the code of 097d479" in step_row and "3 pairs" in step_row
+    assert "0.350 vs 0.310 s/view (x1.13)" in step_row and ">= 1.5x faster at equal fidelity: **not met**" in step_row
+    assert ": met" in update_readme.step_rows({**step, "speed_vs_baseline": 1.6})[0]
+    rows = update_readme.performance_rows(*inputs(), paper_spp=4, step=step)
+    assert row(rows, "the frame as the dataset step renders it") == step_row
     rows = update_readme.cluster_rows(CLUSTER)
     assert "2.40 / 2.20 / 2.30; 2 workers / 1 worker x1.03" in rows[0] and "byte-identical: met" in rows[0]
     assert "N = 2: 4, 8: 18, 32: 70 views/s" in rows[1] and "caps it at 1000 views/s" in rows[1]
