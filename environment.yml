@@ -60,6 +60,7 @@ dependencies:
       - jsonschema-specifications==2025.9.1
       - jupyter-events==0.12.1
       - jupyter-lsp==2.3.1
+      - jupyter-server-mathjax==0.2.6
       - jupyter_builder==1.3.1
       - jupyter_client==8.10.0
       - jupyter_core==5.9.1

@@ -200,7 +200,7 @@ def test_report_is_self_contained_and_links_resolve(tmp_path):
     ids = {p.name: {t["id"] for t in BeautifulSoup(p.read_text(), "html.parser").find_all(id=True)} for p in pages}
     for page in pages:
         for ref, tag in local_refs(page):
-            path, _, anchor = ref.partition("#")
+            path, _, anchor = ref.split("?")[0].partition("#")
             assert not path.endswith(".ipynb"), f"{page.name}: {ref}"
             target = (page.parent / path) if path else page
             assert target.is_file(), f"{page.name}: {ref} does not resolve"
@@ -219,6 +219,17 @@ def test_report_is_self_contained_and_links_resolve(tmp_path):
     hrefs = {a["href"] for a in first.find_all("a", href=True)}
     assert {"01-data.html", "01-data.html#The-method,-step-by-step", "index.html"} <= hrefs
     assert first.find("a", rel="next")["href"] == "01-data.html" and first.find("a", rel="prev") is None
+    # it works offline: MathJax from the report's own copy, nothing from a CDN
+    scripts = [t["src"] for t in first.find_all("script", src=True)]
+    assert scripts == ["mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"], scripts
+    for carried in ("MathJax.js", "config/TeX-AMS-MML_HTMLorMML-full.js", "config/Safe.js", "jax/input/TeX/jax.js",
+                    "jax/output/HTML-CSS/autoload/mtable.js", "extensions/a11y/accessibility-menu.js", "localization/en/en.js",
+                    "jax/output/HTML-CSS/fonts/STIX-Web/fontdata.js"):
+        assert (folder / "mathjax" / carried).is_file(), carried
+    assert not (folder / "mathjax" / "jax" / "output" / "SVG").exists()
+    assert not (folder / "mathjax" / "localization" / "de").exists()
+    assert list((folder / "mathjax" / "fonts" / "HTML-CSS" / "STIX-Web" / "woff").rglob("*.woff"))
+    assert 'webFont: "STIX-Web"' in str(first)  # the fonts it carries
     css = " ".join(s.get_text() for s in first.find_all("style"))
     assert "overflow-x: auto" in css and "max-width: 100%" in css
     listing = BeautifulSoup((folder / "figures.html").read_text(), "html.parser")
@@ -247,11 +258,12 @@ def test_check_report_finds_broken_links_and_main_fails_on_them(tmp_path, monkey
         '<html><body><h2 id="here">x</h2><a href="#here">ok</a><a href="page.html#here">ok</a>'
         '<a href="https://example.org/">web</a><img src="data:image/png;base64,AAAA">'
         '<a href="00-x.ipynb">nb</a><a href="missing.html">gone</a><a href="page.html#nowhere">anchor</a>'
-        '<img src="../outside.png"></body></html>')
+        '<img src="../outside.png"><script src="https://cdn.example.org/lib.js"></script></body></html>')
     (tmp_path / "page.html").write_text('<html><body><p id="here">target</p></body></html>')
     (tmp_path.parent / "outside.png").write_bytes(PNG)
     problems = check_report(tmp_path)
-    assert len(problems) == 4, problems
+    assert len(problems) == 5, problems
+    assert any("cdn.example.org" in p and "internet" in p for p in problems)
     assert any("00-x.ipynb" in p and "notebook" in p for p in problems)
     assert any("missing.html" in p for p in problems)
     assert any("'nowhere'" in p for p in problems)

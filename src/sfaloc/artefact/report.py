@@ -9,6 +9,10 @@
   is, contents down to each notebook's sections, the claims table, the key figures) and
   ``figures.html`` (every figure and table of the profile, copied into ``report/figures/``).
   Templates: :mod:`sfaloc.artefact.report_templates`; :func:`check_report` checks every link.
+  The pages load nothing from the internet: MathJax (the notebooks' formulas) comes from the
+  jupyter-server-mathjax package, copied into ``report/mathjax/`` (:func:`mathjax_files`), and
+  require.js, which nbconvert's template loads from a CDN for widgets, is left out (the pages
+  have none).
 - ``claims.md`` in the profile's figures folder: for each claim of the paper (from
   ``docs/paper-notes.md``), the measured evidence and a verdict, computed from the result
   files the notebooks write (``results-06-incremental.json``, ``results-07-timing.json``,
@@ -329,6 +333,33 @@ def _sections(page: str) -> list[dict]:
     return sections
 
 
+#: MathJax's configuration for the notebook pages (nbconvert's default, TeX-AMS_CHTML-full, is
+#: not in the package: this one reads the same TeX and draws it with the HTML-CSS output).
+MATHJAX_CONFIG = "TeX-AMS-MML_HTMLorMML-full,Safe"
+#: What of the package's MathJax the pages never load, and the report does not carry (~7 of its
+#: 10 MB): the SVG output, the accessibility explorer's speech rules, other languages than English.
+_MATHJAX_LEFT_OUT = ("jax/output/SVG/", "extensions/a11y/mathmaps/", "extensions/a11y/mathjax-sre.js",
+                     "localization/")
+_MATHJAX_KEPT = ("localization/en/",)
+
+
+def mathjax_files() -> list[tuple[Path, str]]:
+    """(source file, path under ``report/mathjax/``) of every MathJax file a report carries,
+    sorted. ValueError, saying how to install it, when jupyter-server-mathjax is missing."""
+    try:
+        import jupyter_server_mathjax
+    except ImportError:
+        raise ValueError("the report needs MathJax from the jupyter-server-mathjax package, which is not "
+                         "installed; run `make venv` (it is in requirements.lock)") from None
+    root = Path(jupyter_server_mathjax.__file__).parent / "static"
+    out = []
+    for f in sorted(root.rglob("*")):
+        rel = f.relative_to(root).as_posix()
+        if f.is_file() and (rel.startswith(_MATHJAX_KEPT) or not rel.startswith(_MATHJAX_LEFT_OUT)):
+            out.append((f, rel))
+    return out
+
+
 _NB_LINK = re.compile(r'(href=")(\d\d-[^"#/]*)\.ipynb((?:#[^"]*)?")')
 
 
@@ -340,6 +371,7 @@ def _notebook_pages(notebooks: list[Path], nbs: list) -> list[dict]:
 
     exporter = HTMLExporter(template_name="lab")
     exporter.raw_template = NOTEBOOK
+    exporter.mathjax_url = f"mathjax/MathJax.js?config={MATHJAX_CONFIG}"
     titles = [next((line.lstrip("#").strip().replace("`", "") for c in nb.cells if c.cell_type == "markdown"
                     for line in c.source.splitlines() if line.startswith("# ")), p.stem)
               for p, nb in zip(notebooks, nbs)]
@@ -474,21 +506,26 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
     atomic.check_target(figures / "claims.md", "the figures folder's claims.md")
     claims = claims_markdown(profile, figures)
     pages = _notebook_pages(notebooks, nbs)
+    mathjax = mathjax_files()
     # Everything is read and rendered: from here on only writes.
     made = atomic.make_dirs(report) + ([] if (report / "figures").exists() else [report / "figures"])
     try:
         atomic.sweep_stale(report, recursive=True)
         atomic.sweep_stale(figures)
-        index = _write_report(profile, build, figures, report, claims, pages)
+        index = _write_report(profile, build, figures, report, claims, pages, mathjax)
     except BaseException:
         atomic.remove_empty(made)
         raise
     return index
 
 
-def _write_report(profile: str, build: Path, figures: Path, report: Path, claims: str, pages: list[dict]) -> Path:
+def _write_report(profile: str, build: Path, figures: Path, report: Path, claims: str, pages: list[dict],
+                  mathjax: list[tuple[Path, str]]) -> Path:
     """The writing half of :func:`build_report`."""
     claims_path = atomic.write_text(figures / "claims.md", claims)
+    for src, rel in mathjax:
+        (report / "mathjax" / rel).parent.mkdir(parents=True, exist_ok=True)
+        atomic.copy_file(src, report / "mathjax" / rel)
     for page in pages:
         atomic.write_text(report / f"{page['stem']}.html", page["html"])
     listing = _figure_files(figures, report, pages)
@@ -517,7 +554,8 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
 def check_report(folder: str | Path) -> list[str]:
     """Problems of the report in ``folder``: every local ``href``/``src`` of every page must name a
     file inside ``folder`` (and, for ``page.html#anchor``, an id of that page); no link may point
-    to a notebook (``.ipynb``); ``index.html`` must exist. Returns one line per problem."""
+    to a notebook (``.ipynb``); no script, style sheet, image or frame may come from the internet
+    (a link to a web page may); ``index.html`` must exist. Returns one line per problem."""
     from html.parser import HTMLParser
     from urllib.parse import unquote, urlsplit
 
@@ -546,8 +584,13 @@ def check_report(folder: str | Path) -> list[str]:
         name = page.relative_to(folder)
         for tag, attr, ref in p.refs:
             url = urlsplit(ref)
+            remote = url.scheme in ("http", "https") or ref.startswith("//")
+            if remote and tag in ("script", "link", "img", "iframe"):
+                problems.append(f"{name}: <{tag} {attr}={ref!r}> loads from the internet (the report must work "
+                                "without it)")
+                continue
             if url.scheme or ref.startswith("//"):
-                continue  # data: URIs, CDN scripts, web links
+                continue  # data: URIs, web links
             path = unquote(url.path)
             if path.endswith(".ipynb"):
                 problems.append(f"{name}: <{tag} {attr}={ref!r}> points to a notebook, not its page")

@@ -43,6 +43,14 @@ NOTEBOOK = """{%- extends 'index.html.j2' -%}
 <span>{% if s.next %}<a href="{{ s.next.href | escape }}" rel="next" title="{{ s.next.title | escape }}">{{ s.next.title | escape }} &rarr;</a>{% else %}<span class="disabled">(last notebook) &rarr;</span>{% endif %}</span>
 </nav>
 {%- endmacro -%}
+{%- block html_head_js_requirejs -%}{%- endblock html_head_js_requirejs -%}
+{%- block html_head_js_mathjax -%}
+{{ super() }}
+<script type="text/javascript">
+// the report's own MathJax has the STIX-Web fonts only: use them, not the TeX fonts it would look for first
+if (window.MathJax) { MathJax.Hub.Config({"HTML-CSS": {availableFonts: [], preferredFont: null, webFont: "STIX-Web", imageFont: null}}); }
+</script>
+{%- endblock html_head_js_mathjax -%}
 {%- block html_head_css -%}
 <style type="text/css">{{ resources.sfaloc.css }}</style>
 {%- endblock html_head_css -%}
