@@ -2,6 +2,7 @@
 The HTML report built from a build folder is self-contained: every link and image resolves."""
 import base64
 import json
+import sys
 from pathlib import Path
 
 import nbformat
@@ -245,10 +246,13 @@ def test_report_is_deterministic_and_drops_stale_pages(tmp_path):
     folder = build_report("quick", build=build, figures=figures).parent
     (folder / "99-renamed.html").write_text("old")
     (folder / "figures" / "fig-99-old.png").write_bytes(PNG)
+    (folder / "mathjax" / "jax" / "output" / "SVG").mkdir()
+    (folder / "mathjax" / "jax" / "output" / "SVG" / "jax.js").write_text("// another MathJax's")
     first = {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
     build_report("quick", build=build, figures=figures)
     second = {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
-    assert set(first) - set(second) == {Path("99-renamed.html"), Path("figures/fig-99-old.png")}
+    assert set(first) - set(second) == {Path("99-renamed.html"), Path("figures/fig-99-old.png"),
+                                        Path("mathjax/jax/output/SVG/jax.js")}
     assert all(second[name] == first[name] for name in second)
     assert not list(folder.rglob(".*.tmp*"))  # no temporary file of the atomic writes left
 
@@ -322,3 +326,11 @@ def test_the_summary_round_trips_through_json():
                            dataset="quick", seed=4)
     assert IncrementalSummary.from_dict(json.loads(json.dumps(s.to_dict()))) == s
     assert s.mean("m", 3) == 1.0 and s.mean("m", 2) is None and s.comparison("a", "b") is None
+
+
+def test_a_missing_mathjax_package_is_a_clear_error_and_nothing_is_written(tmp_path, monkeypatch):
+    build, figures = make_build(tmp_path)
+    monkeypatch.setitem(sys.modules, "jupyter_server_mathjax", None)  # import fails as if not installed
+    with pytest.raises(ValueError, match="jupyter-server-mathjax.*make venv"):
+        build_report("quick", build=build, figures=figures)
+    assert not (build / "report").exists() and not (figures / "claims.md").exists()

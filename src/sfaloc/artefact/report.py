@@ -544,9 +544,11 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
     keep = {f"{p['stem']}.html" for p in pages} | {"index.html", "figures.html"}
     keep_figs = {Path(f[k]).name for group in listing.values() for f in group for k in ("src", "pdf", "csv") if f.get(k)}
     keep_figs.add("claims.md")
+    carried = {report / "mathjax" / rel for _, rel in mathjax}
     for stale in [p for p in report.glob("*.html") if p.name not in keep] + \
-                 [p for p in (report / "figures").iterdir() if p.is_file() and p.name not in keep_figs]:
-        stale.unlink()  # left by an earlier build (a renamed notebook or figure)
+                 [p for p in (report / "figures").iterdir() if p.is_file() and p.name not in keep_figs] + \
+                 [p for p in (report / "mathjax").rglob("*") if p.is_file() and p not in carried]:
+        stale.unlink()  # left by an earlier build (a renamed notebook or figure, another MathJax)
     print(f"report: {shown(report / 'index.html')}, claims: {shown(claims_path)}")
     return report / "index.html"
 
