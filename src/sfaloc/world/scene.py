@@ -21,7 +21,12 @@ constants below (``CAR_*``, ``BICYCLE_*``, ``BIN_*``, ``POOL_*``, ``PERSON_*``);
 ``TRANSIENT_GAP`` from the footprint of everything else (``MOVE_CLEARANCE`` more from movable
 objects, which a condition may shift) and from the robot area, and one that finds no such spot
 in ``PLACE_TRIES`` draws is left out (rare: two seeds in 40 lose their bins, where the shed
-stands in a hedge; one the pool).
+stands deep in a hedge; one the pool).
+
+A known flaw of the layout, kept because mending it changes every world (and so every dataset
+and result): the shed is placed on the diagonal without looking at the hedges, and in most
+worlds one end of a hedge runs into it (173 of seeds 0-199; in seed 0, the paper's world, 8 %
+of the shed's footprint, in seed 1 39 %; counted 2026-12-16). Both are drawn, intersecting.
 
 Object conventions (:class:`SceneObject`):
 
