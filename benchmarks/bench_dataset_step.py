@@ -94,6 +94,8 @@ def main() -> None:
     a = ap.parse_args()
     if a.conditions < 1 or a.poses < 3 or a.rounds < 1:
         sys.exit("error: --conditions and --rounds must be >= 1, --poses >= 3 (a closed loop)")
+    if a.patch is not None and not a.patch.is_file():
+        sys.exit(f"error: --patch {a.patch} is not a file")
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", a.baseline], capture_output=True, text=True)
     if rev.returncode != 0:
         sys.exit(f"error: {a.baseline!r} is not a revision of this repository ({rev.stderr.strip()})")
@@ -107,8 +109,6 @@ def main() -> None:
     views = a.conditions * a.poses
     print(f"dataset step, {a.conditions} x {a.poses} views at the paper profile's resolution and spp; "
           f"load average at start {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
-    if a.patch is not None and not a.patch.is_file():
-        sys.exit(f"error: --patch {a.patch} is not a file")
     with tempfile.TemporaryDirectory(prefix="bench-step-tree-") as parent:
         tree, ours = Path(parent) / "baseline", ROOT
         trees = [tree]
