@@ -284,9 +284,10 @@ def _sky_not_a_lamp(r: Renderer) -> None:
     r._sc.world.cycles.sampling_method = "NONE"
 
 
-#: Candidates that Cycles reads only when it first syncs a scene (the world's sampling): each is
-#: set on a new Renderer before its first render, and timed against a new Renderer of today's
-#: frame, alternately (bpy has one scene per process).
+#: Candidates that Cycles reads only when it first syncs a scene (the world's sampling), and the
+#: sampling-pattern and GI settings, measured the same safe way: each is set on a new Renderer
+#: before its first render, and timed against a new Renderer of today's frame, alternately (bpy has
+#: one scene per process).
 FRESH = [
     ("3 spp with blue-noise sampling", [lambda r: setattr(r._sc.cycles, "sampling_pattern", "BLUE_NOISE"),
                                         lambda r: setattr(r._sc.cycles, "samples", r.spp - 1)]),
