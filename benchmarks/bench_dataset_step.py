@@ -98,7 +98,8 @@ def main() -> None:
         sys.exit(f"error: --patch {a.patch} is not a file")
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", a.baseline], capture_output=True, text=True)
     if rev.returncode != 0:
-        sys.exit(f"error: {a.baseline!r} is not a revision of this repository ({rev.stderr.strip()})")
+        sys.exit(f"error: {a.baseline!r} is not a revision of this repository ({rev.stderr.strip()}); in a "
+                 "shallow clone, `git fetch --unshallow` brings the history")
     rev = rev.stdout.strip()
     if _has(rev, "src/sfaloc/world/dataset/__main__.py"):
         layout = "new"
