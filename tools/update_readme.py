@@ -99,13 +99,15 @@ def frame_rows(render: dict) -> list[str]:
 
 def step_rows(step: dict) -> list[str]:
     """The row of bench_dataset_step: the dataset step's seconds per view, the baseline revision's
-    code against this tree's, alternately in one run; the goal is 1.5x."""
+    code against this tree's (or HEAD with the JSON's ``patch`` applied), alternately in one run;
+    the goal is 1.5x."""
     base = statistics.median(r["baseline_s_per_view"] for r in step["rounds"])
     this = statistics.median(r["this_tree_s_per_view"] for r in step["rounds"])
     pairs = len(step["rounds"])
+    ours = f"{step['head']} + {step['patch']}" if step.get("patch") else f"this tree ({step['head']})"
     return [f"| the frame as the dataset step renders it (s/view, everything included; {step['conditions']} recordings x "
-            f"{step['poses']} views at the paper profile's settings): the code of {step['baseline']} (the day the goal was "
-            f"set) vs this tree ({step['head']}), alternately, {pairs} pair{'s' if pairs > 1 else ''} in one run | "
+            f"{step['poses']} views at the paper profile's settings): the code of {step['baseline']} vs {ours}, "
+            f"alternately, {pairs} pair{'s' if pairs > 1 else ''} in one run | "
             f"{base:.3f} vs {this:.3f} s/view (x{step['speed_vs_baseline']:.2f}) | "
             f"{_met(step['speed_vs_baseline'] >= 1.5, '>= 1.5x faster at equal fidelity')} |"]
 

@@ -81,6 +81,7 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
     assert "2 recordings x 279 views" in step_row and "the code of 097d479" in step_row and "3 pairs" in step_row
     assert "0.350 vs 0.310 s/view (x1.13)" in step_row and ">= 1.5x faster at equal fidelity: **not met**" in step_row
     assert ": met" in update_readme.step_rows({**step, "speed_vs_baseline": 1.6})[0]
+    assert "vs abc1234 + renderer-v3.patch," in update_readme.step_rows({**step, "patch": "renderer-v3.patch"})[0]
     rows = update_readme.performance_rows(*inputs(), paper_spp=4, step=step)
     assert row(rows, "the frame as the dataset step renders it") == step_row
     rows = update_readme.cluster_rows(CLUSTER)
