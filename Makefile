@@ -50,7 +50,8 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
-	$(VPY) -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (sfaloc)" >/dev/null
+	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
+	$(VPY) -m sfaloc.kernel --install >/dev/null
 	@# Notebooks are committed without outputs: nbstripout as this clone's git filter (.gitattributes
 	@# names it; without this config git simply does not filter).
 	@if git rev-parse --git-dir >/dev/null 2>&1; then \

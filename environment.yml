@@ -128,6 +128,7 @@ dependencies:
       - tblib==3.2.2
       - tenacity==9.2.1
       - terminado==0.19.0
+      - threadpoolctl==3.8.0
       - toolz==1.2.0
       - tornado==6.6.2
       - tqdm==4.70.1

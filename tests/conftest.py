@@ -1,6 +1,8 @@
 """Shared test set-up: every test gets a freshly seeded RNG, and the seed is printed."""
 from __future__ import annotations
 
+import sfaloc  # noqa: F401  first: the numeric pins, before numpy loads (sfaloc.numerics)
+
 import os
 import zlib
 

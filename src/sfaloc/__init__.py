@@ -14,3 +14,8 @@ Beside them, used by all: :mod:`sfaloc.paths`, :mod:`sfaloc.profiles`, :mod:`sfa
 """
 
 __version__ = "0.1.0"
+
+# Before anything loads numpy: one numeric configuration on every machine (sfaloc.numerics).
+from sfaloc.numerics import pin as _pin
+
+_pin()

@@ -47,14 +47,29 @@ def test_goldens_are_small_and_record_their_origin(golden):
     assert total < 150_000
 
 
-def test_a_changed_pixel_fails_on_the_goldens_machine(golden, renders):
-    changed = dict(renders)
-    img = renders["default"].copy()
+def test_a_changed_pixel_fails_on_the_goldens_machine(golden, monkeypatch):
+    """On the goldens' machine (and bpy) the check is exact: the goldens themselves pass, and one
+    grey level changed in one pixel fails. Checked on any machine by taking the goldens as the
+    renders and this machine for theirs (here, the check is the tolerance one unless this is it)."""
+    record, goldens = golden.load_goldens()
+    monkeypatch.setattr(golden, "machine", lambda: record["machine"])
+    monkeypatch.setattr(golden, "bpy_version", lambda: record["bpy"])
+    assert golden.check(goldens) == "exact"
+    changed = dict(goldens)
+    img = goldens["default"].copy()
     img[36, 36, 1] ^= 1  # one grey level in one channel of one pixel
     changed["default"] = img
     with pytest.raises(AssertionError) as info:
         golden.check(changed)
-    assert ADVICE in str(info.value) and "default" in str(info.value)
+    assert ADVICE in str(info.value) and "default" in str(info.value) and "exact" in str(info.value)
+
+
+def test_the_check_knows_which_machine_it_is_on(golden, renders):
+    """Exact where this is the goldens' machine and bpy, the tolerance elsewhere: on this machine
+    today's renders pass in the mode that holds here."""
+    record, _ = golden.load_goldens()
+    here = record["machine"] == golden.machine() and record["bpy"] == golden.bpy_version()
+    assert golden.check(renders) == ("exact" if here else "tolerance")
 
 
 def test_elsewhere_noise_passes_and_a_grass_edit_fails(golden, renders, monkeypatch):

@@ -112,9 +112,19 @@ def set_context(notebook: str, namespace: dict, dataset=None, reads: Sequence[Pa
             for p in reads if Path(p).exists()}
     _CONTEXT.clear()
     _CONTEXT.update(notebook=notebook, parameters=params, adhoc=bool(differs), dataset=ds_info, reads=read,
-                    packages=atomic.package_versions(), files=[], _out=folder, _profile=profile)
+                    packages=atomic.package_versions(), machine=machine(), files=[], _out=folder, _profile=profile)
     _record([], profile)
     return folder
+
+
+def machine() -> dict:
+    """The machine and numeric configuration a result was computed with: CPU, BLAS libraries
+    with their kernel family and threads, numpy/scipy and numpy's SIMD (:func:`sfaloc.numerics.describe`),
+    and the CPU kernel Cycles renders with (``cycles``)."""
+    from sfaloc.numerics import describe
+    from sfaloc.world.render.engine import cycles_capabilities
+
+    return {**describe(), "cycles": cycles_capabilities()}
 
 
 def _folder(profile: str) -> Path:

@@ -33,6 +33,7 @@ import numpy as np
 
 from sfaloc import atomic
 from sfaloc.cache import code_identity, digest
+from sfaloc.numerics import configuration_key
 from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
@@ -382,7 +383,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
     if test in train:
         raise ValueError(f"test recording {test} is also a training recording; the paper tests on an unseen condition")
     key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
-           "dataset": dataset_checksum(ds), "code": code_hash(method)}
+           "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-{digest(key, 20)}.npz"
     if use_cache and path.exists():
         try:

@@ -6,7 +6,9 @@ ARM argument (Sec. V) is about, and what notebook 07 times stage by stage.
 
 **Hierarchical model**: exactly the experiment's stages (``unwrap.to_grey`` then
 ``unwrap.unwrap`` into the 600 x 60 panorama, the model's ``transform``, the regression's
-``predict``), so it gives the experiment's positions.
+``predict``), so it gives the experiment's positions. Like the experiment
+(:func:`sfaloc.localization.experiment.bounded_answers`), both kinds keep an answer inside the
+robot's known area: a raw answer outside it is moved to the nearest point of the area.
 
 **Fourier model**: the features only need the 300 x 30 grey panorama that
 :func:`sfaloc.localization.fourier.fourier_features` makes by averaging 2 x 2 blocks of the 600 x 60 one.
@@ -29,6 +31,8 @@ import cv2
 import numpy as np
 
 from sfaloc.localization.fourier import dft_basis, row_magnitudes
+from sfaloc.localization.readout import bound_to_area
+from sfaloc.world.trajectory import AREA_SIZE
 from sfaloc.world.unwrap import PANO_HEIGHT, UnwrapMaps, make_unwrap_maps, to_grey, unwrap
 
 
@@ -69,14 +73,14 @@ class Localizer:
             yield "features", feat
             s = self.model.transform_one(feat)
             yield "sfa", s
-            yield "regression", self.regressor.predict_one(s)
+            yield "regression", bound_to_area(self.regressor.predict_one(s)[None], AREA_SIZE / 2)[0]
         else:
             pano = unwrap(to_grey(omni), self.maps)
             yield "unwrap", pano
             yield "features", pano  # the hierarchical model's input is the panorama itself
             s = self.model.transform(pano[None])
             yield "sfa", s
-            yield "regression", self.regressor.predict(s)[0]
+            yield "regression", bound_to_area(self.regressor.predict(s), AREA_SIZE / 2)[0]
 
     def localize(self, omni: np.ndarray) -> np.ndarray:
         """(2,) predicted (x, y) in metres of one (R, R, 3) uint8 omnidirectional image."""

@@ -307,3 +307,47 @@ def render_linear(bpy, sc, camera, size: int, folder: str, spp: int, exposure: f
         raise RuntimeError(f"Blender wrote a {img.dtype} image where a 16-bit linear one was expected")
     rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB).astype(np.float32) / 65535.0
     return rgb / np.float32(2.0 ** exposure)
+
+
+def cycles_capabilities() -> str:
+    """Which CPU kernel Cycles renders with on this machine, as Cycles reports it
+    (``_cycles.system_info()``, e.g. ``"CPU device capabilities: AVX2"``), for provenance files.
+
+    Asked of Blender in a child process (importing bpy here would cost a second and print its
+    GPU-library warnings into a notebook) and remembered per bpy version and CPU, under
+    ``build/machine/``; "unknown" if bpy cannot say."""
+    import hashlib
+    import importlib.metadata as md
+    import subprocess
+
+    from sfaloc import atomic
+    from sfaloc.numerics import cpu_flags
+    from sfaloc.paths import BUILD
+
+    if "_cycles" in sys.modules:
+        return _capabilities_line(sys.modules["_cycles"].system_info())
+    try:
+        version = md.version("bpy")
+    except md.PackageNotFoundError:
+        return "unknown (bpy not installed)"
+    key = hashlib.sha256((version + " ".join(sorted(cpu_flags()))).encode()).hexdigest()[:16]
+    cached = BUILD / "machine" / f"cycles-{key}.txt"
+    if cached.is_file():
+        return cached.read_text().strip()
+    try:
+        proc = subprocess.run([sys.executable, "-c", "import bpy, _cycles; print(_cycles.system_info())"],
+                              capture_output=True, text=True, timeout=120, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    line = _capabilities_line(proc.stdout) if proc.returncode == 0 else "unknown"
+    if line != "unknown":
+        try:
+            atomic.write_text(cached, line + "\n")
+        except OSError:
+            pass  # a read-only checkout: asked again next time
+    return line
+
+
+def _capabilities_line(info: str) -> str:
+    lines = [ln.strip() for ln in info.splitlines() if "capabilities" in ln.lower()]
+    return lines[0] if lines else "unknown"
