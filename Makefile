@@ -20,7 +20,7 @@ export SOURCE_DATE_EPOCH := 1572825600
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
 
-.PHONY: help reproduce quick run compare test test-fast test-notebooks bench lab student lock readme clean distclean
+.PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student lock readme clean distclean
 
 help:  ## list the verbs
 	@echo "make reproduce  the whole paper (paper profile): dataset, notebooks, figures, tables, report"
@@ -31,7 +31,8 @@ help:  ## list the verbs
 	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, the dataset step vs an old revision, unwrap, SFA vs MDP"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
-	@echo "make compare    compare figures/ with the README's published numbers (after make reproduce)"
+	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
+	@echo "make reference  publish figures/ as the reference results (after make reproduce)"
 	@echo "make readme     fill the README's results and performance sections (after make reproduce, make bench)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
 	@echo "make clean      remove build/ (executed notebooks, report); keeps data/ and figures/"
@@ -140,8 +141,12 @@ bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios; also t
 	$(VPY) benchmarks/bench_cluster.py --json build/bench/cluster.json
 	$(VPY) benchmarks/bench_dataset_step.py --json build/bench/dataset_step.json
 
-compare: $(VENV_STAMP)  ## compare figures/ with the README's published numbers (after make reproduce)
+compare: $(VENV_STAMP)  ## compare figures/ with the published reference results (after make reproduce)
 	$(VPY) tools/compare_results.py
+
+# Publishing a run: its tables and where they come from (commit, machine, datasets) into reference/paper/.
+reference: $(VENV_STAMP)  ## publish figures/ as the reference results (after make reproduce; then commit reference/)
+	$(VPY) tools/compare_results.py --write-reference
 
 readme: $(VENV_STAMP)  ## fill the README's results and performance sections (after make reproduce and make bench)
 	$(VPY) tools/update_readme.py

@@ -1,34 +1,42 @@
-"""Compare freshly generated tables in figures/ with the numbers published in the README.
+"""Compare a new run's tables in figures/ with the committed reference results (reference/paper/).
 
-    .venv/bin/python tools/compare_results.py [--figures DIR] [--abs-tol 0.05] [--rel-tol 0.05]
+    .venv/bin/python tools/compare_results.py                   (make compare, after make reproduce)
+    .venv/bin/python tools/compare_results.py --abs-tol 0 --rel-tol 0     every cell to the last digit
+    .venv/bin/python tools/compare_results.py --write-reference   figures/ -> reference/paper/ (publish a run)
 
-(``make compare``, after ``make reproduce``.) The README's results section (between
-``<!-- results:start -->`` and ``<!-- results:end -->``, written by ``tools/update_readme.py``)
-holds one Markdown table per generated file, each after a bold caption line that ends with
-``(`figures/<name>.md`)``. For every such table this tool reads the same-named file in the
-figures folder and compares the two cell by cell:
+The reference folder holds the published results as files: every table of the paper profile's
+figures folder (``*.md``, and the same numbers as ``*.csv``) and ``reference.json``, which says
+which commit, which machine and numeric configuration (:func:`sfaloc.numerics.describe`: CPU, BLAS
+kernels and threads, numpy's SIMD, Cycles' CPU kernel) and which datasets made them, with each
+file's SHA-256. ``--write-reference`` writes it from a run's figures folder (its provenance files
+say how the run was made) atomically, file by file, ``reference.json`` last.
 
-* numeric cells agree when ``|a - b| <= abs_tol`` or ``|a - b| <= rel_tol * max(|a|, |b|)``
-  (a run on another CPU or BLAS may differ in the last printed decimal);
-* text cells must be equal; a missing value ("—", "-", "nan" or empty) only equals another
-  missing value;
+Every Markdown table of every reference file is compared cell by cell with the same file in the
+figures folder (a file of several tables, like ``claims.md``, table by table):
+
 * rows are matched by their leading key columns (the fewest first columns whose values are
   unique), columns by header name; a row or column on one side only is a difference;
-* ``claims.md``: the claims are matched by their id (C1, C2, ...) and only the verdict is
-  compared (the evidence column is prose with numbers and units); both of its tables are (the
-  lighting's, and the year's as ``claims.md (table 2)``): a file of several tables is compared
-  table by table, in order;
-* timing tables (``table-07-*``, ``table-10-cost*``) hold measured times, which differ per machine: they are
-  compared and reported but flagged "timing: informational" and do not fail the check
-  (``--strict-timing`` makes them count).
+* text cells must be equal; a missing value ("—", "-", "nan" or empty) only equals another
+  missing value; ``claims.md``: only the verdict is compared (the evidence is prose);
+* numeric cells: **exactly** when the run's numeric configuration is the reference's (same
+  pinned kernels, libraries and SIMD: then every digit must agree, and a difference means the
+  code or the data changed). Otherwise within a tolerance per cell: the larger of ``ABS_TOL`` /
+  ``REL_TOL`` of the value and ``SPREAD_FACTOR`` times the spread over splits that the same row
+  gives for that number (``<m> std_m`` beside ``<m> mean_m``, ``spread_m`` beside ``diff_m``):
+  other kernels perturb a fit the way another training order does, only less (docs/numerics.md
+  has the measurement). ``--abs-tol`` / ``--rel-tol`` set one tolerance for every cell instead;
+* timing tables (``table-07-*``, ``table-10-cost*``) hold measured times, which differ per
+  machine: compared and reported but "timing: informational" (``--strict-timing`` counts them).
 
-The Markdown report goes to stdout and, atomically, to ``build/compare/comparison.md``
-(``--out``). Exit status: 0 everything agrees within the tolerance, 1 something differs,
-2 a table is missing from the figures folder (or the README has no results section).
+A cell that differs is reported with both values and its likely cause (other numeric kernels,
+other renders, or other code), and both machines are shown side by side. The Markdown report goes
+to stdout and, atomically, to ``build/compare/comparison.md`` (``--out``). Exit status: 0
+everything agrees, 1 something differs, 2 a table is missing (or the reference is).
 """
 from __future__ import annotations
 
 import fnmatch
+import json
 import math
 import os
 import re
@@ -40,7 +48,13 @@ from sfaloc import atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- results:start -->", "<!-- results:end -->"
+REFERENCE = ROOT / "reference" / "paper"
+#: Off the reference's numeric configuration: a number may move by the larger of these ...
 ABS_TOL, REL_TOL = 0.05, 0.05
+#: ... and this fraction of its spread over splits in the same row (module docstring; measured in docs/numerics.md)
+SPREAD_FACTOR = 0.5
+#: the file of the reference folder that says where its tables come from
+RECORD = "reference.json"
 #: tables whose numbers are measured times: reported, but not part of the verdict by default
 INFORMATIONAL = ("table-07-*", "table-10-cost*")
 #: per file: the only columns compared besides the row key (None: all columns)
@@ -190,19 +204,59 @@ class TableResult:
         return not self.informational
 
 
-def compare_cells(a: str, b: str, abs_tol: float, rel_tol: float) -> str | None:
-    """None if README cell ``a`` and figures cell ``b`` agree, else a short note why not."""
+@dataclass(frozen=True)
+class Tolerance:
+    """How far a number may move: ``abs_tol``, ``rel_tol`` of the larger value, and
+    ``spread_factor`` times the spread over splits its row gives (0: not used). All 0: exact."""
+
+    abs_tol: float = 0.0
+    rel_tol: float = 0.0
+    spread_factor: float = 0.0
+
+    @property
+    def exact(self) -> bool:
+        return self.abs_tol == 0 and self.rel_tol == 0 and self.spread_factor == 0
+
+    def describe(self) -> str:
+        if self.exact:
+            return "exactly (every printed digit)"
+        s = f"within {self.abs_tol:g} or {100 * self.rel_tol:g} % of the larger value"
+        if self.spread_factor:
+            s += f", or {self.spread_factor:g} x the spread over splits of the same row (std_m, spread_m)"
+        return s
+
+
+def compare_cells(a: str, b: str, abs_tol: float, rel_tol: float, spread: float | None = None,
+                  spread_factor: float = 0.0) -> str | None:
+    """None if reference cell ``a`` and figures cell ``b`` agree, else a short note why not.
+    ``spread``: the spread over splits of this number (its row's std or spread), if any."""
     ma, mb = is_missing(a), is_missing(b)
     if ma or mb:
         return None if ma and mb else "missing on one side"
     xa, xb = as_number(a), as_number(b)
     if xa is not None and xb is not None:
-        if math.isclose(xa, xb, rel_tol=rel_tol, abs_tol=abs_tol):
+        allowed = max(abs_tol, spread_factor * spread if spread is not None and math.isfinite(spread) else 0.0)
+        if math.isclose(xa, xb, rel_tol=rel_tol, abs_tol=allowed):
             return None
         d = xb - xa
         rel = abs(d) / max(abs(xa), abs(xb))
-        return f"{d:+.4g} ({100 * rel:.1f} %)"
+        note = f"{d:+.4g} ({100 * rel:.1f} %)"
+        if spread is not None and spread > 0:
+            note += f", {abs(d) / spread:.2g} x its spread {spread:g}"
+        return note
     return None if _plain(a) == _plain(b) else "text differs"
+
+
+def spread_column(column: str, header: list[str]) -> str | None:
+    """The column of the same row that holds ``column``'s spread over splits, if the table has one:
+    ``<m> std_m`` for ``<m> mean_m`` (and ``std_m`` for ``mean_m``), ``spread_m`` for ``diff_m``."""
+    if column.endswith("mean_m"):
+        cand = column[: -len("mean_m")] + "std_m"
+    elif column == "diff_m":
+        cand = "spread_m"
+    else:
+        return None
+    return cand if cand in header else None
 
 
 def _keys(table: Table, name: str, width: int) -> list[str]:
@@ -227,12 +281,13 @@ def _key_width(a: Table, b: Table, name: str) -> int:
 
 
 def compare_tables(name: str, caption: str, readme: Table, figures: Table,
-                   abs_tol: float = ABS_TOL, rel_tol: float = REL_TOL) -> TableResult:
-    """Compare one README table with its figures file's table (see the module docstring)."""
+                   tol: Tolerance = Tolerance()) -> TableResult:
+    """Compare one reference table (``readme``: the published side) with its figures file's table
+    (see the module docstring); exact unless ``tol`` says otherwise."""
     res = TableResult(name, caption, informational=any(fnmatch.fnmatch(name, p) for p in INFORMATIONAL))
     res.rows_readme, res.rows_figures = len(readme.rows), len(figures.rows)
     if not readme.header:
-        res.problems.append("the README has a caption for this file but no table under it")
+        res.problems.append("the reference file holds no Markdown table")
         return res
     if not figures.header:
         res.problems.append("the figures file holds no Markdown table")
@@ -250,7 +305,7 @@ def compare_tables(name: str, caption: str, readme: Table, figures: Table,
     res.key_columns = list(readme.header[:width])
     for h in readme.header[:width]:
         if h not in fig_index:
-            res.problems.append(f"key column `{h}` is only in the README")
+            res.problems.append(f"key column `{h}` is only in the reference")
             return res
     for h in readme.header[width:]:
         if only is not None and h not in only:
@@ -258,7 +313,7 @@ def compare_tables(name: str, caption: str, readme: Table, figures: Table,
         elif h in fig_index:
             res.columns_compared.append(h)
         else:
-            res.problems.append(f"column `{h}` is only in the README")
+            res.problems.append(f"column `{h}` is only in the reference")
     for h in figures.header:
         if h not in readme.header and (only is None or h in only):
             res.problems.append(f"column `{h}` is only in the figures file")
@@ -273,49 +328,76 @@ def compare_tables(name: str, caption: str, readme: Table, figures: Table,
         res.problems += [f"row {i + 1} is only in the figures file" for i in range(len(readme.rows), len(aligned.rows))]
     for key, rrow, frow in pairs:
         if frow is None:
-            res.problems.append(f"row `{key}` is only in the README")
+            res.problems.append(f"row `{key}` is only in the reference")
             continue
         res.rows_compared += 1
         for h in res.columns_compared:
             i = readme.header.index(h)
             a, b = cell(rrow, i), frow[i]
             res.cells += 1
-            note = compare_cells(a, b, abs_tol, rel_tol)
+            sc = spread_column(h, readme.header) if tol.spread_factor else None
+            spread = as_number(cell(rrow, readme.header.index(sc))) if sc else None
+            note = compare_cells(a, b, tol.abs_tol, tol.rel_tol, spread, tol.spread_factor)
             if note:
                 res.diffs.append(CellDiff(key, h, a, b, note))
     return res
 
 
-def compare(readme_text: str, figures_dir: Path, abs_tol: float = ABS_TOL,
-            rel_tol: float = REL_TOL) -> list[TableResult]:
-    """Compare every captioned table of the README's results section with ``figures_dir``."""
+def reference_files(reference: Path) -> list[Path]:
+    """The table files of a reference folder (``*.md``, sorted); ValueError if there are none."""
+    files = sorted(f for f in reference.glob("*.md") if f.name != "README.md")
+    if not files:
+        raise ValueError(f"the reference folder {_label(reference)} holds no tables (*.md); restore it "
+                         "(git checkout reference/) or publish a run with --write-reference")
+    return files
+
+
+def _caption(text: str, name: str) -> str:
+    """A table file's caption: its first heading or bold line, else its name."""
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("#"):
+            return s.lstrip("#").strip()
+        if s.startswith("**") and s.endswith("**"):
+            return s.strip("*").strip()
+        if s.startswith("|"):
+            break
+    return name
+
+
+def _read(path: Path, remedy: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{_label(path)} is not UTF-8 text (damaged); {remedy}") from None
+    except OSError as err:
+        raise ValueError(f"{_label(path)} cannot be read ({err.strerror}); {remedy}") from None
+
+
+def compare(reference: Path, figures_dir: Path, tol: Tolerance) -> list[TableResult]:
+    """Compare every table of every reference file with the same file in ``figures_dir``."""
     results = []
-    for name, caption, readme in readme_blocks(readme_text):
-        readme = readme or [Table([], [])]
+    for ref_path in reference_files(reference):
+        name = ref_path.name
+        ref_text = _read(ref_path, "restore it (git checkout reference/)")
+        ref_tables, caption = parse_tables(ref_text), _caption(ref_text, name)
         path = figures_dir / name
+        informational = any(fnmatch.fnmatch(name, pat) for pat in INFORMATIONAL)
         if not path.is_file():
-            r = TableResult(name, caption, missing_file=True,
-                            informational=any(fnmatch.fnmatch(name, p) for p in INFORMATIONAL))
-            r.rows_readme = len(readme[0].rows)
+            r = TableResult(name, caption, missing_file=True, informational=informational)
+            r.rows_readme = len(ref_tables[0].rows) if ref_tables else 0
             results.append(r)
             continue
-        try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise ValueError(f"{_label(path)} is not UTF-8 text (damaged); run `make reproduce` again to "
-                             "rewrite it") from None
-        except OSError as err:
-            raise ValueError(f"{_label(path)} cannot be read ({err.strerror})") from None
-        tables = parse_tables(text)
+        tables = parse_tables(_read(path, "run `make reproduce` again to rewrite it"))
         # A file of several tables (claims.md: the lighting's, then the year's) is compared table by
         # table, in order; the second and later are reported as "<file> (table k)".
-        for k in range(max(len(readme), len(tables))):
-            r = compare_tables(name, caption, readme[k] if k < len(readme) else Table([], []),
-                               tables[k] if k < len(tables) else Table([], []), abs_tol, rel_tol)
+        for k in range(max(len(ref_tables), len(tables), 1)):
+            r = compare_tables(name, caption, ref_tables[k] if k < len(ref_tables) else Table([], []),
+                               tables[k] if k < len(tables) else Table([], []), tol)
             if k:
                 r.name = f"{name} (table {k + 1})"
-                if k >= len(readme):
-                    r.problems = [f"table {k + 1} of the figures file is not in the README"]
+                if k >= len(ref_tables):
+                    r.problems = [f"table {k + 1} of the figures file is not in the reference"]
             results.append(r)
     return results
 
@@ -325,6 +407,120 @@ def exit_code(results: list[TableResult], strict_timing: bool = False) -> int:
         return 2
     counted = [r for r in results if r.counts or strict_timing]
     return 0 if all(r.agrees for r in counted) else 1
+
+
+# --- where results come from -------------------------------------------------------------------
+
+def run_record(figures_dir: Path) -> dict:
+    """How a figures folder was made, from its provenance files: ``machine`` (the one machine
+    record they share, or None if they disagree or lack one), ``source`` (commit), ``datasets``
+    (name -> checksum) and ``notebooks``."""
+    machines, sources, datasets, notebooks = [], [], {}, []
+    for prov in sorted(figures_dir.glob("provenance-*.json")):
+        try:
+            d = json.loads(prov.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not isinstance(d, dict):
+            continue
+        notebooks.append(str(d.get("notebook", prov.stem)))
+        machines.append(d.get("machine"))
+        sources.append(d.get("source"))
+        ds = d.get("dataset")
+        for one in (ds if isinstance(ds, list) else [ds] if ds else []):
+            if isinstance(one, dict) and "name" in one:
+                datasets[str(one["name"])] = one.get("checksum")
+    machine = machines[0] if machines and all(m == machines[0] for m in machines) else None
+    source = sources[0] if sources and all(s == sources[0] for s in sources) else None
+    return {"machine": machine, "source": source, "datasets": datasets, "notebooks": notebooks}
+
+
+def load_record(reference: Path) -> dict:
+    """The reference folder's ``reference.json``; ValueError naming it if missing or damaged."""
+    path = reference / RECORD
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{_label(path)} is missing: the reference folder does not say where its tables come "
+                         "from; restore it (git checkout reference/) or publish a run with --write-reference") from None
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{_label(path)} cannot be read as JSON ({atomic.one_line(err)}); restore it "
+                         "(git checkout reference/)") from None
+    if not isinstance(d, dict) or not isinstance(d.get("files"), dict):
+        raise ValueError(f"{_label(path)} is not a reference record (no 'files'); restore it (git checkout reference/)")
+    return d
+
+
+def same_numerics(ref: dict, run: dict) -> bool:
+    """Whether the run computed with the reference's numeric configuration (exact comparison)."""
+    from sfaloc.numerics import same_configuration
+
+    a, b = ref.get("machine"), run.get("machine")
+    return isinstance(a, dict) and isinstance(b, dict) and same_configuration(a, b)
+
+
+def likely_cause(ref: dict, run: dict) -> str:
+    """Why a cell differs, as far as the records can tell."""
+    causes = []
+    if not same_numerics(ref, run):
+        causes.append("other numeric kernels (see the machines above): SFA fits move in their last bits, "
+                      "and ill-conditioned ones more")
+    rd, nd = ref.get("datasets") or {}, run.get("datasets") or {}
+    other = sorted(n for n in set(rd) & set(nd) if rd[n] != nd[n])
+    if other:
+        causes.append(f"other renders (dataset checksums differ: {', '.join(other)})")
+    rc, nc = (ref.get("source") or {}).get("commit"), (run.get("source") or {}).get("commit")
+    if rc and nc and rc != nc:
+        causes.append(f"other code (reference commit {rc[:10]}, this run {nc[:10]})")
+    elif (run.get("source") or {}).get("dirty"):
+        causes.append("uncommitted changes in the run's checkout")
+    return "; ".join(causes) or "nothing in the records differs: a defect of determinism (please report it)"
+
+
+def _machine_rows(ref: dict, run: dict) -> list[str]:
+    def blas(m):
+        return ", ".join(f"{b.get('library')} {b.get('coretype')}/{b.get('threads')}t" for b in m.get("blas", []))
+
+    def simd(m):
+        s = m.get("numpy_simd") or []
+        return "AVX-512" if any(x.startswith("AVX512") for x in s) else ("AVX2" if "AVX2" in s else "below AVX2")
+
+    fields = [("CPU", lambda m: m.get("cpu")), ("CPU flags (SHA-256)", lambda m: m.get("cpu_flags_sha256")),
+              ("numerics", lambda m: m.get("numerics")), ("BLAS kernels / threads", blas),
+              ("numpy's SIMD loops", simd), ("numpy / scipy", lambda m: f"{m.get('numpy')} / {m.get('scipy')}"),
+              ("Cycles", lambda m: m.get("cycles"))]
+    rm, nm = ref.get("machine") or {}, run.get("machine") or {}
+    rows = ["| | reference | this run |", "|---|---|---|"]
+    for label, get in fields:
+        rows.append(f"| {label} | {_md(str(get(rm) if rm else '—'))} | {_md(str(get(nm) if nm else '—'))} |")
+    rc, nc = ref.get("source") or {}, run.get("source") or {}
+    rows.append(f"| commit | {rc.get('commit', '—')}{' (dirty)' if rc.get('dirty') else ''} | "
+                f"{nc.get('commit', '—')}{' (dirty)' if nc.get('dirty') else ''} |")
+    return rows
+
+
+def write_reference(figures_dir: Path, reference: Path) -> Path:
+    """Publish a run: copy its tables (``*.md``, ``*.csv``) into ``reference`` and write
+    ``reference.json`` (where they come from) last; files of an older reference are removed."""
+    run = run_record(figures_dir)
+    if not run["notebooks"]:
+        raise ValueError(f"{_label(figures_dir)} has no provenance files: publish only a complete run "
+                         "(make reproduce)")
+    if run["machine"] is None:
+        raise ValueError(f"the provenance files of {_label(figures_dir)} disagree on the machine (or lack one): "
+                         "run make reproduce again in one go before publishing it")
+    tables = sorted(f for f in figures_dir.iterdir() if f.suffix in (".md", ".csv") and f.name != "README.md")
+    if not any(f.suffix == ".md" for f in tables):
+        raise ValueError(f"{_label(figures_dir)} holds no tables")
+    reference.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for f in tables:
+        atomic.copy_file(f, reference / f.name)
+        files[f.name] = atomic.sha256(reference / f.name)
+    for stale in reference.iterdir():
+        if stale.suffix in (".md", ".csv") and stale.name not in files and stale.name != "README.md":
+            stale.unlink()
+    return atomic.write_json(reference / RECORD, {**run, "files": files})
 
 
 # --- report ----------------------------------------------------------------------------------
@@ -342,21 +538,26 @@ def _status(r: TableResult, strict_timing: bool) -> str:
     return s
 
 
-def report(results: list[TableResult], figures_label: str, readme_label: str, abs_tol: float,
-           rel_tol: float, strict_timing: bool = False) -> str:
+def report(results: list[TableResult], figures_label: str, reference_label: str, tol: Tolerance,
+           ref: dict, run: dict, strict_timing: bool = False) -> str:
     """The Markdown report of :func:`compare`'s results."""
     code = exit_code(results, strict_timing)
-    verdict = {0: "everything agrees within the tolerance", 1: "some results differ",
+    verdict = {0: "everything agrees" + ("" if tol.exact else " within the tolerance"), 1: "some results differ",
                2: "incomplete: a table is missing from the figures folder"}[code]
-    lines = ["# Published results (README) vs a new run (figures)", "",
-             f"README: `{readme_label}` (between `{START}` and `{END}`); figures: `{figures_label}/`.",
-             f"Numbers agree when they differ by at most {abs_tol:g} or by at most {100 * rel_tol:g} % of the "
-             "larger; text must be equal; \"—\" only equals \"—\". "
+    same = same_numerics(ref, run)
+    lines = ["# Published results (reference) vs a new run (figures)", "",
+             f"Reference: `{reference_label}/` ({RECORD} says where it comes from); new run: `{figures_label}/`.", "",
+             *_machine_rows(ref, run), "",
+             ("The numeric configuration is the reference's: numbers must agree to the last printed digit. "
+              if same else "The numeric configuration differs from the reference's (or is not recorded). ")
+             + f"Numbers are compared {tol.describe()}; text must be equal; \"—\" only equals \"—\". "
              + ("Timing tables count towards the verdict (--strict-timing)." if strict_timing else
                 "Timing tables (`table-07-*`, `table-10-cost*`) are measured times: reported, not part of the verdict."),
-             "", f"**Verdict: {verdict}.**", "",
-             "| table | rows compared | columns compared | cells compared | cells that differ | status |",
-             "|---|---|---|---|---|---|"]
+             "", f"**Verdict: {verdict}.**", ""]
+    if code == 1:
+        lines += [f"Likely cause of the differences: {likely_cause(ref, run)}.", ""]
+    lines += ["| table | rows compared | columns compared | cells compared | cells that differ | status |",
+              "|---|---|---|---|---|---|"]
     for r in results:
         if r.missing_file:
             lines.append(f"| `{r.name}` | — | — | — | — | {_status(r, strict_timing)} |")
@@ -370,7 +571,7 @@ def report(results: list[TableResult], figures_label: str, readme_label: str, ab
             continue
         matched = (f"matched by {', '.join(f'`{c}`' for c in r.key_columns)}" if r.key_columns
                    else "matched by position")
-        lines.append(f"Rows: {r.rows_readme} in the README, {r.rows_figures} in the figures file, {r.rows_compared} "
+        lines.append(f"Rows: {r.rows_readme} in the reference, {r.rows_figures} in the figures file, {r.rows_compared} "
                      f"compared ({matched}). Columns compared: "
                      f"{', '.join(f'`{c}`' for c in r.columns_compared) or 'none'}.")
         if r.columns_skipped:
@@ -380,7 +581,7 @@ def report(results: list[TableResult], figures_label: str, readme_label: str, ab
         for p in r.problems:
             lines.append(f"- {p}")
         if r.diffs:
-            lines += ["", "| row | column | README | figures | difference |", "|---|---|---|---|---|"]
+            lines += ["", "| row | column | reference | figures | difference |", "|---|---|---|---|---|"]
             lines += [f"| {_md(d.row)} | {_md(d.column)} | {_md(d.readme)} | {_md(d.figures)} | {d.note} |"
                       for d in r.diffs]
         elif not r.problems:
@@ -402,44 +603,49 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = ArgumentParser(prog="tools/compare_results.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--figures", type=Path, default=ROOT / "figures", help="folder with the new tables (default figures/)")
-    ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="README with the published tables")
+    ap.add_argument("--reference", type=Path, default=REFERENCE,
+                    help="the published results (default reference/paper/)")
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "compare" / "comparison.md", help="report file")
-    ap.add_argument("--abs-tol", type=float, default=ABS_TOL, help=f"absolute tolerance for numbers (default {ABS_TOL})")
-    ap.add_argument("--rel-tol", type=float, default=REL_TOL, help=f"relative tolerance, 0.05 = 5 %% (default {REL_TOL})")
+    ap.add_argument("--abs-tol", type=float, default=None,
+                    help="one absolute tolerance for every number (default: exact on the reference's numeric "
+                         f"configuration, else {ABS_TOL} or {SPREAD_FACTOR} x the row's spread)")
+    ap.add_argument("--rel-tol", type=float, default=None,
+                    help=f"one relative tolerance for every number, 0.05 = 5 %% (default: 0 or {REL_TOL}, as --abs-tol)")
     ap.add_argument("--strict-timing", action="store_true", help="let the timing tables (table-07-*, table-10-cost*) fail the check too")
+    ap.add_argument("--write-reference", action="store_true",
+                    help="publish the figures folder's tables as the reference (after make reproduce), instead of comparing")
     args = ap.parse_args(argv)
     for name, value in (("--abs-tol", args.abs_tol), ("--rel-tol", args.rel_tol)):
-        if not value >= 0 or math.isinf(value):
+        if value is not None and (not value >= 0 or math.isinf(value)):
             ap.error(f"{name} {value} must be a finite number >= 0")
     try:
-        if not args.readme.is_file():
-            raise ValueError(f"--readme {_label(args.readme)} does not exist; give the README with the published "
-                             "tables (default README.md)")
         if not args.figures.is_dir():
             raise ValueError(f"--figures {_label(args.figures)} is not a folder; run `make reproduce` first (it writes "
                              "the tables there), or give the folder of the new tables")
+        if args.write_reference:
+            record = write_reference(args.figures, args.reference)
+            n = len(json.loads(record.read_text())["files"])
+            print(f"{n} tables of {_label(args.figures)}/ published to {_label(args.reference)}/ ({RECORD} says "
+                  "from which commit, machine and datasets); commit them")
+            return 0
+        if not args.reference.is_dir():
+            raise ValueError(f"--reference {_label(args.reference)} is not a folder; give the folder of the published "
+                             "results (default reference/paper/, in git)")
         atomic.check_target(args.out, "--out")
-        try:
-            readme_text = args.readme.read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise ValueError(f"--readme {_label(args.readme)} is not UTF-8 text; give the README") from None
-        try:
-            results = compare(readme_text, args.figures, args.abs_tol, args.rel_tol)
-        except ValueError as e:
-            if "no results section" not in str(e):
-                raise
-            raise ValueError(f"--readme {_label(args.readme)}: {e}; give the README that `make readme` filled") from None
-    except ValueError as e:
+        ref = load_record(args.reference)
+        run = run_record(args.figures)
+        if args.abs_tol is not None or args.rel_tol is not None:
+            tol = Tolerance(args.abs_tol or 0.0, args.rel_tol or 0.0)
+        elif same_numerics(ref, run):
+            tol = Tolerance()
+        else:
+            tol = Tolerance(ABS_TOL, REL_TOL, SPREAD_FACTOR)
+        results = compare(args.reference, args.figures, tol)
+    except (ValueError, OSError) as e:
         print(f"error: {atomic.one_line(e)}", file=sys.stderr)
-        return 2
-    except OSError as e:
-        print(f"error: {atomic.one_line(e)}", file=sys.stderr)
-        return 2
-    if not results:
-        print(f"error: {_label(args.readme)} has no captioned tables in its results section", file=sys.stderr)
         return 2
     fig_label = _label(args.figures)
-    text = report(results, fig_label, _label(args.readme), args.abs_tol, args.rel_tol, args.strict_timing)
+    text = report(results, fig_label, _label(args.reference), tol, ref, run, args.strict_timing)
     sys.stdout.write(text)
     atomic.write_text(args.out, text)
     print(f"\nreport written to {_label(args.out)}")
@@ -448,7 +654,7 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         print(f"error: {', '.join(missing)} missing: run `make reproduce` first", file=sys.stderr)
     if code == 1:
-        print("some results differ beyond the tolerance (see the report)", file=sys.stderr)
+        print(f"some results differ ({tol.describe()}; see the report)", file=sys.stderr)
     return code
 
 

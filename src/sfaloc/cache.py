@@ -82,3 +82,21 @@ def code_identity(*modules: str) -> str:
 def source_hash(*modules: str) -> str:
     """SHA-256 over the bytes of the given modules' files (provenance, not a cache key)."""
     return _hash_modules(modules, lambda f: f.read_bytes())
+
+
+def git_revision(root: Path | None = None) -> dict | None:
+    """The checkout's commit and whether it has uncommitted changes to tracked files, for
+    provenance: ``{"commit": <40 hex>, "dirty": bool}``; None outside a git checkout (a tarball)."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2] if root is None else Path(root)
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=30, check=False)
+        if head.returncode != 0:
+            return None
+        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                capture_output=True, text=True, timeout=30, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return {"commit": head.stdout.strip(), "dirty": bool(status.stdout.strip())}

@@ -72,6 +72,7 @@ def set_context(notebook: str, namespace: dict, dataset=None, reads: Sequence[Pa
     and never touches it: its files go to the parameter ``out`` if the notebook declares one and it
     is set, else to ``build/adhoc/<profile>/<notebook>/``.
     """
+    from sfaloc.cache import git_revision
     from sfaloc.localization.experiment import dataset_checksum
     from sfaloc.paths import BUILD, ROOT, check_profile, profiles, shown
     from sfaloc.artefact.runbook import profile_parameters
@@ -112,7 +113,7 @@ def set_context(notebook: str, namespace: dict, dataset=None, reads: Sequence[Pa
             for p in reads if Path(p).exists()}
     _CONTEXT.clear()
     _CONTEXT.update(notebook=notebook, parameters=params, adhoc=bool(differs), dataset=ds_info, reads=read,
-                    packages=atomic.package_versions(), machine=machine(), files=[], _out=folder, _profile=profile)
+                    packages=atomic.package_versions(), machine=machine(), source=git_revision(), files=[], _out=folder, _profile=profile)
     _record([], profile)
     return folder
 
