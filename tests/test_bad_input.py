@@ -13,6 +13,7 @@ the capabilities that override them (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH).
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import json
 import os
 import subprocess
@@ -144,10 +145,16 @@ class Box:
         return [arg for k in ("figures", "bench", "docs", "readme") for arg in (f"--{k}", str(paths[k]))]
 
     def compare_args(self, **override: Path) -> list[str]:
-        paths = self.readme_inputs()
-        paths = {"readme": paths["readme"], "figures": paths["figures"], "out": self.path("cmp/comparison.md"),
-                 **override}
-        return [arg for k in ("readme", "figures", "out") for arg in (f"--{k}", str(paths[k]))]
+        """A figures folder and the reference published from it (tables and reference.json)."""
+        figures = self.readme_inputs()["figures"]
+        reference = self.folder("reference")
+        files = {}
+        for f in sorted(figures.glob("*.md")):
+            (reference / f.name).write_bytes(f.read_bytes())
+            files[f.name] = hashlib.sha256(f.read_bytes()).hexdigest()
+        (reference / "reference.json").write_text(json.dumps({"files": files, "machine": None}))
+        paths = {"reference": reference, "figures": figures, "out": self.path("cmp/comparison.md"), **override}
+        return [arg for k in ("reference", "figures", "out") for arg in (f"--{k}", str(paths[k]))]
 
 
 def snapshot(folder: Path) -> dict[str, bytes | None]:
@@ -296,13 +303,13 @@ CASES = [
     Case("student-unknown-option", "student", lambda w: ["--out", str(w.path("s")), "--all"], ("--all",)),
 
     # --- tools/compare_results.py --------------------------------------------------------------------
-    Case("compare-missing-readme", "compare", lambda w: w.compare_args(readme=w.path("NOREADME.md")),
-         ("NOREADME.md", "does not exist")),
+    Case("compare-missing-reference", "compare", lambda w: w.compare_args(reference=w.path("noref")),
+         ("noref", "not a folder")),
     Case("compare-missing-figures", "compare", lambda w: w.compare_args(figures=w.path("nofigs")),
          ("nofigs", "not a folder")),
-    Case("compare-readme-without-section", "compare",
-         lambda w: w.compare_args(readme=w.text("PLAIN.md", "# no results here\n")),
-         ("PLAIN.md", "no results section")),
+    Case("compare-reference-without-record", "compare",
+         lambda w: (w.compare_args(), w.path("reference/reference.json").unlink())[0],
+         ("reference.json", "is missing")),
     Case("compare-damaged-table", "compare",
          lambda w: (w.compare_args(), w.bytes("rfigures/table-06-comparisons.md", b"| a |\n\xff\xfe"))[0],
          ("table-06-comparisons.md", "not UTF-8")),

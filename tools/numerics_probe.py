@@ -127,8 +127,14 @@ def run_fit(user_env: dict, native: bool) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def sources(repeats: int = 3) -> int:
+def sources(repeats: int = 3, out: Path | None = None) -> int:
     kinds = ["linear", "two_step", "hierarchical", "opencv"]
+    lines = []
+
+    def say(text=""):
+        print(text)
+        lines.append(text)
+
     rows, ref = [], {}
     for native in (True, False):
         for label, user in USER_ENVS:
@@ -136,23 +142,32 @@ def sources(repeats: int = 3) -> int:
             key = "native" if native else "pinned"
             ref.setdefault(key, r["outputs"])
             same = {k: r["outputs"][k] == ref[key][k] for k in kinds}
-            blas = ", ".join(f"{b['coretype']}/{b['threads']}t" for b in r["config"]["blas"])
+            blas = ", ".join(f"{b['library'].split('-')[0]} {b['coretype']}/{b['threads']}t" for b in r["config"]["blas"])
             rows.append((key, label, blas, "AVX2" in r["config"]["numpy_simd"], same))
-    print(f"CPU: {rows and run_fit({}, False)['config']['cpu']}")
-    print("| pins | user's environment | BLAS kernels / threads (numpy, scipy) | numpy AVX2 | "
-          + " | ".join(f"{k} = default" for k in kinds) + " |")
-    print("|---|---|---|---|" + "---|" * len(kinds))
+    first = run_fit({}, False)["config"]
+    say(f"Measured by `tools/numerics_probe.py sources` on {first['cpu']} ({first['platform']}, numpy "
+        f"{first['numpy']}, scipy {first['scipy']}): the fit's outputs compared with those of the default "
+        "environment, pins off (native) and on (pinned).")
+    say()
+    say("| pins | user's environment | BLAS kernels / threads (each library) | numpy AVX2 loops | "
+        + " | ".join(f"{k} = default" for k in kinds) + " |")
+    say("|---|---|---|---|" + "---|" * len(kinds))
     for key, label, blas, avx2, same in rows:
-        print(f"| {key} | {label} | {blas} | {'yes' if avx2 else 'no'} | "
-              + " | ".join("same" if same[k] else "**differs**" for k in kinds) + " |")
+        say(f"| {key} | {label} | {blas} | {'yes' if avx2 else 'no'} | "
+            + " | ".join("same" if same[k] else "**differs**" for k in kinds) + " |")
     # paired time of the fit: pinned vs native (default environment), alternately
     t = {"native": [], "pinned": []}
     for _ in range(repeats):
         for key in ("native", "pinned"):
             t[key].append(run_fit({}, key == "native")["seconds"])
     med = {k: sorted(v)[len(v) // 2] for k, v in t.items()}
-    print(f"\nfit time, median of {repeats} paired runs: native {med['native']:.2f} s, pinned {med['pinned']:.2f} s "
-          f"(pinned / native = {med['pinned'] / med['native']:.2f})")
+    say()
+    say(f"The fit's time, median of {repeats} paired runs: native {med['native']:.2f} s, pinned {med['pinned']:.2f} s "
+        f"(pinned / native = {med['pinned'] / med['native']:.2f}).")
+    if out is not None:
+        from sfaloc import atomic
+
+        atomic.write_text(out, "\n".join(lines) + "\n")
     bad = [r for r in rows if r[0] == "pinned" and not all(r[4].values())]
     if bad:
         print(f"error: {len(bad)} pinned run(s) differ from the pinned default", file=sys.stderr)
@@ -164,11 +179,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=("fit", "sources"))
     ap.add_argument("--repeats", type=int, default=3, help="paired timing runs for sources (default 3)")
+    ap.add_argument("--out", type=Path, help="sources: also write the Markdown here (docs/numerics-sources.md)")
     a = ap.parse_args(argv)
     if a.what == "fit":
         print(json.dumps(fit(), sort_keys=True))
         return 0
-    return sources(a.repeats)
+    return sources(a.repeats, a.out)
 
 
 if __name__ == "__main__":

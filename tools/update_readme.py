@@ -249,9 +249,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bench", type=Path, default=BENCH, help="the benchmarks' JSON (default build/bench/)")
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="the README to fill (default README.md)")
     ap.add_argument("--docs", type=Path, default=DOCS, help="where the README's figures are copied (default docs/)")
+    ap.add_argument("--results-only", action="store_true",
+                    help="fill only the results section (after make reproduce, without make bench)")
     args = ap.parse_args(argv)
     try:
-        copies, text = prepare(args.figures, args.bench, args.readme, args.docs)
+        copies, text = prepare(args.figures, args.bench, args.readme, args.docs, results_only=args.results_only)
     except ValueError as err:
         print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
@@ -268,10 +270,12 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list[tuple[Path, Path]], str]:
+def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
+            results_only: bool = False) -> tuple[list[tuple[Path, Path]], str]:
     """Read and check every input; returns the figure copies to make (source, destination) and
     the new README text, and writes nothing. Raises ValueError naming the file that is missing
-    or damaged, or the destination that cannot be written."""
+    or damaged, or the destination that cannot be written. ``results_only``: the performance
+    section is left as it is (no benchmark files needed)."""
     if not fig.is_dir():
         raise ValueError(f"the figures folder {shown(fig)} does not exist; run `make reproduce` first (or give --figures)")
     missing = [n for n, _ in TABLES + YEAR_TABLES + BEYOND_TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
@@ -281,17 +285,18 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     if not readme_path.is_file():
         raise ValueError(f"--readme {shown(readme_path)} does not exist; give the README to fill (default README.md)")
     render, sfa, cluster, step = (bench / n for n in ("render.json", "sfa.json", "cluster.json", "dataset_step.json"))
-    for path in (render, sfa, cluster, step):
+    for path in () if results_only else (render, sfa, cluster, step):
         if not path.is_file():
             raise ValueError(f"run `make bench` first; missing {shown(path)}")
     again = "run `make reproduce` again to rewrite it"
     tables = {name: _read_text(fig / name, again).strip() for name, _ in TABLES + YEAR_TABLES + BEYOND_TABLES}
     claims = _read_text(fig / "claims.md", again).strip().splitlines()
     timing = _read_json(fig / "results-07-timing.json", again)
-    render_d = _read_json(render, "run `make bench` again to rewrite it")
-    sfa_d = _read_json(sfa, "run `make bench` again to rewrite it")
-    cluster_d = _read_json(cluster, "run `make bench` again to rewrite it")
-    step_d = _read_json(step, "run `make bench` again to rewrite it")
+    if not results_only:
+        render_d = _read_json(render, "run `make bench` again to rewrite it")
+        sfa_d = _read_json(sfa, "run `make bench` again to rewrite it")
+        cluster_d = _read_json(cluster, "run `make bench` again to rewrite it")
+        step_d = _read_json(step, "run `make bench` again to rewrite it")
     readme = _read_text(readme_path, "give the README to fill with --readme")
     copies = [(fig / f, docs / f) for f in FIGURES]
     for _, dst in copies:
@@ -318,6 +323,8 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path) -> tuple[list
     parts += [f"**{BEYOND_TABLES[3][1]}** (`figures/{BEYOND_TABLES[3][0]}`)", "", tables[BEYOND_TABLES[3][0]], "",
               f"![error by test set](docs/{FIGURES[6]})", ""]
     readme = _replace(readme, START, END, parts, readme_path)
+    if results_only:
+        return copies, readme
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
         rows = performance_rows(render_d, sfa_d, timing, paper_spp, cluster_d, step_d)

@@ -143,7 +143,7 @@ def pin() -> str:
     wrong = [f"{k}={v}" for k, v in sorted(effective().items()) if k in ("blas_coretypes", "numpy_avx512")
              and v not in (["Haswell"], False)]
     if wrong:
-        _say_once(f"{' and '.join(loaded)} was imported before sfaloc, so the numeric pins came too late "
+        _say_once(f"{' and '.join(loaded)} {'was' if len(loaded) == 1 else 'were'} imported before sfaloc, so the numeric pins came too late "
                   f"({'; '.join(wrong)}); import sfaloc first (or run through make) for the published numbers")
     return "late"
 
@@ -177,8 +177,12 @@ def describe() -> dict:
            "cpu_has_avx512": "avx512f" in cpu_flags(), "platform": f"{platform.system()}-{platform.machine()}",
            "python": platform.python_version(), "numerics": pin(),
            "pins": {k: os.environ.get(k) for k in PINS}}
+    # every library that brings a BLAS, loaded before they are listed: the record is the same
+    # whichever of them the caller had imported
+    import cv2
     import numpy
     import scipy
+    import scipy.linalg  # noqa: F401  (scipy's OpenBLAS loads with its linalg)
 
     out["numpy"], out["scipy"] = numpy.__version__, scipy.__version__
     try:
@@ -195,12 +199,7 @@ def describe() -> dict:
                              key=lambda b: b["library"])
     except ImportError:  # pragma: no cover
         out["blas"] = []
-    try:
-        import cv2
-
-        out["opencv"] = {"version": cv2.__version__, "threads": cv2.getNumThreads()}
-    except ImportError:  # pragma: no cover
-        pass
+    out["opencv"] = {"version": cv2.__version__, "threads": cv2.getNumThreads()}
     return out
 
 

@@ -133,7 +133,7 @@ def load_tool(name: str):
 
 def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figures, tmp_path):
     """tools/update_readme.py copies claims.md (less its title) into the README; tools/compare_results.py
-    then finds the lighting table under the claims caption and the year table does not disturb it."""
+    reads the lighting table and the year table under the claims caption, each equal to the file's."""
     update_readme, compare_results = load_tool("update_readme"), load_tool("compare_results")
     from sfaloc.profiles import dataset_fields
 
@@ -159,10 +159,12 @@ def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figur
     assert claims.split("\n", 2)[2].strip() in section  # all of claims.md but its title
     assert section.index("| C5:") < section.index(YEAR_HEADING) < section.rindex("| C4:")
     assert section.count("| claim | verdict | evidence |") == 2
-    results = compare_results.compare(text, figures)
-    by_name = {r.name: r for r in results}
-    assert by_name["claims.md"].agrees and by_name["claims.md"].rows_compared == len(CLAIMS)
-    assert compare_results.exit_code(results) == 0
+    # the README's claims block is the figures file's two tables, as tools/compare_results.py reads them
+    shown = {name: tables for name, _, tables in compare_results.readme_blocks(text)}["claims.md"]
+    written = compare_results.parse_tables((figures / "claims.md").read_text())
+    assert len(shown) == len(written) == 2
+    results = [compare_results.compare_tables("claims.md", "claims", a, b) for a, b in zip(shown, written)]
+    assert all(r.agrees for r in results) and results[0].rows_compared == len(CLAIMS)
 
 
 def test_the_report_index_shows_both_claims_tables(figures, tmp_path):

@@ -123,7 +123,7 @@ def machine() -> dict:
     with their kernel family and threads, numpy/scipy and numpy's SIMD (:func:`sfaloc.numerics.describe`),
     and the CPU kernel Cycles renders with (``cycles``)."""
     from sfaloc.numerics import describe
-    from sfaloc.world.render.engine import cycles_capabilities
+    from sfaloc.world.render import cycles_capabilities
 
     return {**describe(), "cycles": cycles_capabilities()}
 

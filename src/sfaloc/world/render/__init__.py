@@ -41,7 +41,7 @@ import numpy as np
 
 from sfaloc.world.conditions import Condition
 from sfaloc.world.render import cameras, engine, lighting
-from sfaloc.world.render.engine import BpyMissingError
+from sfaloc.world.render.engine import BpyMissingError, cycles_capabilities
 from sfaloc.world.render.meshes import Meshes
 from sfaloc.world.render.shaders import Shaders
 from sfaloc.world.scene import Scene, SceneObject
@@ -53,7 +53,7 @@ from sfaloc.world.unwrap import band_mask, min_omni_size, validate_omni_size
 #: when the pixels change without a bump (then: `.venv/bin/python tools/golden_render.py --write`).
 RENDER_VERSION = 2
 
-__all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer"]
+__all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer", "cycles_capabilities"]
 
 
 def _integer(v) -> bool:
