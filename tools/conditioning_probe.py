@@ -72,11 +72,21 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[1, 3], help="training conditions (default 1 3)")
     ap.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS))
     ap.add_argument("--eps", type=float, default=1e-12, help="relative perturbation (default 1e-12)")
+    ap.add_argument("--interleave", action="store_true", help="train on even, test on odd frames (ModelParams.interleave)")
+    ap.add_argument("--ridge", type=float, default=None,
+                    help="the ridge of fits with few samples per dimension (sfaloc.sfa.linear.UNDERDETERMINED_RIDGE; "
+                         "0: none, the solver before it had one); default: the package's")
     ap.add_argument("--json", type=Path, help="also write the rows here")
     a = ap.parse_args(argv)
+    if a.ridge is not None:
+        import sfaloc.sfa.linear as linear
+
+        linear.UNDERDETERMINED_RIDGE = a.ridge
     ds = load_dataset(a.dataset)
     sec = notebook_section(a.profile, "06-incremental")
     params = ModelParams(**{k: v for k, v in sec.items() if k in ModelParams.__dataclass_fields__})
+    if a.interleave:
+        params = experiment.replace(params, interleave=True)
     rows = []
     print("| method | n | mean error (m) | mean error moved (m) | median answer moved (m) | max answer moved (m) |")
     print("|---|---|---|---|---|---|")

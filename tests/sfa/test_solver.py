@@ -148,7 +148,7 @@ def test_cholesky_fast_path_equals_eigen_whitening(rng):
     cov, dcov = a @ a.T + np.eye(5), b @ b.T
     assert _cholesky_factor(cov, DEFAULT_RANK_THRESHOLD) is not None  # the fast path is taken
     sol = solve_sfa(cov, dcov)
-    white = _eigh_whitening(cov, None, DEFAULT_RANK_THRESHOLD, None)
+    white, _ = _eigh_whitening(cov, None, DEFAULT_RANK_THRESHOLD, None)
     delta, v = np.linalg.eigh(white.T @ dcov @ white)
     w = white @ v
     np.testing.assert_allclose(sol.delta, delta, rtol=1e-10)

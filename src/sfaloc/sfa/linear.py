@@ -47,6 +47,16 @@ from sfaloc.sfa.moments import MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
 DEFAULT_BATCH_SIZE = 8192
+#: With fewer than ``RIDGE_SAMPLES_PER_DIM`` samples per input dimension a fit nearly interpolates
+#: its training sequence: directions the data barely span are perfectly slow in-sample, which of
+#: them comes out is decided by rounding (other BLAS kernels moved such fits by metres), and the
+#: outputs on new data are arbitrary. Such fits (``ridge="auto"``) are solved as if white noise of
+#: ``UNDERDETERMINED_RIDGE`` times each input's variance (-40 dB) had been added, in expectation
+#: (:func:`~sfaloc.sfa.solver.solve_sfa`'s ``ridge``): those directions then look fast, as noise
+#: does, and the fit is stable. Our choice, made on the stability it buys (docs/numerics.md,
+#: ``tools/conditioning_probe.py``), not on any test error; fits with more samples are untouched.
+UNDERDETERMINED_RIDGE = 1e-4
+RIDGE_SAMPLES_PER_DIM = 2.0
 
 
 class UnderdeterminedWarning(UserWarning):
@@ -68,12 +78,21 @@ class LinearSFA(SFAModel):
         input covariance with variance <= rank_threshold * (largest variance) are dropped.
     batch_size : rows per batch when accumulating the float64 covariances.
 
+    ridge : ``"auto"`` (default): :data:`UNDERDETERMINED_RIDGE` when there are fewer than
+        :data:`RIDGE_SAMPLES_PER_DIM` samples per input dimension, else none; or a number >= 0
+        (:func:`~sfaloc.sfa.solver.solve_sfa`'s ``ridge``; 0: never).
+
     Fitted attributes: ``mean_`` (D,), ``weights_`` (D, output_dim), ``delta_``, ``eta_``,
-    ``input_dim_``, ``n_samples_``, ``n_diff_``, ``rank_`` (usable directions after whitening).
+    ``input_dim_``, ``n_samples_``, ``n_diff_``, ``rank_`` (usable directions after whitening),
+    ``ridge_`` (the ridge the fit was solved with).
     """
 
     def __init__(self, output_dim: int | None = None, rank_threshold: float = DEFAULT_RANK_THRESHOLD,
-                 batch_size: int = DEFAULT_BATCH_SIZE):
+                 batch_size: int = DEFAULT_BATCH_SIZE, ridge: float | str = "auto"):
+        if not (ridge == "auto" or (isinstance(ridge, (int, float)) and not isinstance(ridge, bool)
+                                    and np.isfinite(ridge) and ridge >= 0)):
+            raise ValueError(f"ridge must be 'auto' or a finite number >= 0, got {ridge!r}")
+        self.ridge = ridge
         if output_dim is not None and (int(output_dim) != output_dim or output_dim < 1):
             raise ValueError(f"output_dim must be a positive integer or None, got {output_dim!r}")
         if not rank_threshold >= 0:
@@ -155,13 +174,27 @@ class LinearSFA(SFAModel):
         self._check_output_dim(acc.dim)
         mom = acc.fix()
         n = mom.n
-        sol = solve_sfa(mom.cov, mom.dcov, self._output_dim, self.rank_threshold, n_samples=n)
+        ridge = self.ridge if self.ridge != "auto" else (
+            UNDERDETERMINED_RIDGE if n < RIDGE_SAMPLES_PER_DIM * acc.dim else 0.0)
+        sol = solve_sfa(mom.cov, mom.dcov, self._output_dim, self.rank_threshold, n_samples=n, ridge=float(ridge))
+        self.ridge_ = float(ridge)
+        if ridge:
+            # The regularised problem's weights give outputs of variance 1 - ridge w' diag(C) w:
+            # scaled back to unit variance on the training data, and Delta is then measured on it
+            # (so delta_ stays the outputs' mean squared derivative; they are decorrelated up to
+            # O(ridge)), in ascending order.
+            w = sol.weights
+            w = w / np.sqrt(np.einsum("ij,ij->j", w, mom.cov @ w))
+            delta = np.maximum(np.einsum("ij,ij->j", w, mom.dcov @ w), 0.0)
+            order = np.argsort(delta, kind="stable")
+            sol = sol._replace(weights=w[:, order], delta=delta[order])
         if n <= acc.dim:  # a centred covariance of n samples has rank <= n - 1 < D
             warnings.warn(
                 f"SFA on {n} samples of {acc.dim} input dimensions is underdetermined (the covariance "
                 f"has rank <= {n - 1}): it whitens over the {sol.rank} directions above the rank "
                 f"threshold ({self.rank_threshold:g} of the largest eigenvalue of the scaled covariance) "
-                "and drops the rest, so it fits the training sequence and may generalise poorly; "
+                f"and drops the rest, and is regularised (ridge {ridge:g}: white noise at that fraction of each "
+                "input's variance, in expectation), so it fits the training sequence and may generalise poorly; "
                 "more samples or fewer inputs make it determined",
                 UnderdeterminedWarning, stacklevel=3)
         self.weights_, self.delta_, self.rank_ = sol.weights, sol.delta, sol.rank

@@ -55,13 +55,19 @@ class Solution(NamedTuple):
 
 
 def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
-              rank_threshold: float = DEFAULT_RANK_THRESHOLD, n_samples: int | None = None) -> Solution:
+              rank_threshold: float = DEFAULT_RANK_THRESHOLD, n_samples: int | None = None,
+              ridge: float = 0.0) -> Solution:
     """Solve Cd w = Delta C w for the ``output_dim`` smallest Delta (None: all usable directions).
 
     ``cov`` is C (D, D), ``dcov`` Cd (D, D), both symmetric up to rounding (they are
     symmetrised here; the inputs are not modified). ``rank_threshold`` is relative to the
-    largest eigenvalue of the scaled covariance (module docstring). ``n_samples``, if given, is quoted in the rank error. Raises a
-    ValueError naming the remedies if C is zero or has fewer than ``output_dim`` usable directions.
+    largest eigenvalue of the scaled covariance (module docstring). ``n_samples``, if given, is quoted in the rank error.
+    ``ridge`` (>= 0): solve as if white noise of variance ``ridge`` times each column's variance
+    had been added to the input, in expectation: C + ridge diag(C) and Cd + 2 ridge diag(C)
+    (white noise's derivative has twice its variance). A direction the data barely span then
+    has Delta near 2, the noise's, instead of whatever rounding gives it: the regularisation of
+    underdetermined fits (:class:`sfaloc.sfa.LinearSFA`). Raises a ValueError naming the
+    remedies if C is zero or has fewer than ``output_dim`` usable directions.
     """
     cov = np.asarray(cov, dtype=np.float64)
     dcov = np.asarray(dcov, dtype=np.float64)
@@ -73,10 +79,17 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
         raise ValueError(f"output_dim={output_dim} must be between 1 and the input dimension {d}")
     if not rank_threshold >= 0:
         raise ValueError(f"rank_threshold must be >= 0, got {rank_threshold!r}")
+    if not (ridge >= 0 and np.isfinite(ridge)):
+        raise ValueError(f"ridge must be a finite number >= 0, got {ridge!r}")
     cov = (cov + cov.T) / 2
     dcov = (dcov + dcov.T) / 2
     k = output_dim
     chol = _cholesky_factor(cov, rank_threshold)
+    if chol is not None and ridge > 0:  # full rank: the noise's covariance on the whole space
+        noise = ridge * np.diag(cov)
+        cov[np.diag_indices(d)] += noise
+        dcov[np.diag_indices(d)] += 2 * noise
+        chol = _cholesky_factor(cov, rank_threshold)
     if chol is not None:
         # Well conditioned: S C S = L L^T (S = diag(C)^-1/2). The whitened derivative
         # covariance L^-1 (S Cd S) L^-T comes from one LAPACK call (dsygst, lower triangle),
@@ -87,9 +100,13 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
         if info != 0:
             raise RuntimeError(f"LAPACK dsygst failed (info={info})")
     else:
-        white = _eigh_whitening(cov, k, rank_threshold, n_samples)
+        # The rank threshold applies to the data's own covariance: the noise of ``ridge`` is added
+        # inside the directions it keeps, never bringing back one it dropped.
+        white, s_kept = _eigh_whitening(cov, k, rank_threshold, n_samples, ridge)
         rank = white.shape[1]
         dw = white.T @ dcov @ white
+        if ridge > 0:  # the noise's derivative, 2 ridge I in scaled units, seen through the whitening
+            dw[np.diag_indices(rank)] += 2 * ridge / (s_kept + ridge)
     k = rank if k is None else k
     # eigh reads the lower triangle only (all that dsygst writes)
     if k < rank:
@@ -137,10 +154,11 @@ def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray
 
 
 def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
-                    n_samples: int | None) -> np.ndarray:
-    """Whitening matrix W (D, rank), W^T C W = I: columns of rounding-level variance dropped, the
-    rest scaled to unit variance, and the directions of the scaled covariance with eigenvalue
-    <= rank_threshold * its largest dropped; raises if fewer than ``k`` remain."""
+                    n_samples: int | None, ridge: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Whitening matrix W (D, rank), W^T (C + ridge diag(C)) W = I on the kept directions, and
+    their eigenvalues s (rank,) in the scaled covariance: columns of rounding-level variance
+    dropped, the rest scaled to unit variance, and the directions of the scaled covariance with
+    eigenvalue <= rank_threshold * its largest dropped; raises if fewer than ``k`` remain."""
     dg = np.diag(cov)
     dmax = dg.max() if dg.size else 0.0
     if not dmax > 0:
@@ -164,8 +182,8 @@ def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
             "outputs were requested. " + REMEDIES
         )
     white = np.zeros((cov.shape[0], rank))
-    white[live] = u[:, keep] / np.sqrt(s[keep]) * sc[:, None]
-    return white
+    white[live] = u[:, keep] / np.sqrt(s[keep] + ridge) * sc[:, None]
+    return white, s[keep]
 
 
 __all__ = ["solve_sfa", "Solution", "DEFAULT_RANK_THRESHOLD", "CONSTANT_VARIANCE", "REMEDIES"]
