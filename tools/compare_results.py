@@ -539,8 +539,8 @@ def _status(r: TableResult, strict_timing: bool) -> str:
 
 
 def report(results: list[TableResult], figures_label: str, reference_label: str, tol: Tolerance,
-           ref: dict, run: dict, strict_timing: bool = False) -> str:
-    """The Markdown report of :func:`compare`'s results."""
+           ref: dict, run: dict, strict_timing: bool = False, brief: bool = False) -> str:
+    """The Markdown report of :func:`compare`'s results (``brief``: only the tables that differ)."""
     code = exit_code(results, strict_timing)
     verdict = {0: "everything agrees" + ("" if tol.exact else " within the tolerance"), 1: "some results differ",
                2: "incomplete: a table is missing from the figures folder"}[code]
@@ -558,13 +558,17 @@ def report(results: list[TableResult], figures_label: str, reference_label: str,
         lines += [f"Likely cause of the differences: {likely_cause(ref, run)}.", ""]
     lines += ["| table | rows compared | columns compared | cells compared | cells that differ | status |",
               "|---|---|---|---|---|---|"]
-    for r in results:
+    shown = [r for r in results if not (brief and r.agrees)]
+    if brief:
+        lines[-2:-2] = [f"{len(results) - len(shown)} of {len(results)} tables agree in every compared cell; "
+                        "the others:", ""]
+    for r in shown:
         if r.missing_file:
             lines.append(f"| `{r.name}` | — | — | — | — | {_status(r, strict_timing)} |")
         else:
             lines.append(f"| `{r.name}` | {r.rows_compared} of {r.rows_readme} | {len(r.columns_compared)} | "
                          f"{r.cells} | {len(r.diffs)} | {_status(r, strict_timing)} |")
-    for r in results:
+    for r in shown:
         lines += ["", f"## `{r.name}`", "", f"{_md(r.caption)}.", ""]
         if r.missing_file:
             lines.append(f"Missing: `{figures_label}/{r.name}` does not exist (run `make reproduce` first).")
@@ -612,6 +616,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rel-tol", type=float, default=None,
                     help=f"one relative tolerance for every number, 0.05 = 5 %% (default: 0 or {REL_TOL}, as --abs-tol)")
     ap.add_argument("--strict-timing", action="store_true", help="let the timing tables (table-07-*, table-10-cost*) fail the check too")
+    ap.add_argument("--brief", action="store_true", help="report only the tables that differ")
     ap.add_argument("--write-reference", action="store_true",
                     help="publish the figures folder's tables as the reference (after make reproduce), instead of comparing")
     args = ap.parse_args(argv)
@@ -645,7 +650,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {atomic.one_line(e)}", file=sys.stderr)
         return 2
     fig_label = _label(args.figures)
-    text = report(results, fig_label, _label(args.reference), tol, ref, run, args.strict_timing)
+    text = report(results, fig_label, _label(args.reference), tol, ref, run, args.strict_timing, args.brief)
     sys.stdout.write(text)
     atomic.write_text(args.out, text)
     print(f"\nreport written to {_label(args.out)}")

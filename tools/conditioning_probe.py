@@ -74,30 +74,49 @@ def main(argv=None) -> int:
     ap.add_argument("--eps", type=float, default=1e-12, help="relative perturbation (default 1e-12)")
     ap.add_argument("--interleave", action="store_true", help="train on even, test on odd frames (ModelParams.interleave)")
     ap.add_argument("--ridge", type=float, default=None,
-                    help="the ridge of fits with few samples per dimension (sfaloc.sfa.linear.UNDERDETERMINED_RIDGE; "
+                    help="the ridge of underdetermined fits (sfaloc.sfa.linear.UNDERDETERMINED_RIDGE; "
                          "0: none, the solver before it had one); default: the package's")
+    ap.add_argument("--compare-ridge", action="store_true", help="every method without the ridge, then with the package's")
     ap.add_argument("--json", type=Path, help="also write the rows here")
+    ap.add_argument("--out", type=Path, help="also write the Markdown table here (docs/conditioning-*.md)")
     a = ap.parse_args(argv)
-    if a.ridge is not None:
-        import sfaloc.sfa.linear as linear
-
-        linear.UNDERDETERMINED_RIDGE = a.ridge
     ds = load_dataset(a.dataset)
     sec = notebook_section(a.profile, "06-incremental")
     params = ModelParams(**{k: v for k, v in sec.items() if k in ModelParams.__dataclass_fields__})
     if a.interleave:
         params = experiment.replace(params, interleave=True)
-    rows = []
-    print("| method | n | mean error (m) | mean error moved (m) | median answer moved (m) | max answer moved (m) |")
-    print("|---|---|---|---|---|---|")
-    for n in a.n:
-        for m in a.methods:
-            r = probe(ds, m, n, params, a.eps)
-            rows.append(r)
-            print(f"| {m} | {n} | {r['mean_error_m']:.3f} | {r['mean_error_moved_m']:.2e} | "
-                  f"{r['median_answer_moved_m']:.2e} | {r['max_answer_moved_m']:.2e} |", flush=True)
+    import sfaloc.sfa.linear as linear
+
+    rows, lines = [], []
+    ridges = [None] if a.ridge is None else [a.ridge]
+    if a.compare_ridge:
+        ridges = [0.0, linear.UNDERDETERMINED_RIDGE]
+    default_ridge = linear.UNDERDETERMINED_RIDGE
+
+    def say(text):
+        print(text, flush=True)
+        lines.append(text)
+
+    say(f"| ridge | method | n | mean error (m) | mean error moved (m) | median answer moved (m) | max answer moved (m) |")
+    say("|---|---|---|---|---|---|---|")
+    for ridge in ridges:
+        linear.UNDERDETERMINED_RIDGE = default_ridge if ridge is None else ridge
+        for n in a.n:
+            for m in a.methods:
+                r = {**probe(ds, m, n, params, a.eps), "ridge": linear.UNDERDETERMINED_RIDGE}
+                rows.append(r)
+                say(f"| {r['ridge']:g} | {m} | {n} | {r['mean_error_m']:.3f} | {r['mean_error_moved_m']:.2e} | "
+                    f"{r['median_answer_moved_m']:.2e} | {r['max_answer_moved_m']:.2e} |")
+    linear.UNDERDETERMINED_RIDGE = default_ridge
     if a.json:
-        atomic.write_json(a.json, {"dataset": a.dataset, "eps": a.eps, "rows": rows})
+        atomic.write_json(a.json, {"dataset": a.dataset, "eps": a.eps, "interleave": a.interleave, "rows": rows})
+    if a.out:
+        head = (f"Measured by `tools/conditioning_probe.py` on dataset `{a.dataset}` (profile `{a.profile}`'s "
+                f"notebook 06 parameters{', interleaved frames' if a.interleave else ''}): each method trained on "
+                f"conditions 0 .. n-1 and tested on n, once on the features and once on the features times "
+                f"1 + {a.eps:g} N(0, 1); ridge 0 is the solver without the regularisation of underdetermined "
+                "fits, the other the package's.")
+        atomic.write_text(a.out, head + "\n\n" + "\n".join(lines) + "\n")
     return 0
 
 

@@ -64,6 +64,11 @@ def measure_in_subprocess(dataset: str, threads: int, n_train: int, frames: int,
     env = dict(os.environ)
     for v in THREAD_VARS:
         env[v] = str(threads)
+    # Times, not results: the thread count asked for, on the machine's own BLAS kernels (the
+    # numeric pins, sfaloc.numerics, would hold every process at one thread); nothing this
+    # process returns is a localization result.
+    env["SFALOC_NUMERICS"] = "native"
+    env["SFALOC_NUMERICS_NOTE_SHOWN"] = "1"
     cmd = [sys.executable, "-m", "sfaloc.localization.timing", "--dataset", dataset, "--n-train", str(n_train),
            "--frames", str(frames)] + ([] if hierarchical else ["--no-hierarchical"])
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)

@@ -47,16 +47,17 @@ from sfaloc.sfa.moments import MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
 DEFAULT_BATCH_SIZE = 8192
-#: With fewer than ``RIDGE_SAMPLES_PER_DIM`` samples per input dimension a fit nearly interpolates
-#: its training sequence: directions the data barely span are perfectly slow in-sample, which of
-#: them comes out is decided by rounding (other BLAS kernels moved such fits by metres), and the
-#: outputs on new data are arbitrary. Such fits (``ridge="auto"``) are solved as if white noise of
-#: ``UNDERDETERMINED_RIDGE`` times each input's variance (-40 dB) had been added, in expectation
-#: (:func:`~sfaloc.sfa.solver.solve_sfa`'s ``ridge``): those directions then look fast, as noise
-#: does, and the fit is stable. Our choice, made on the stability it buys (docs/numerics.md,
-#: ``tools/conditioning_probe.py``), not on any test error; fits with more samples are untouched.
+#: An underdetermined fit (no more samples than input dimensions: the covariance has rank < D,
+#: the case :class:`UnderdeterminedWarning` names) interpolates its training sequence: directions
+#: the data barely span are perfectly slow in-sample, which of them comes out is decided by
+#: rounding (other BLAS kernels moved such fits by metres; a 1e-12 perturbation of the input moved
+#: an answer by 15 m: docs/numerics.md), and its outputs on new data are arbitrary. Such fits
+#: (``ridge="auto"``) are solved as if white noise of ``UNDERDETERMINED_RIDGE`` times each
+#: input's variance (-40 dB) had been added, in expectation (:func:`~sfaloc.sfa.solver.solve_sfa`'s
+#: ``ridge``): those directions then look fast, as noise does, and the fit is stable. Our choice,
+#: made on the stability it buys (``tools/conditioning_probe.py``), not on any test error; every
+#: determined fit is solved as before.
 UNDERDETERMINED_RIDGE = 1e-4
-RIDGE_SAMPLES_PER_DIM = 2.0
 
 
 class UnderdeterminedWarning(UserWarning):
@@ -78,8 +79,8 @@ class LinearSFA(SFAModel):
         input covariance with variance <= rank_threshold * (largest variance) are dropped.
     batch_size : rows per batch when accumulating the float64 covariances.
 
-    ridge : ``"auto"`` (default): :data:`UNDERDETERMINED_RIDGE` when there are fewer than
-        :data:`RIDGE_SAMPLES_PER_DIM` samples per input dimension, else none; or a number >= 0
+    ridge : ``"auto"`` (default): :data:`UNDERDETERMINED_RIDGE` when the fit is underdetermined
+        (no more samples than input dimensions), else none; or a number >= 0
         (:func:`~sfaloc.sfa.solver.solve_sfa`'s ``ridge``; 0: never).
 
     Fitted attributes: ``mean_`` (D,), ``weights_`` (D, output_dim), ``delta_``, ``eta_``,
@@ -174,8 +175,7 @@ class LinearSFA(SFAModel):
         self._check_output_dim(acc.dim)
         mom = acc.fix()
         n = mom.n
-        ridge = self.ridge if self.ridge != "auto" else (
-            UNDERDETERMINED_RIDGE if n < RIDGE_SAMPLES_PER_DIM * acc.dim else 0.0)
+        ridge = self.ridge if self.ridge != "auto" else (UNDERDETERMINED_RIDGE if n <= acc.dim else 0.0)
         sol = solve_sfa(mom.cov, mom.dcov, self._output_dim, self.rank_threshold, n_samples=n, ridge=float(ridge))
         self.ridge_ = float(ridge)
         if ridge:
