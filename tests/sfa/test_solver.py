@@ -170,3 +170,55 @@ def test_fewer_samples_than_dimensions_warns_and_says_how_it_is_regularised():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # enough samples: no warning
         LinearSFA(output_dim=3).fit(rng.standard_normal((200, 30)))
+
+
+def _smooth_underdetermined(rng, n, d=60):
+    """n samples of d smooth features of a slow loop (a spectrum that decays: ill-conditioned)."""
+    tt = np.linspace(0, 2 * np.pi, n)
+    lat = np.stack([np.cos(tt), np.sin(2 * tt), rng.standard_normal(n)], 1)
+    mix = np.random.default_rng(7).standard_normal((3, d))
+    freqs = np.random.default_rng(8).uniform(1, 20, d)
+    return np.abs(lat @ mix + 0.3 * np.sin(np.outer(tt, freqs)) + 1e-4 * rng.standard_normal((n, d)) + 3)
+
+
+def test_the_ridge_makes_an_underdetermined_fit_stable(rng):
+    """60 samples of 60 dimensions: a 1e-12 relative perturbation of the input moves the outputs on
+    new data by far less with the ridge ("auto") than without (ridge=0), the case that moved an
+    answer by metres (docs/conditioning-quick-interleaved.md)."""
+    import warnings
+
+    from sfaloc.sfa import LinearSFA
+
+    x, new = _smooth_underdetermined(rng, 60), _smooth_underdetermined(rng, 200)
+    xp = x * (1 + 1e-12 * rng.standard_normal(x.shape))
+    moved = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for ridge in (0.0, "auto"):
+            a = LinearSFA(4, ridge=ridge).fit(x)
+            b = LinearSFA(4, ridge=ridge).fit(xp)
+            ya, yb = a.transform(new), b.transform(new)
+            moved[ridge] = np.abs(ya - yb).max() / np.abs(ya).max()
+    assert a.ridge_ > 0
+    assert moved["auto"] < 1e-9 and moved[0.0] > 20 * moved["auto"], moved
+
+
+def test_the_ridge_leaves_determined_fits_alone_and_keeps_the_output_contract(rng):
+    import warnings
+
+    from sfaloc.sfa import LinearSFA
+
+    x = _smooth_underdetermined(rng, 400)
+    auto, none = LinearSFA(4).fit(x), LinearSFA(4, ridge=0).fit(x)
+    assert auto.ridge_ == 0 and np.array_equal(auto.weights_, none.weights_)
+    small = _smooth_underdetermined(rng, 50)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = LinearSFA(4).fit(small)
+    y = m.transform(small)
+    assert m.ridge_ > 0
+    np.testing.assert_allclose(y.var(axis=0), 1.0, rtol=1e-9)  # unit variance on the training data
+    np.testing.assert_allclose(np.mean(np.diff(y, axis=0) ** 2, axis=0), m.delta_, rtol=1e-9)
+    assert np.all(np.diff(m.delta_) >= 0)
+    with pytest.raises(ValueError, match="ridge"):
+        LinearSFA(4, ridge=-1.0)
