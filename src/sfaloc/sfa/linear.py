@@ -193,8 +193,9 @@ class LinearSFA(SFAModel):
                 f"SFA on {n} samples of {acc.dim} input dimensions is underdetermined (the covariance "
                 f"has rank <= {n - 1}): it whitens over the {sol.rank} directions above the rank "
                 f"threshold ({self.rank_threshold:g} of the largest eigenvalue of the scaled covariance) "
-                f"and drops the rest, and is regularised (ridge {ridge:g}: white noise at that fraction of each "
-                "input's variance, in expectation), so it fits the training sequence and may generalise poorly; "
+                "and drops the rest" + (f", and is regularised (ridge {ridge:g}: white noise at that fraction of "
+                                        "each input's variance, in expectation)" if ridge else "")
+                + ", so it fits the training sequence and may generalise poorly; "
                 "more samples or fewer inputs make it determined",
                 UnderdeterminedWarning, stacklevel=3)
         self.weights_, self.delta_, self.rank_ = sol.weights, sol.delta, sol.rank
