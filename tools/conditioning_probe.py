@@ -31,6 +31,7 @@ from sfaloc.profiles import notebook_section
 from sfaloc.world.dataset import load_dataset
 
 DEFAULT_METHODS = ("fourier-position", "hierarchical-position", "hierarchical-position+codebook")
+DUMP: dict | None = None
 
 
 def _perturbed_inputs(original, eps: float, seed: int):
@@ -59,6 +60,8 @@ def probe(ds, method: str, n: int, params: ModelParams, eps: float, seed: int = 
     finally:
         experiment.model_inputs = original
     a, b = preds
+    if DUMP is not None:  # the unperturbed answers, to compare runs under other kernels (--dump)
+        DUMP[f"{method} n={n}"] = a.pred
     moved = np.linalg.norm(a.pred - b.pred, axis=1)
     return {"method": method, "n": n, "eps": eps, "mean_error_m": float(a.errors.mean()),
             "mean_error_moved_m": float(abs(b.errors.mean() - a.errors.mean())),
@@ -77,9 +80,13 @@ def main(argv=None) -> int:
                     help="the ridge of underdetermined fits (sfaloc.sfa.linear.UNDERDETERMINED_RIDGE; "
                          "0: none, the solver before it had one); default: the package's")
     ap.add_argument("--compare-ridge", action="store_true", help="every method without the ridge, then with the package's")
+    ap.add_argument("--dump", type=Path, help="write the unperturbed answers (npz), to compare runs under other kernels")
     ap.add_argument("--json", type=Path, help="also write the rows here")
     ap.add_argument("--out", type=Path, help="also write the Markdown table here (docs/conditioning-*.md)")
     a = ap.parse_args(argv)
+    global DUMP
+    if a.dump:
+        DUMP = {}
     ds = load_dataset(a.dataset)
     sec = notebook_section(a.profile, "06-incremental")
     params = ModelParams(**{k: v for k, v in sec.items() if k in ModelParams.__dataclass_fields__})
@@ -108,6 +115,8 @@ def main(argv=None) -> int:
                 say(f"| {r['ridge']:g} | {m} | {n} | {r['mean_error_m']:.3f} | {r['mean_error_moved_m']:.2e} | "
                     f"{r['median_answer_moved_m']:.2e} | {r['max_answer_moved_m']:.2e} |")
     linear.UNDERDETERMINED_RIDGE = default_ridge
+    if a.dump:
+        atomic.write_npz(a.dump, **{k.replace(" ", "_").replace("=", ""): v for k, v in DUMP.items()})
     if a.json:
         atomic.write_json(a.json, {"dataset": a.dataset, "eps": a.eps, "interleave": a.interleave, "rows": rows})
     if a.out:
