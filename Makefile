@@ -28,7 +28,7 @@ help:  ## list the verbs
 	@echo "make run PROFILE=name   the chain on your own params/<name>.yaml, into build/<name>/"
 	@echo "make test       unit tests + every notebook and its student copy on quick defaults (what CI runs)"
 	@echo "make test-fast  the unit tests that render nothing (a minute or two: the edit-test loop)"
-	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, the dataset step vs an old revision, unwrap, SFA vs MDP"
+	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, the dataset step vs an old revision, unwrap, SFA vs MDP, the numeric pins' cost"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
 	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
@@ -140,6 +140,7 @@ bench: $(VENV)/.bench-installed  ## benchmarks (print figures and ratios; also t
 	$(VPY) benchmarks/bench_sfa.py --json build/bench/sfa.json
 	$(VPY) benchmarks/bench_cluster.py --json build/bench/cluster.json
 	$(VPY) benchmarks/bench_dataset_step.py --json build/bench/dataset_step.json
+	$(VPY) benchmarks/bench_numerics.py --json build/bench/numerics.json
 
 compare: $(VENV_STAMP)  ## compare figures/ with the published reference results (after make reproduce)
 	$(VPY) tools/compare_results.py

@@ -366,12 +366,7 @@ def _caption(text: str, name: str) -> str:
 
 
 def _read(path: Path, remedy: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ValueError(f"{_label(path)} is not UTF-8 text (damaged); {remedy}") from None
-    except OSError as err:
-        raise ValueError(f"{_label(path)} cannot be read ({err.strerror}); {remedy}") from None
+    return atomic.read_text(path, remedy)
 
 
 def compare(reference: Path, figures_dir: Path, tol: Tolerance) -> list[TableResult]:

@@ -214,12 +214,7 @@ def _replace(text: str, start: str, end: str, body: list[str], readme: Path) -> 
 
 
 def _read_text(path: Path, remedy: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ValueError(f"{shown(path)} is not UTF-8 text (damaged); {remedy}") from None
-    except OSError as err:
-        raise ValueError(f"{shown(path)} cannot be read ({err.strerror}); {remedy}") from None
+    return atomic.read_text(path, remedy)
 
 
 #: The top-level fields each JSON input must have (what :func:`performance_rows` reads).
@@ -265,8 +260,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {atomic.one_line(err)}; {shown(args.readme)} and {shown(args.docs)}/ may be partly updated, "
               "run again", file=sys.stderr)
         return 1
-    print(f"{shown(args.readme)} results and performance sections updated from {shown(args.figures)}/ and "
-          f"{shown(args.bench)}/")
+    if args.results_only:
+        print(f"{shown(args.readme)} results section updated from {shown(args.figures)}/")
+    else:
+        print(f"{shown(args.readme)} results and performance sections updated from {shown(args.figures)}/ and "
+              f"{shown(args.bench)}/")
     return 0
 
 

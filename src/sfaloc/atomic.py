@@ -96,6 +96,19 @@ def read_json(path: str | os.PathLike):
         return None
 
 
+def read_text(path: str | os.PathLike, remedy: str) -> str:
+    """The UTF-8 text of ``path``; a ValueError naming the file, what is wrong with it (not
+    UTF-8, unreadable) and ``remedy`` (what to do) otherwise."""
+    from sfaloc.paths import shown
+
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{shown(path)} is not UTF-8 text (damaged); {remedy}") from None
+    except OSError as err:
+        raise ValueError(f"{shown(path)} cannot be read ({err.strerror}); {remedy}") from None
+
+
 def package_versions() -> dict:
     """Versions of Python and of the packages that decide this project's results (for manifests
     and provenance files); ``None`` for a package that is not installed."""

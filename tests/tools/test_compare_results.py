@@ -234,8 +234,10 @@ def test_the_published_reference_passes_on_itself_and_fails_on_a_perturbed_copy(
     lines[2] = "| " + " | ".join(cells) + " |"
     table.write_text("\n".join(lines) + "\n")
     assert compare_results.main(args) == 1
-    assert "| table-06-error-per-n.md | 1 | 1 | 1 | 1 |" not in out.read_text()
-    assert "**differs**" in out.read_text()
+    header = compare_results.split_row(lines[0])
+    report = out.read_text()
+    assert f"| 1 | {header[1]} | " in report and "other code" not in report  # the cell, and no false cause
+    assert "| `table-06-error-per-n.md` | 9 of 9 |" in report and "**differs**" in report
 
 
 def test_the_readme_shows_the_reference_tables(tmp_path):
