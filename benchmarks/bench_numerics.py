@@ -56,10 +56,17 @@ def main(argv=None) -> int:
     ap.add_argument("--dataset", default="paper")
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--md", type=Path, help="also write the table as Markdown (docs/numerics-cost.md)")
     a = ap.parse_args(argv)
     out = {"date": time.strftime("%Y-%m-%d"), "cases": []}
-    print("| fit | native s (median) | pinned s (median) | pinned / native | native kernels |")
-    print("|---|---|---|---|---|")
+    lines = []
+
+    def say(text):
+        print(text, flush=True)
+        lines.append(text)
+
+    say("| fit | native s (median) | pinned s (median) | pinned / native | native kernels |")
+    say("|---|---|---|---|---|")
     for method, n in CASES:
         t = {"native": [], "pinned": []}
         kernels = ""
@@ -73,12 +80,16 @@ def main(argv=None) -> int:
         ratio = med["pinned"] / med["native"]
         out["cases"].append({"method": method, "n": n, "native_s": t["native"], "pinned_s": t["pinned"],
                              "ratio": ratio, "native_kernels": kernels})
-        print(f"| {method} n={n} | {med['native']:.1f} | {med['pinned']:.1f} | {ratio:.2f} | {kernels} |", flush=True)
-    if a.json:
-        sys.path.insert(0, str(ROOT / "src"))
-        from sfaloc import atomic
+        say(f"| {method} n={n} | {med['native']:.1f} | {med['pinned']:.1f} | {ratio:.2f} | {kernels} |")
+    from sfaloc import atomic
+    from sfaloc.numerics import cpu_model
 
+    if a.json:
         atomic.write_json(a.json, out)
+    if a.md:
+        head = (f"Measured by `benchmarks/bench_numerics.py` on {cpu_model()} ({a.repeats} paired runs of each fit, "
+                "alternately, each in a fresh process; the paper profile's notebook 06 parameters, no cache).")
+        atomic.write_text(a.md, head + "\n\n" + "\n".join(lines) + "\n")
     return 0
 
 

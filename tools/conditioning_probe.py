@@ -1,6 +1,9 @@
 """How far does a result move when its input moves in the last bits? A fit's conditioning, measured.
 
     .venv/bin/python tools/conditioning_probe.py --dataset paper [--n 1 3] [--methods ...] [--json FILE]
+    .venv/bin/python tools/conditioning_probe.py ... --dump pinned.npz; SFALOC_NUMERICS=native OPENBLAS_CORETYPE=Sandybridge \\
+        .venv/bin/python tools/conditioning_probe.py ... --dump other.npz
+    .venv/bin/python tools/conditioning_probe.py --compare-dumps pinned.npz other.npz --out docs/conditioning-paper-kernels.md
 
 Other CPUs and BLAS builds round differently, which perturbs every number by about 1e-16 of
 itself; an ill-conditioned fit turns that into a different answer. This tool trains each method
@@ -68,6 +71,22 @@ def probe(ds, method: str, n: int, params: ModelParams, eps: float, seed: int = 
             "median_answer_moved_m": float(np.median(moved)), "max_answer_moved_m": float(moved.max())}
 
 
+def compare_dumps(a_path: Path, b_path: Path, out: Path | None) -> int:
+    """How far the answers of two ``--dump`` runs (e.g. pinned, and the pins off with other
+    kernels) are apart, per method: the cross-kernel counterpart of the perturbation above."""
+    a, b = np.load(a_path), np.load(b_path)
+    lines = [f"Answers of `{a_path.name}` against `{b_path.name}` (`tools/conditioning_probe.py --dump`, then "
+             "`--compare-dumps`): the same fits on the same data, the second run under other numeric kernels.", "",
+             "| fit | median distance (m) | max distance (m) | bit for bit |", "|---|---|---|---|"]
+    for k in sorted(set(a.files) & set(b.files)):
+        d = np.linalg.norm(a[k] - b[k], axis=1)
+        lines.append(f"| {k} | {np.median(d):.2e} | {d.max():.2e} | {'yes' if np.array_equal(a[k], b[k]) else 'no'} |")
+    print("\n".join(lines))
+    if out is not None:
+        atomic.write_text(out, "\n".join(lines) + "\n")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dataset", default="paper", help="a rendered dataset under data/ (default paper)")
@@ -83,7 +102,11 @@ def main(argv=None) -> int:
     ap.add_argument("--dump", type=Path, help="write the unperturbed answers (npz), to compare runs under other kernels")
     ap.add_argument("--json", type=Path, help="also write the rows here")
     ap.add_argument("--out", type=Path, help="also write the Markdown table here (docs/conditioning-*.md)")
+    ap.add_argument("--compare-dumps", nargs=2, type=Path, metavar=("A", "B"),
+                    help="compare the answers of two --dump files instead of training (Markdown to --out)")
     a = ap.parse_args(argv)
+    if a.compare_dumps:
+        return compare_dumps(*a.compare_dumps, a.out)
     global DUMP
     if a.dump:
         DUMP = {}
