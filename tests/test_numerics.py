@@ -106,3 +106,17 @@ def test_the_notebook_kernel_imports_sfaloc_first(tmp_path):
     venv_spec = Path(sys.prefix) / "share" / "jupyter" / "kernels" / "python3" / "kernel.json"
     assert json.loads(venv_spec.read_text())["argv"][1:3] == ["-m", "sfaloc.kernel"], \
         f"{venv_spec} does not start sfaloc.kernel: rebuild the venv (make venv)"
+
+
+def test_a_child_that_imports_numpy_first_is_still_pinned():
+    """A pinned process's child inherits the pins: loaded under them, numpy runs the pinned kernels
+    even when imported before sfaloc, and the child says "pinned" (the experiment cache's key)."""
+    code = "import numpy, sfaloc.numerics as n; print(n.pin(), n.configuration_key())"
+    env = _env(**numerics.PINS)
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    if not PINNABLE:
+        assert proc.stdout.split()[0] == "unpinnable"
+        return
+    mode, key = proc.stdout.split()
+    assert mode == "pinned" and key == numerics.configuration_key()
+    assert "too late" not in proc.stderr

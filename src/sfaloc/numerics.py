@@ -111,7 +111,9 @@ def _say_once(text: str) -> None:
 
 def pin() -> str:
     """Apply the pinned configuration to this process and its children; return the mode:
-    ``"pinned"``, ``"late"`` (numpy was loaded first: threads pinned, the rest checked),
+    ``"pinned"`` (also when numpy was loaded first under the pinned environment, as in a child of a
+    pinned process), ``"late"`` (numpy was loaded first with other kernels: threads pinned, the rest
+    reported),
     ``"unpinnable"`` (this CPU cannot run the kernels) or ``"native"`` (turned off on purpose).
     Idempotent; speaks at most once per process tree (stderr)."""
     if "mode" in _state:
@@ -133,7 +135,6 @@ def pin() -> str:
         _state["mode"] = "pinned"
         return "pinned"
     # Too late for what is read at load time; the thread count can still be set.
-    _state["mode"] = "late"
     try:
         from threadpoolctl import threadpool_limits
 
@@ -142,9 +143,13 @@ def pin() -> str:
         pass
     wrong = [f"{k}={v}" for k, v in sorted(effective().items()) if k in ("blas_coretypes", "numpy_avx512")
              and v not in (["Haswell"], False)]
-    if wrong:
-        _say_once(f"{' and '.join(loaded)} {'was' if len(loaded) == 1 else 'were'} imported before sfaloc, so the numeric pins came too late "
-                  f"({'; '.join(wrong)}); import sfaloc first (or run through make) for the published numbers")
+    if not wrong:  # loaded under the pins already (a child of a pinned process): pinned all the same
+        _state["mode"] = "pinned"
+        return "pinned"
+    _state["mode"] = "late"
+    _say_once(f"{' and '.join(loaded)} {'was' if len(loaded) == 1 else 'were'} imported before sfaloc, so the "
+              f"numeric pins came too late ({'; '.join(wrong)}); import sfaloc first (or run through make) for "
+              "the published numbers")
     return "late"
 
 
