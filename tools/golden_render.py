@@ -16,14 +16,13 @@ the goldens of other versions (git keeps them).
 from __future__ import annotations
 
 import argparse
-import hashlib
-import platform
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from sfaloc import atomic
+from sfaloc.numerics import describe_cpu
 from sfaloc.paths import shown
 from sfaloc.process import ArgumentParser
 from sfaloc.world.conditions import Condition
@@ -84,19 +83,7 @@ def golden_dir(version: int = RENDER_VERSION) -> Path:
 
 def machine() -> dict:
     """The CPU model and a hash of its flags (/proc/cpuinfo), OS and architecture."""
-    model, flags = "unknown", ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            key = key.strip()
-            if key in ("model name", "Model", "Hardware") and model == "unknown":
-                model = value.strip()
-            elif key in ("flags", "Features") and not flags:
-                flags = " ".join(sorted(value.split()))
-    except OSError:
-        model = platform.processor() or "unknown"
-    return {"cpu": model, "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16],
-            "platform": f"{platform.system()}-{platform.machine()}"}
+    return describe_cpu()
 
 
 def bpy_version() -> str:

@@ -173,13 +173,18 @@ def effective() -> dict:
     return info
 
 
+def describe_cpu() -> dict:
+    """The CPU's model, a short SHA-256 of its flags, and OS-architecture (golden renders' machine key)."""
+    flags = " ".join(sorted(cpu_flags()))
+    return {"cpu": cpu_model(), "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16],
+            "platform": f"{platform.system()}-{platform.machine()}"}
+
+
 def describe() -> dict:
     """The machine and numeric configuration, for provenance files and reference results: CPU
     model and a hash of its flags, platform, the pin mode, each BLAS library (file, version,
     kernel family, threads), numpy's and scipy's versions and numpy's active SIMD, OpenCV's."""
-    flags = " ".join(sorted(cpu_flags()))
-    out = {"cpu": cpu_model(), "cpu_flags_sha256": hashlib.sha256(flags.encode()).hexdigest()[:16],
-           "cpu_has_avx512": "avx512f" in cpu_flags(), "platform": f"{platform.system()}-{platform.machine()}",
+    out = {**describe_cpu(), "cpu_has_avx512": "avx512f" in cpu_flags(),
            "python": platform.python_version(), "numerics": pin(),
            "pins": {k: os.environ.get(k) for k in PINS}}
     # every library that brings a BLAS, loaded before they are listed: the record is the same
