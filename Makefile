@@ -78,7 +78,7 @@ lock:  ## re-pin from requirements.in (needs the registry); UPGRADE=1 lets every
 # build/quick/figures/.
 GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profiles.py
 # Where the dataset is rendered (the bytes are the same either way): here by default;
-# DATASET_ARGS="--workers 2" or "--scheduler tcp://host:8786" renders on a Dask cluster (README).
+# DATASET_ARGS="--workers 2" or "--scheduler tcp://host:8786" renders on a Dask cluster (docs/cluster.md).
 DATASET_ARGS ?=
 
 define PROFILE_RULES

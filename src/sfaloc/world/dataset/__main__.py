@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
                        help="start a local Dask cluster of N worker processes (one Blender each) and render on it")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="render on the running Dask cluster whose scheduler is at ADDRESS (tcp://host:8786); "
-                            "every worker needs this project's environment (README, 'Rendering on a cluster')")
+                            "every worker needs this project's environment (docs/cluster.md)")
     where.add_argument("--block", type=int, default=BLOCK, metavar="VIEWS",
                        help=f"views per task (default {BLOCK})")
     where.add_argument("--shared-fs", action=argparse.BooleanOptionalAction, default=None,

@@ -79,7 +79,7 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
         except (OSError, TimeoutError) as err:
             raise DatasetError(f"cannot reach the Dask scheduler at {scheduler!r} ({err}). Start one "
                                "(`dask scheduler`, then `dask worker ADDRESS --nthreads 1` on each machine; "
-                               "README, 'Rendering on a cluster'), check the address, or leave --scheduler out "
+                               "docs/cluster.md), check the address, or leave --scheduler out "
                                "to render here") from None
         print(f"Dask: scheduler {scheduler}; dashboard {client.dashboard_link}", flush=True)
         try:
