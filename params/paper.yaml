@@ -21,6 +21,11 @@ datasets:
   # (level 1: sfaloc.world.trajectory.WHEEL_ERRORS); 128 px and 2 spp so that the year renders in minutes.
   paper-year: {seed: 0, conditions: year, n_conditions: 24, n_poses: 100, resolution: 128, spp: 2, route_noise: 0.3,
                odometry_noise: 1.0}
+# How comparisons are worded (sfaloc.localization.analysis), declared before any run: two methods are
+# "equivalent" when the 95 % interval of their paired difference lies inside +-0.10 m, half the spacing
+# of the paper's 279 poses on the loop (~0.18 m), a difference a robot on the route would not notice.
+analysis:
+  equivalence_margin_m: 0.10
 03-reordering:
   linear_dim: 20       # paper: linear SFA 450 -> 20
   n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes
@@ -34,9 +39,10 @@ datasets:
 06-incremental:
   linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
   n_rows: 30           # 30 rows x 15 magnitudes = 450
-  n_repeats: 10        # ours: natural condition order + 9 seeded permutations
-  hier_repeats: 3      # ours: the hierarchical network on the first 3 orders (time)
-  hier_ns: [1, 3, 5, 7, 9] # ours: ...and at every other n (time: the network dominates this notebook)
+  # the condition orders: one per condition (the notebook's default), so that at n = 9 every condition is
+  # the test condition once (leave-one-condition-out)
+  hier_repeats: 5      # ours: the hierarchical network on the first 5 orders, 5 distinct test conditions (time)
+  hier_ns: [1, 5, 9]   # ours: ...at three n (time: the network dominates this notebook)
 07-timing:
   n_train: 3
   frames: 50
@@ -52,8 +58,7 @@ datasets:
 10-readout:
   linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
   n_rows: 30
-  n_repeats: 10        # the orders of notebook 06 (its cache entries are shared)
-  hier_repeats: 3      # as notebook 06's hier_repeats
+  hier_repeats: 5      # as notebook 06's hier_repeats (the orders are notebook 06's: its cache entries are shared)
 11-harder-tests:
   every: 6             # ours: 47 of the 279 poses per test set (13 sets, ~560 views rendered, a few minutes)
   linear_dim: 20       # the paper's model (the runs of notebooks 06 and 10, from the cache)

@@ -20,6 +20,8 @@ datasets:              # notebook 08: the same generator, other seeds
   quick-seed2: {seed: 2, n_conditions: 3, n_poses: 80, resolution: 96, spp: 2}
   # notebook 09: a year of 6 visits, each driving its own path (0.3 m lateral deviation) with drifting wheel odometry
   quick-year: {seed: 0, conditions: year, n_conditions: 6, n_poses: 60, resolution: 96, spp: 2, route_noise: 0.3, odometry_noise: 1.0}
+analysis:              # how comparisons are worded: "equivalent" within +-0.10 m (params/paper.yaml says why)
+  equivalence_margin_m: 0.10
 03-reordering:
   linear_dim: 10
   n_rows: 10
@@ -29,7 +31,6 @@ datasets:              # notebook 08: the same generator, other seeds
 06-incremental:
   linear_dim: 10
   n_rows: 10
-  n_repeats: 3
 07-timing:
   n_train: 2
   frames: 20

@@ -22,7 +22,8 @@ figures folder (a file of several tables, like ``claims.md``, table by table):
   pinned kernels, libraries and SIMD: then every digit must agree, and a difference means the
   code or the data changed). Otherwise within a tolerance per cell: the larger of ``ABS_TOL`` /
   ``REL_TOL`` of the value and ``SPREAD_FACTOR`` times the spread over splits that the same row
-  gives for that number (``<m> std_m`` beside ``<m> mean_m``, ``spread_m`` beside ``diff_m``):
+  gives for that number (``<m> std_m`` or ``<m> ci95_m`` beside ``<m> mean_m``, half the interval
+  ``ci_low_m``..``ci_high_m`` or ``spread_m`` beside ``diff_m``):
   other kernels perturb a fit the way another training order does, only less (docs/numerics.md
   has the measurement). ``--abs-tol`` / ``--rel-tol`` set one tolerance for every cell instead;
 * timing tables (``table-07-*``, ``table-10-cost*``) hold measured times, which differ per
@@ -222,7 +223,7 @@ class Tolerance:
             return "exactly (every printed digit)"
         s = f"within {self.abs_tol:g} or {100 * self.rel_tol:g} % of the larger value"
         if self.spread_factor:
-            s += f", or {self.spread_factor:g} x the spread over splits of the same row (std_m, spread_m)"
+            s += f", or {self.spread_factor:g} x the spread over splits of the same row (std_m or ci95_m; the interval)"
         return s
 
 
@@ -249,14 +250,29 @@ def compare_cells(a: str, b: str, abs_tol: float, rel_tol: float, spread: float 
 
 def spread_column(column: str, header: list[str]) -> str | None:
     """The column of the same row that holds ``column``'s spread over splits, if the table has one:
-    ``<m> std_m`` for ``<m> mean_m`` (and ``std_m`` for ``mean_m``), ``spread_m`` for ``diff_m``."""
+    ``<m> std_m`` or ``<m> ci95_m`` (the half-width of its 95 % interval) for ``<m> mean_m`` (and
+    ``std_m`` for ``mean_m``), ``spread_m`` for ``diff_m`` (a comparison row with an interval:
+    :func:`row_spread`)."""
     if column.endswith("mean_m"):
-        cand = column[: -len("mean_m")] + "std_m"
+        cands = [column[: -len("mean_m")] + "std_m", column[: -len("mean_m")] + "ci95_m"]
     elif column == "diff_m":
-        cand = "spread_m"
+        cands = ["spread_m"]
     else:
         return None
-    return cand if cand in header else None
+    return next((c for c in cands if c in header), None)
+
+
+def row_spread(column: str, header: list[str], cells: list[str]) -> float | None:
+    """``column``'s spread over splits in a row (``cells``, under ``header``): its spread column's value
+    (:func:`spread_column`), or for ``diff_m`` in a row with ``ci_low_m`` and ``ci_high_m`` half the
+    width of that interval."""
+    sc = spread_column(column, header)
+    if sc:
+        return as_number(cells[header.index(sc)])
+    if column == "diff_m" and {"ci_low_m", "ci_high_m"} <= set(header):
+        lo, hi = as_number(cells[header.index("ci_low_m")]), as_number(cells[header.index("ci_high_m")])
+        return (hi - lo) / 2 if lo is not None and hi is not None else None
+    return None
 
 
 def _keys(table: Table, name: str, width: int) -> list[str]:
@@ -335,8 +351,8 @@ def compare_tables(name: str, caption: str, readme: Table, figures: Table,
             i = readme.header.index(h)
             a, b = cell(rrow, i), frow[i]
             res.cells += 1
-            sc = spread_column(h, readme.header) if tol.spread_factor else None
-            spread = as_number(cell(rrow, readme.header.index(sc))) if sc else None
+            spread = row_spread(h, readme.header, [cell(rrow, k) for k in range(len(readme.header))]) \
+                if tol.spread_factor else None
             note = compare_cells(a, b, tol.abs_tol, tol.rel_tol, spread, tol.spread_factor)
             if note:
                 res.diffs.append(CellDiff(key, h, a, b, note))

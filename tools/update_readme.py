@@ -29,23 +29,23 @@ FIG = ROOT / "figures"
 DOCS = ROOT / "docs"
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 TABLES = [
-    ("table-06-error-per-n.md", "Mean localization error on the unseen condition (m), by number of training conditions n; std over condition orders"),
-    ("table-06-comparisons.md", "Paired differences at the largest n over condition orders (diff_m = a - b, negative: a better; better: the method with the smaller mean error where the difference has the same sign in every order and exceeds twice its standard error, else no clear difference)"),
+    ("table-06-error-per-n.md", "Mean localization error on the unseen condition (m), by number of training conditions n, over one split per condition; ci95_m: half-width of its 95 % interval"),
+    ("table-06-comparisons.md", "Paired differences at the largest n over the splits (leave-one-condition-out; diff_m = a - b, negative: a better; ci_low_m, ci_high_m: its 95 % t interval; better: the method whose interval lies on its side of zero, 'equivalent within +-m m' when the interval lies inside the profile's margin, else not distinguishable)"),
     ("table-07-timing-ratios.md", "Computation time, hierarchical vs Fourier model"),
     ("table-08-error-over-seeds.md", "The same experiment in other seeded worlds (notebook 08; smaller datasets, see there): mean, min and max over the worlds (m)"),
-    ("table-08-differences-largest-n.md", "Differences between methods at the largest n across the seeded worlds (diff_m = a - b, negative: a better; better: the method with the smaller mean error where the difference has the same sign in every world and exceeds twice its standard error, notebook 06's rule, else no clear difference)"),
+    ("table-08-differences-largest-n.md", "Differences between methods at the largest n across the seeded worlds (paired by world; diff_m = a - b, negative: a better; ci_low_m, ci_high_m: its 95 % t interval; better: the method whose interval lies on its side of zero, 'equivalent within +-m m' when the interval lies inside the profile's margin, else not distinguishable)"),
 ]
 # The year outdoors (notebook 09), after the lighting experiment's tables and claims.
 YEAR_TABLES = [
     ("table-09-error-summary.md", "The year outdoors: mean error on the next visit (m) after n visits in date order, at five points of the year, mean over the starting dates"),
-    ("table-09-comparisons.md", "The year: paired differences over the starting dates (diff_m = a - b, negative: a better; better: as in notebook 06's rule, else no clear difference)"),
+    ("table-09-comparisons.md", "The year: paired differences over the starting dates (diff_m = a - b, negative: a better; ci_low_m, ci_high_m: its 95 % t interval; better: as in notebook 06)"),
     ("table-09-error-by-season.md", "The year: mean error (m) by season of the test visit, over every run trained on at least half the visits"),
     ("table-09-error-by-weather.md", "The year: mean error (m) by sky and weather of the test visit, over every run trained on at least half the visits"),
 ]
 # Beyond the paper (notebooks 10 and 11): the readout question, its cost, and the harder tests.
 BEYOND_TABLES = [
-    ("table-10-readouts.md", "Ours, beyond the paper (notebook 10): every model with every readout on the paper profile's unseen lighting at the largest n; in_sample_mean_m: the error on the model's own training images; stores_training: the readout keeps every training output (its size grows with the training set); mean over the condition orders (hierarchical: the first three)"),
-    ("table-10-targets.md", "Ours: the fixed-size SFA localizers against the nearest-neighbour map, paired over the condition orders (notebook 06's rule)"),
+    ("table-10-readouts.md", "Ours, beyond the paper (notebook 10): every model with every readout on the paper profile's unseen lighting at the largest n; in_sample_mean_m: the error on the model's own training images; stores_training: the readout keeps every training output (its size grows with the training set); mean over the splits (hierarchical: the first five)"),
+    ("table-10-targets.md", "Ours: the fixed-size SFA localizers against the nearest-neighbour map, paired over the splits (95 % interval; better: as in notebook 06)"),
     ("table-10-cost-summary.md", "Ours: memory and time per frame (features -> position, one frame at a time) with the fewest and the most training recordings, measured in one run; the error is that of the natural order's run"),
     ("table-11-error-by-test-set.md", "Ours (notebook 11): mean error (m) on harder test sets, rendered under the unseen lighting: between and beside the route, turned round, and with one kind of change the training lightings did not contain; the paper's model is the row without a +readout"),
 ]

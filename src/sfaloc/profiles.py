@@ -8,6 +8,8 @@ A profile file has these top-level sections, and no others:
   ``python -m sfaloc.world.dataset`` take the profile (and a dataset name), never the values.
 - ``datasets`` (optional): more worlds by name, each a mapping of spec fields (notebook 08's
   seeded gardens).
+- ``analysis`` (optional): how comparisons are worded, declared before the run
+  (:class:`sfaloc.localization.analysis.Protocol`): ``equivalence_margin_m``.
 - one section per notebook, named after its file stem (``06-incremental``): values for the
   names its ``parameters`` cell declares (:mod:`sfaloc.artefact.runbook` checks each name).
 
@@ -23,6 +25,8 @@ import yaml
 
 from sfaloc import paths
 
+#: The keys of the optional ``analysis:`` section.
+ANALYSIS_KEYS = ("equivalence_margin_m",)
 _NOTEBOOK_SECTION = re.compile(r"^\d\d-[a-z0-9-]+$")
 
 
@@ -58,12 +62,23 @@ def load_profile(profile: str) -> dict:
             raise _fail(profile, f"section {key!r} must be a mapping of names to values, got {value!r}")
         if key in ("dataset", "datasets"):
             continue
+        if key == "analysis":
+            unknown = sorted(set(value) - set(ANALYSIS_KEYS))
+            if unknown:
+                raise _fail(profile, f"analysis: unknown key(s) {', '.join(map(repr, unknown))}; "
+                                     f"it takes {', '.join(ANALYSIS_KEYS)}")
+            margin = value.get("equivalence_margin_m", 0.1)
+            if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0 < margin < 100:
+                raise _fail(profile, f"analysis: equivalence_margin_m must be a number of metres > 0 (e.g. 0.1), "
+                                     f"got {margin!r}")
+            continue
         if key == "common":
             raise _fail(profile, "the section 'common' is gone: the dataset's name is now `name:` in the "
                                  "`dataset:` section, and `profile` is the file's name")
         if not _NOTEBOOK_SECTION.match(str(key)) or not (paths.NOTEBOOKS / f"{key}.ipynb").is_file():
             raise _fail(profile, f"section {key!r} names no notebook (there is no notebooks/{key}.ipynb); "
-                                 "sections: dataset, datasets, and one per notebook stem such as 06-incremental")
+                                 "sections: dataset, datasets, analysis, and one per notebook stem such as "
+                                 "06-incremental")
     if "dataset" not in data:
         raise _fail(profile, "has no `dataset:` section (its `name:` is the folder under data/)")
     names = [_dataset_name(profile, data["dataset"].get("name"), "dataset: name")]
@@ -109,3 +124,8 @@ def dataset_fields(profile: str, name: str | None = None) -> tuple[str, dict]:
 def notebook_section(profile: str, notebook: str) -> dict:
     """The values ``params/<profile>.yaml`` gives the notebook with stem ``notebook``."""
     return dict(load_profile(profile).get(notebook, {}))
+
+
+def analysis_section(profile: str) -> dict:
+    """The values of ``params/<profile>.yaml``'s ``analysis:`` section (empty when it has none)."""
+    return dict(load_profile(profile).get("analysis", {}))

@@ -1,4 +1,5 @@
-"""The claims verdicts are computed from result files: each rule gives the verdict it promises.
+"""The claims verdicts are computed from result files: each rule gives the verdict it promises, and
+weak evidence (errors a quarter of chance cannot bound, no control) is never "supported".
 The HTML report built from a build folder is self-contained: every link and image resolves."""
 import base64
 import json
@@ -11,80 +12,108 @@ from bs4 import BeautifulSoup
 from nbformat import v4
 
 from sfaloc.artefact import report
+from sfaloc.localization.analysis import paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
-from sfaloc.artefact.report import (NO_CLEAR_DIFFERENCE, _incremental_claims, better_side, build_report, check_report,
-                           is_clear, paired_comparison, seeds_check, timing_claim)
+from sfaloc.artefact.report import (C2_CONTROL, C5_X86, _incremental_claims, build_report, check_report, seeds_check,
+                                    timing_claim)
 
 CHANCE = 7.0
+SPREAD = (-0.1, 0.0, 0.1, 0.05, -0.05)  # five splits around each mean
 
 
-def row(a: str, b: str, diff: float, side: str | None, **extra) -> dict:
-    """A comparison row as :func:`paired_comparison` writes it; ``side``: "a", "b" or None (not clear)."""
-    return {"a": a, "b": b, "diff_m": diff, "better": {"a": a, "b": b, None: NO_CLEAR_DIFFERENCE}[side], **extra}
+def splits(mean: float, spread=SPREAD) -> dict:
+    """``{str(repeat): error}``: one mean error per split, around ``mean``."""
+    return {str(r): mean + d for r, d in enumerate(spread)}
 
 
-def summary(fp: dict, concat_diff: float = -1.0, concat_better: str | None = "a", n_diff: float = -5.0,
-            n_better: str | None = "a", hier: dict | None = None) -> dict:
-    """A results-06 summary with Fourier-position errors ``fp`` ({n: metres})."""
+def summary(fp: dict, concat: float | None = None, hier: dict | None = None, control: tuple | None = (1.0, 6.0),
+            extra: dict | None = None) -> dict:
+    """A results-06 summary: Fourier-position around ``fp`` ({n: metres}) on five splits, the
+    concatenated control around ``concat`` at the largest n, the hierarchical model around ``hier``
+    and the same-condition control ``(same, unseen)`` at n = 1 (``None``: no control)."""
     ns = sorted(fp)
-    first, last = ns[0], ns[-1]
-    means = {"fourier-position": {str(n): v for n, v in fp.items()}}
+    last = ns[-1]
+    per = {"fourier-position": {str(n): splits(v) for n, v in fp.items()}}
     if hier:
-        means["hierarchical-position"] = {str(n): v for n, v in hier.items()}
-    return {"ns": ns, "chance_m": CHANCE, "mean_error_m": means, "comparisons": [
-        row(f"fourier-position n={last}", f"fourier-position n={first}", n_diff, n_better, spread_m=0.5),
-        row("fourier-position", "fourier-concatenated", concat_diff, concat_better,
-            mean_a_m=fp[last], mean_b_m=fp[last] - concat_diff, n=last, spread_m=0.3)]}
+        per["hierarchical-position"] = {str(n): splits(v) for n, v in hier.items()}
+    for m, by_n in (extra or {}).items():
+        per[m] = {str(n): splits(v) for n, v in by_n.items()}
+    comparisons = []
+    if concat is not None:
+        per["fourier-concatenated"] = {str(last): splits(concat, SPREAD[::-1])}
+        comparisons.append(paired_comparison("fourier-position", "fourier-concatenated",
+                                             list(per["fourier-position"][str(last)].values()),
+                                             list(per["fourier-concatenated"][str(last)].values()), last))
+    if control is not None:
+        same, unseen = control
+        comparisons.append(paired_comparison(*C2_CONTROL, list(splits(unseen).values()), list(splits(same).values()), 1))
+    means = {m: {n: sum(v.values()) / len(v) for n, v in by_n.items()} for m, by_n in per.items()}
+    return {"ns": ns, "chance_m": CHANCE, "mean_error_m": means, "per_split_m": per, "comparisons": comparisons}
+
+
+def claims(s: dict) -> dict:
+    return {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(s))}
 
 
 def verdicts(s: dict) -> dict:
-    return {c: v for c, v, _ in _incremental_claims(IncrementalSummary.from_dict(s))}
+    return {c: v for c, (v, _) in claims(s).items()}
 
 
-def test_all_supported_when_errors_fall_and_reordering_wins():
-    v = verdicts(summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 2.0}))
+def test_all_supported_when_errors_fall_reordering_wins_and_the_control_holds():
+    v = verdicts(summary({1: 6.0, 5: 3.0, 9: 1.0}, concat=2.5, hier={1: 5.0, 9: 1.2}))
     assert v == {"C1": "supported", "C2": "supported", "C3": "supported", "C4": "supported"}
 
 
-def test_c3_partly_or_not_supported():
-    assert verdicts(summary({1: 6.0, 5: 1.0}, concat_diff=+0.2, concat_better=None))["C3"] == "partly supported"
-    assert verdicts(summary({1: 6.0, 5: 5.0}, n_diff=-0.1, n_better=None, concat_diff=0.5,
-                            concat_better=None))["C3"] == "not supported"
+def test_weak_evidence_is_not_supported():
+    """3.5 m errors (half of chance) and no controls: nothing is "supported"."""
+    v = verdicts(summary({1: 6.0, 5: 3.5}, concat=None, hier={5: 3.5}, control=None))
+    assert "supported" not in v.values()
+    assert v["C1"] == "partly supported" and v["C4"] == "partly supported"  # below chance, not to a quarter of it
+    assert v["C2"] == "not testable here"  # no same-condition control
+    assert v["C3"] == "partly supported"  # a falling error, but no concatenated control
 
 
-def test_c3_evidence_says_which_side_is_better():
-    # Concatenation clearly better: C3 loses that half, and the evidence names the winner.
-    claims = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(summary({1: 6.0, 5: 1.0}, concat_diff=+0.4, concat_better="b")))}
-    verdict, evidence = claims["C3"]
-    assert verdict == "partly supported"
-    assert "(fourier-concatenated clearly better)" in evidence
-    assert "fourier-position n=5 clearly better" in evidence
-    _, evidence = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(summary({1: 6.0, 5: 5.0}, n_better=None)))}["C3"]
-    assert "no clear difference" in evidence and "clear: " not in evidence
+def test_c1_needs_the_interval_below_a_quarter_of_chance_and_names_the_map():
+    wide = summary({1: 6.0, 9: 1.5}, concat=2.5)
+    wide["per_split_m"]["fourier-position"]["9"] = {"0": 0.2, "1": 3.0, "2": 0.3, "3": 2.5, "4": 1.5}
+    assert verdicts(wide)["C1"] == "partly supported"  # the mean is below 1.75 m, its interval is not
+    s = summary({1: 6.0, 9: 1.0}, concat=2.5, extra={"nn-fourier": {9: 0.5}})
+    verdict, evidence = claims(s)["C1"]
+    assert verdict == "supported"
+    assert "against the nearest-neighbour map (nn-fourier, 0.50 m)" in evidence and "nn-fourier better" in evidence
+    assert verdicts(summary({1: 6.0, 9: 7.5}))["C1"] == "not supported"
 
 
-def test_c4_is_judged_with_the_paper_readout_and_with_ours():
-    base = summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 0.8 * CHANCE})
-    base["mean_error_m"]["hierarchical-position+codebook"] = {"5": 0.2}
-    base["mean_error_m"]["nn-fourier"] = {"5": 0.1}
-    claims = {c: (v, e) for c, v, e in _incremental_claims(IncrementalSummary.from_dict(base))}
-    verdict, evidence = claims["C4"]
-    # the paper's model does not localize; ours does: only partly the paper's claim
-    assert verdict == "partly supported"
-    assert f"{0.8 * CHANCE:.2f} m at n=5 with the paper's linear readout" in evidence
-    assert "with our codebook readout 0.20 m (nearest-neighbour map 0.10 m, 2.0x)" in evidence
-    assert evidence.endswith("only with a readout beyond the paper")
-    base["mean_error_m"]["hierarchical-position"]["5"] = 2.0  # the paper's model localizes too
+def test_c2_needs_the_unseen_condition_worse_than_the_same_one():
+    assert verdicts(summary({1: 6.0, 9: 1.0}, control=(1.0, 6.0)))["C2"] == "supported"
+    verdict, evidence = claims(summary({1: 6.0, 9: 1.0}, control=(3.0, 3.0)))["C2"]
+    assert verdict == "not supported" and "6.00" not in evidence and "3.00 m on an unseen condition" in evidence
+
+
+def test_c3_needs_both_the_control_and_the_trend():
+    assert verdicts(summary({1: 6.0, 5: 3.0, 9: 1.0}, concat=0.5))["C3"] == "partly supported"  # concatenated better
+    verdict, evidence = claims(summary({1: 6.0, 5: 3.0, 9: 1.0}, concat=0.5))["C3"]
+    assert "fourier-concatenated better" in evidence and "error slope -0.625 m per added condition" in evidence
+    flat = summary({1: 2.0, 9: 2.0}, concat=4.0)
+    flat["per_split_m"]["fourier-position"]["9"] = splits(2.0, (0.5, -0.5, 0.4, -0.4, 0.0))
+    assert verdicts(flat)["C3"] == "partly supported"  # beats concatenation, but no trend
+    assert verdicts(summary({1: 2.0, 9: 2.0}, concat=2.0))["C3"] == "not supported"
+
+
+def test_c4_is_judged_with_the_paper_readout_and_with_ours_on_the_same_splits():
+    base = summary({1: 6.0, 5: 1.0}, hier={1: 5.0, 5: 0.8 * CHANCE},
+                   extra={"hierarchical-position+codebook": {5: 0.2}, "nn-fourier": {5: 0.1}})
+    verdict, evidence = claims(base)["C4"]
+    assert verdict == "partly supported" and evidence.endswith("only with a readout beyond the paper")
+    assert "with our codebook readout 0.20 m" in evidence and "2.0x the map's error on the same 5 splits" in evidence
+    base["per_split_m"]["hierarchical-position"]["5"] = splits(1.0)  # the paper's model localizes too
     assert verdicts(base)["C4"] == "supported"
-    base["mean_error_m"]["hierarchical-position"]["5"] = 0.9 * CHANCE
-    base["mean_error_m"]["hierarchical-position+codebook"]["5"] = 0.7 * CHANCE
+    base["per_split_m"]["hierarchical-position"]["5"] = splits(0.9 * CHANCE)
+    base["per_split_m"]["hierarchical-position+codebook"]["5"] = splits(1.1 * CHANCE)
+    assert verdicts(base)["C4"] == "partly supported"  # the paper's model below chance only
+    base["per_split_m"]["hierarchical-position"]["5"] = splits(1.2 * CHANCE)
     assert verdicts(base)["C4"] == "not supported"
-
-
-def test_c1_needs_half_chance_and_c4_untestable_without_hierarchy():
-    v = verdicts(summary({1: 6.0, 5: 0.6 * CHANCE}))
-    assert v["C1"] == "not supported"
-    assert v["C4"] == "not testable here"
+    assert verdicts(summary({1: 6.0, 5: 1.0}))["C4"] == "not testable here"
 
 
 def test_no_results_is_not_testable():
@@ -93,54 +122,36 @@ def test_no_results_is_not_testable():
     assert timing_claim(None)[1] == "not testable here"
 
 
-def test_timing_claim_needs_both_ratios_above_ten():
+def test_a_comparison_without_its_interval_is_refused():
+    s = summary({1: 6.0, 9: 1.0}, concat=2.0)
+    del s["comparisons"][0]["ci_low_m"]
+    with pytest.raises(ValueError, match="interval"):
+        IncrementalSummary.from_dict(s)
+
+
+def test_timing_claim_needs_both_ratios_above_ten_and_says_it_is_x86():
     t = {"exec_ratio": 80.0, "train_ratio": 90.0, "fourier_per_frame_ms": 0.2,
          "fourier_agreement": {"median_diff_m": 0.2, "mean_error_robot_m": 0.84, "mean_error_experiment_m": 0.85}}
     cid, verdict, evidence = timing_claim(t)
-    assert (cid, verdict) == ("C5", "supported")
+    assert (cid, verdict) == ("C5", C5_X86) and "ARM" in verdict
     assert "0.84 m vs 0.85 m" in evidence
     assert timing_claim(dict(t, train_ratio=5.0))[1] == "not supported"
 
 
-def test_seed_worlds_downgrade_c3_only_when_a_world_disagrees():
-    def seeds(better_in, worlds=3):
+def test_seed_worlds_downgrade_c3_unless_reordering_is_better_across_them():
+    def seeds(ea, eb):
         return {"ns": [1, 9], "comparisons": [
-            row("fourier-position", "fourier-concatenated", -0.5, "a" if better_in == worlds else None,
-                n=9, a_better_in=better_in, worlds=worlds)]}
+            {**paired_comparison("fourier-position", "fourier-concatenated", ea, eb, 9),
+             "a_better_in": sum(a < b for a, b in zip(ea, eb)), "worlds": len(ea)}]}
 
-    v, ev = seeds_check("supported", "06 evidence", seeds(3))
-    assert v == "supported" and "in 3 at n=9" in ev and "beyond the spread" in ev and "reordered clearly better" in ev
-    assert "within the spread" in seeds_check("supported", "e", seeds(2))[1]
-    worse = {"ns": [9], "comparisons": [row("fourier-position", "fourier-concatenated", +0.5, "b", n=9,
-                                            a_better_in=0, worlds=3)]}
-    v, ev = seeds_check("supported", "e", worse)
-    assert v == "partly supported" and "concatenated clearly better" in ev
-    assert seeds_check("supported", "e", seeds(2))[0] == "partly supported"
-    assert seeds_check("not supported", "e", seeds(3))[0] == "not supported"
+    v, ev = seeds_check("supported", "06 evidence", seeds([1.0, 1.1, 0.9], [2.0, 2.1, 1.9]))
+    assert v == "supported" and "in 3 at n=9" in ev and "fourier-position better" in ev
+    v, ev = seeds_check("supported", "e", seeds([1.0, 2.5, 0.9], [2.0, 2.1, 1.9]))
+    assert v == "partly supported" and "not distinguishable" in ev
+    v, ev = seeds_check("supported", "e", seeds([3.0, 3.1, 2.9], [2.0, 2.1, 1.9]))
+    assert v == "partly supported" and "fourier-concatenated better" in ev
+    assert seeds_check("not supported", "e", seeds([1.0, 1.1, 0.9], [2.0, 2.1, 1.9]))[0] == "not supported"
     assert seeds_check("supported", "e", {"ns": [1], "comparisons": []}) == ("supported", "e")
-
-
-def test_clear_needs_one_sign_three_repeats_and_two_standard_errors():
-    assert is_clear([-1.0, -1.1, -0.9])
-    assert not is_clear([-1.0, -1.1])  # two repeats are too few
-    assert not is_clear([-1.0, 0.1, -0.9])  # one repeat disagrees
-    assert not is_clear([-0.1, -5.0, -0.1])  # one sign, but the mean is within 2 standard errors
-    r = paired_comparison("a", "b", [1.0, 1.0, 1.0], [2.0, 2.1, 1.9], 9)
-    assert r["diff_m"] == pytest.approx(-1.0) and r["better"] == "a" and r["n"] == 9
-
-
-def test_paired_comparison_names_the_better_method():
-    """better: the method with the smaller mean error, when the difference is clear (is_clear)."""
-    a_better = paired_comparison("reordered", "concatenated", [1.0, 1.2, 0.9], [2.0, 2.1, 1.9], 9)
-    assert a_better["better"] == "reordered" and better_side(a_better) == "a"
-    b_better = paired_comparison("reordered", "concatenated", [3.0, 3.1, 2.9], [2.0, 2.1, 1.9], 9)
-    assert b_better["better"] == "concatenated" and better_side(b_better) == "b"
-    assert b_better["diff_m"] == pytest.approx(1.0)
-    mixed = paired_comparison("reordered", "concatenated", [1.0, 3.0, 1.0], [2.0, 2.0, 2.0], 9)
-    assert mixed["better"] == NO_CLEAR_DIFFERENCE and better_side(mixed) is None
-    two = paired_comparison("reordered", "concatenated", [1.0, 1.0], [2.0, 2.0], 9)  # too few repeats
-    assert two["better"] == "no clear difference" and better_side(two) is None
-    assert list(a_better) == ["a", "b", "n", "mean_a_m", "mean_b_m", "diff_m", "spread_m", "better"]
 
 
 # --- the HTML report ----------------------------------------------------------------------------

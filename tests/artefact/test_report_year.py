@@ -8,7 +8,8 @@ import pytest
 from bench_inputs import write_bench  # tests/bench_inputs.py
 from tools_loader import load_tool as load_tools_module  # tests/tools_loader.py
 
-from sfaloc.artefact.report import CLAIMS, YEAR_HEADING, claims_markdown, paired_comparison
+from sfaloc.artefact.report import C2_CONTROL, CLAIMS, YEAR_HEADING, claims_markdown
+from sfaloc.localization.analysis import paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -16,32 +17,35 @@ CHANCE = 6.0
 # Per starting date (3 cyclic rotations of the visit order): the mean error of each method at n.
 FP = {1: [5.1, 4.9, 5.0], 2: [3.1, 2.9, 3.0], 3: [1.1, 0.9, 1.0]}
 CONCAT = {3: [2.0, 2.1, 1.9]}
-HIER = {1: [4.1, 3.9, 4.0], 2: [2.6, 2.4, 2.5]}  # not run at the last n
+HIER = {1: [4.1, 3.9, 4.0], 2: [1.1, 0.9, 1.0]}  # not run at the last n
+SAME = [1.0, 1.1, 0.9]  # the same-condition control at n = 1 (unseen: FP[1])
 
 
 def mean(v):
     return sum(v) / len(v)
 
 
+def per_split(by_n: dict) -> dict:
+    return {str(n): {str(r): e for r, e in enumerate(v)} for n, v in by_n.items()}
+
+
 def year_summary(concat=CONCAT, hier=HIER) -> IncrementalSummary:
     """A small results-09 summary: n = 1..3, Fourier-position 5.0 -> 1.0 m (chance 6.0 m)."""
     ns = [1, 2, 3]
-    means = {"fourier-position": {str(n): mean(v) for n, v in FP.items()},
-             "fourier-concatenated": {str(n): mean(v) for n, v in concat.items()}}
-    comparisons = [paired_comparison("fourier-position n=3", "fourier-position n=1", FP[3], FP[1], 3),
-                   paired_comparison("fourier-position", "fourier-concatenated", FP[3], concat[3], 3)]
-    if hier:
-        means["hierarchical-position"] = {str(n): mean(v) for n, v in hier.items()}
-    return IncrementalSummary(ns=ns, chance_m=CHANCE, mean_error_m=means, comparisons=comparisons,
+    runs = {"fourier-position": FP, "fourier-concatenated": concat, **({"hierarchical-position": hier} if hier else {})}
+    comparisons = [paired_comparison("fourier-position", "fourier-concatenated", FP[3], concat[3], 3),
+                   paired_comparison(*C2_CONTROL, FP[1], SAME, 1)]
+    return IncrementalSummary(ns=ns, chance_m=CHANCE, comparisons=comparisons,
+                              mean_error_m={m: {str(n): mean(v) for n, v in r.items()} for m, r in runs.items()},
+                              per_split_m={m: per_split(r) for m, r in runs.items()},
                               dataset="year-test", n_repeats=3, profile="quick")
 
 
 def lighting_summary() -> dict:
-    """A results-06 summary whose verdicts differ from the year's (C1 not supported)."""
+    """A results-06 summary whose verdicts differ from the year's (C1 only partly supported)."""
     fp = {1: [6.0, 6.1, 5.9], 5: [4.0, 4.1, 3.9]}
     return IncrementalSummary(ns=[1, 5], chance_m=7.0, mean_error_m={"fourier-position": {"1": 6.0, "5": 4.0}},
-                              comparisons=[paired_comparison("fourier-position n=5", "fourier-position n=1",
-                                                             fp[5], fp[1], 5)]).to_dict()
+                              per_split_m={"fourier-position": per_split(fp)}, comparisons=[]).to_dict()
 
 
 @pytest.fixture
@@ -74,20 +78,20 @@ def test_the_year_gets_its_own_verdicts_below_the_lighting_table(figures):
     lighting, year = tables(md)
     assert {c: v for c, (v, _) in year.items()} == {"C1": "**supported**", "C2": "**supported**",
                                                      "C3": "**supported**", "C4": "**supported**"}
-    assert year["C1"][1] == "best SFA model error on the unseen condition 1.00 m at n=3 vs chance 6.00 m"
-    assert year["C2"][1] == "Fourier model trained on one condition: 5.00 m on another (chance 6.00 m)"
-    assert "5.00 m at n=1 -> 1.00 m at n=3" in year["C3"][1]
-    assert "fourier-position n=3 clearly better" in year["C3"][1]
-    assert "1.00 vs 2.00 m (fourier-position clearly better)" in year["C3"][1]
+    assert year["C1"][1].startswith("fourier-position on the unseen condition at n=3: 1.00 m (95 % CI 0.75 to 1.25, 3 splits)")
+    assert "5.00 m on an unseen condition vs 1.00 m on the training condition" in year["C2"][1]
+    assert "error slope -2.000 m per added condition over n=1..3" in year["C3"][1]
+    assert "1.00 vs 2.00 m (difference -1.00 m" in year["C3"][1] and "fourier-position better" in year["C3"][1]
     # The hierarchical model was run at n = 1 and 2 only: judged at its largest n.
-    assert year["C4"] == ("**supported**", "hierarchical model on raw panoramas: 2.50 m at n=2 with the paper's "
-                                           "linear readout (the largest n it was run at; chance 6.00 m)")
+    assert year["C4"] == ("**supported**", "hierarchical model on raw panoramas at n=2 (the largest n it was run at), "
+                                           "the paper's linear readout: 1.00 m (95 % CI 0.75 to 1.25, 3 splits)")
     # The lighting table is notebook 06's, C5 included, and the year's numbers are not in it.
     assert list(lighting) == [c for c, _ in CLAIMS]
-    assert lighting["C1"][0] == "**not supported**" and "4.00 m at n=5" in lighting["C1"][1]
+    assert lighting["C1"][0] == "**partly supported**" and "4.00 m (95 % CI" in lighting["C1"][1]
+    assert lighting["C2"][0] == "**not testable here**"
     assert lighting["C5"][0] == "**not testable here**"
     assert "lighting" not in md
-    assert "notebooks 06, 07, 08 and 09" in md
+    assert "notebooks 06, 07, 08 and 09" in md and "Rules, fixed before any run" in md
     intro = md.split(YEAR_HEADING + "\n\n", 1)[1].splitlines()[0]
     assert "(dataset `year-test`)" in intro and "(n = 1 to 3)" in intro and "3 starting dates" in intro
 
@@ -98,7 +102,7 @@ def test_the_year_verdicts_follow_its_comparisons(figures):
     (figures / "results-09-year.json").write_text(json.dumps(year_summary(concat=worse, hier=None).to_dict()))
     _, year = tables(claims_markdown("quick", figures))
     assert year["C3"][0] == "**partly supported**"
-    assert "(fourier-concatenated clearly better)" in year["C3"][1]
+    assert "fourier-concatenated better" in year["C3"][1]
     assert year["C4"] == ("**not testable here**", "hierarchical-position not run")
     assert year["C1"][0] == "**supported**"
 
@@ -109,7 +113,7 @@ def test_a_missing_year_file_makes_its_claims_not_testable(figures):
     lighting, year = tables(md)
     assert year == {c: ("**not testable here**", "results-09-year.json missing (run notebook 09)")
                     for c in ("C1", "C2", "C3", "C4")}
-    assert lighting["C1"][0] == "**not supported**"
+    assert lighting["C1"][0] == "**partly supported**"
     assert "Not run for this profile yet." in md
 
 
@@ -183,7 +187,8 @@ def test_the_report_index_shows_both_claims_tables(figures, tmp_path):
     tables = soup.find_all("table", class_="claims")
     assert len(tables) == 2
     assert "C5:" in tables[0].get_text() and "C5:" not in tables[1].get_text()
-    assert "2.50 m at n=2" in tables[1].get_text() and "2.50 m" not in tables[0].get_text()
+    assert "at n=2 (the largest n it was run at)" in tables[1].get_text()
+    assert "the largest n it was run at" not in tables[0].get_text()
     heading = soup.find("h3", string=YEAR_HEADING.lstrip("# "))
     assert heading is not None and heading.find_previous("h2").get("id") == "claims"
     assert (figures / "claims.md").read_text(encoding="utf-8") == claims_markdown("quick", figures)

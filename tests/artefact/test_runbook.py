@@ -82,7 +82,7 @@ def test_profile_parameters_are_defaults_plus_profile():
     quick = runbook.profile_parameters("06-incremental", "quick")
     paper = runbook.profile_parameters("06-incremental", "paper")
     assert quick["profile"] == "quick" and paper["profile"] == "paper"
-    assert isinstance(quick["methods"], list) and paper["hier_ns"] == [1, 3, 5, 7, 9]
+    assert isinstance(quick["methods"], list) and paper["hier_ns"] == [1, 5, 9]
     assert paper["methods"] == quick["methods"]  # not set by the paper profile: the default
 
 

@@ -5,35 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sfaloc.localization.experiment import (ModelParams, delta_of, incremental_splits, invariance_index, run_method,
+from sfaloc.localization.experiment import (ModelParams, delta_of, invariance_index, run_method,
                                             variance_explained)
-
-
-def test_incremental_splits_follow_the_paper_protocol():
-    splits = incremental_splits(10, n_repeats=2, seed=1)
-    first = [s for s in splits if s["repeat"] == 0]
-    assert [s["n"] for s in first] == list(range(1, 10))
-    for s in first:
-        assert s["train"] == tuple(range(s["n"])) and s["test"] == s["n"]  # train 1..n, test n+1
-    for s in splits:
-        assert s["test"] not in s["train"] and len(s["train"]) == s["n"]
-    assert incremental_splits(10, 2, seed=1) == splits
-    with pytest.raises(ValueError):
-        incremental_splits(1)
-
-
-def test_rotated_orders_keep_the_date_order_from_another_start():
-    # a year: 8 visits, 4 starting points a quarter apart; each order is the date order wrapped around
-    splits = incremental_splits(8, n_repeats=4, orders="rotations")
-    starts = {s["repeat"]: s["train"][0] for s in splits if s["n"] == 1}
-    assert starts == {0: 0, 1: 2, 2: 4, 3: 6}
-    last = [s for s in splits if s["repeat"] == 3 and s["n"] == 7][0]
-    assert last["train"] == (6, 7, 0, 1, 2, 3, 4) and last["test"] == 5
-    assert [s for s in splits if s["repeat"] == 0] == [s for s in incremental_splits(8) if s["repeat"] == 0]
-    with pytest.raises(ValueError, match="repeat a start"):
-        incremental_splits(3, n_repeats=4, orders="rotations")
-    with pytest.raises(ValueError, match="orders must be one of"):
-        incremental_splits(8, 2, orders="random")
 
 
 def test_invariance_index_known_answers(rng):
@@ -260,8 +233,8 @@ def test_run_incremental_reads_the_sfa_models_out_again_under_their_own_names(wo
     monkeypatch.setattr(paths, "DATA", tmp_path)  # the cache goes beside the test, not into data/
 
     params = ModelParams(linear_dim=6, n_rows=4)
-    rows, results = run_incremental(world, ["fourier-position", "nn-fourier"], params=params, profile="quick",
-                                    show_progress=False, readouts=["codebook"])
+    rows, results = run_incremental(world, ["fourier-position", "nn-fourier"], n_repeats=1, params=params,
+                                    profile="quick", show_progress=False, readouts=["codebook"])
     names = [r["method"] for r in rows]
     assert names == ["fourier-position", "nn-fourier"] * 2 + ["fourier-position+codebook"] * 2  # n = 1, 2
     assert set(results) == {(m, 0, n) for m in ("fourier-position", "nn-fourier", "fourier-position+codebook")
@@ -270,3 +243,36 @@ def test_run_incremental_reads_the_sfa_models_out_again_under_their_own_names(wo
     np.testing.assert_array_equal(results[("fourier-position+codebook", 0, 2)].pred, alone.pred)
     assert method_and_readout("hierarchical-position+rbf") == ("hierarchical-position", "rbf")
     assert method_and_readout("nn-fourier") == ("nn-fourier", "linear")
+
+
+def test_run_incremental_records_each_split_and_tests_every_condition(world, tmp_path, monkeypatch):
+    """One order per condition by default: at the largest n every recording is tested once, and
+    each row says which recordings trained it."""
+    from sfaloc import paths
+    from sfaloc.localization.experiment import run_incremental
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)
+    n_rec = len(world.recordings)
+    rows, _ = run_incremental(world, ["nn-fourier"], params=ModelParams(linear_dim=6, n_rows=4), profile="quick",
+                              show_progress=False)
+    last = [r for r in rows if r["n"] == n_rec - 1]
+    assert sorted(r["test"] for r in last) == list(range(n_rec))
+    for r in rows:
+        train = [int(t) for t in r["train"].split()]
+        assert len(train) == r["n"] and r["test"] not in train
+
+
+def test_the_same_condition_control_tests_between_the_training_poses(world, tmp_path, monkeypatch):
+    from sfaloc import paths
+    from sfaloc.localization.experiment import same_condition_control
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)
+    params = ModelParams(linear_dim=6, n_rows=4)
+    ctl = same_condition_control(world, 2, params, profile="quick")
+    assert len(ctl["unseen"]) == len(ctl["same"]) == len(ctl["splits"]) == 2
+    assert [s["n"] for s in ctl["splits"]] == [1, 1]
+    same = run_method("fourier-position", world, (0,), 0, params=replace(params, interleave=True), profile="quick")
+    assert same.mean == ctl["same"][0]
+    assert len(same.true) == len(world.recordings[0].poses[1::2])  # the odd frames only
+    with pytest.raises(ValueError, match="also a training recording"):
+        run_method("fourier-position", world, (0,), 0, params=params, profile="quick")

@@ -50,8 +50,9 @@ def test_a_paper_spp_the_benchmark_did_not_render_is_an_error():
 def test_comparison_captions_explain_the_better_column():
     captions = dict(update_readme.TABLES)
     for name in ("table-06-comparisons.md", "table-08-differences-largest-n.md"):
-        assert "better: the method with the smaller mean error" in captions[name]
-        assert "no clear difference" in captions[name] and "clear:" not in captions[name]
+        assert "better: the method whose interval lies on its side of zero" in captions[name]
+        assert "95 % t interval" in captions[name] and "not distinguishable" in captions[name]
+        assert "clear" not in captions[name]
 
 
 def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():

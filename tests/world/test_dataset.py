@@ -409,6 +409,8 @@ def _profile(tmp_path, text):
     ("dataset: {name: ../x}\n", "dataset: name: a dataset name must be a plain folder name"),
     ("dataset: {name: x, colour: red}\n", "unknown dataset parameter(s) colour"),
     ("dataset: {name: x}\n99-nothing: {a: 1}\n", "names no notebook"),
+    ("dataset: {name: x}\nanalysis: {margin: 1}\n", "analysis: unknown key(s) 'margin'"),
+    ("dataset: {name: x}\nanalysis: {equivalence_margin_m: -1}\n", "equivalence_margin_m must be a number of metres > 0"),
     ("common: {dataset: x}\ndataset: {name: x}\n", "'common' is gone"),
     ("dataset: {name: x}\ndatasets: {x: {seed: 2}}\n", "used twice"),
     ("dataset: {name: x, seed: 1.5}\n", "seed must be a non-negative integer"),

@@ -40,6 +40,7 @@ import numpy as np
 from sfaloc import atomic
 from sfaloc.paths import BUILD, check_profile, figures_dir, shown
 from sfaloc.artefact.report_templates import FIGURES, INDEX, NOTEBOOK, NOTEBOOK_CSS, render_page
+from sfaloc.localization.analysis import DEFAULT_MARGIN_M, better_side, describe, paired_comparison, t_interval, trend
 from sfaloc.localization.summary import IncrementalSummary
 
 CLAIMS = [
@@ -53,43 +54,18 @@ CLAIMS = [
 ]
 
 
-#: The ``better`` of a :func:`paired_comparison` row whose difference is not clear.
-NO_CLEAR_DIFFERENCE = "no clear difference"
-
-
-def is_clear(d) -> bool:
-    """The project's rule for a difference bigger than its spread: paired differences ``d`` (one
-    per repeat: condition order or world, at least 3) all of one sign, and their mean more than
-    twice its standard error."""
-    d = np.asarray(d, dtype=float)
-    return bool(len(d) > 2 and (np.all(d < 0) or np.all(d > 0))
-                and abs(d.mean()) > 2 * d.std(ddof=1) / np.sqrt(len(d)))
-
-
-def paired_comparison(a: str, b: str, va, vb, n: int) -> dict:
-    """Compare the mean errors ``va`` of ``a`` and ``vb`` of ``b`` (metres, paired by repeat).
-
-    Returns the row notebooks 06 and 08 tabulate: means, mean and std of the differences a - b
-    (negative: a better) and ``better``: the name of the method with the smaller mean error when
-    the difference is clear (:func:`is_clear`), else :data:`NO_CLEAR_DIFFERENCE`.
-    """
-    va, vb = np.asarray(va, dtype=float), np.asarray(vb, dtype=float)
-    d = va - vb
-    better = (a if d.mean() < 0 else b) if is_clear(d) else NO_CLEAR_DIFFERENCE
-    return {"a": a, "b": b, "n": n, "mean_a_m": float(va.mean()), "mean_b_m": float(vb.mean()),
-            "diff_m": float(d.mean()), "spread_m": float(d.std()), "better": better}
-
-
-def better_side(row: dict) -> str | None:
-    """``"a"`` or ``"b"``: the side of a :func:`paired_comparison` row that is clearly better, or
-    ``None`` when the difference is not clear."""
-    return "a" if row["better"] == row["a"] else "b" if row["better"] == row["b"] else None
-
-
-def _direction(row: dict) -> str:
-    """``"<name> clearly better"`` or ``"no clear difference"``, for evidence texts."""
-    side = better_side(row)
-    return f"{row[side]} clearly better" if side else NO_CLEAR_DIFFERENCE
+#: C1 and C4: an SFA model "localizes" when the upper end of its error's interval over the splits
+#: lies below this fraction of the chance level (a quarter: within ~1.8 m of the place on the
+#: paper's 15 x 15 m garden, where always answering the centre errs ~7 m); below chance but not
+#: below this, the claim is only partly supported. Declared here, before any run, for every profile.
+LOCALIZES_FRACTION = 0.25
+#: C2's control: the Fourier model trained on one condition's even frames, tested on the odd
+#: frames of an unseen condition (a) and of the training condition itself (b), paired by split
+#: (notebook 06's rows of these names).
+C2_CONTROL = ("fourier-position n=1, unseen condition (between poses)",
+              "fourier-position n=1, same condition (between poses)")
+#: The baseline every claim names: the nearest-neighbour map on the raw Fourier magnitudes.
+BASELINE = "nn-fourier"
 
 
 def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
@@ -97,65 +73,118 @@ def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
     return [f"{cid}: {verdict} — {evidence}" for cid, verdict, evidence in _incremental_claims(summary)]
 
 
+def _interval(s: IncrementalSummary, method: str, n: int) -> tuple[float, float, float, int] | None:
+    """``(mean, low, high, splits)`` of ``method``'s error at ``n`` over its splits, or None."""
+    per = s.split_values(method, n)
+    if not per:
+        return None
+    mean, low, high = t_interval(list(per.values()))
+    return mean, low, high, len(per)
+
+
+def _fmt(iv) -> str:
+    mean, low, high, k = iv
+    ci = "no interval" if np.isnan(low) else f"95 % CI {low:.2f} to {high:.2f}"
+    return f"{mean:.2f} m ({ci}, {k} splits)"
+
+
+def _localizes(iv, chance: float) -> str:
+    """"yes" (interval below :data:`LOCALIZES_FRACTION` x chance), "partly" (below chance) or "no"."""
+    if iv is None or np.isnan(iv[2]):
+        return "no"
+    return "yes" if iv[2] < LOCALIZES_FRACTION * chance else "partly" if iv[2] < chance else "no"
+
+
+def _baseline_text(s: IncrementalSummary, method: str, n: int) -> str:
+    """``"; against the map (nn-fourier): difference ... "`` on the splits both ran, or ``""``."""
+    a, b = s.split_values(method, n), s.split_values(BASELINE, n)
+    reps = sorted(set(a) & set(b))
+    if not reps:
+        return ""
+    margin = next((c["margin_m"] for c in s.comparisons if "margin_m" in c), DEFAULT_MARGIN_M)  # the profile's
+    row = paired_comparison(method, BASELINE, [a[r] for r in reps], [b[r] for r in reps], n, margin_m=margin)
+    return f"; against the nearest-neighbour map ({BASELINE}, {row['mean_b_m']:.2f} m): {describe(row)}"
+
+
+_VERDICT = {"yes": "supported", "partly": "partly supported", "no": "not supported"}
+
+
 def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
+    """C1-C4 from a summary, each by its rule (the claims file states them, :data:`RULES`)."""
     out = []
     ns = s.ns
     if not ns:
         return [(c, "not testable here", "no incremental results") for c in ("C1", "C2", "C3", "C4")]
     chance, first, last = s.chance_m, ns[0], ns[-1]
-    fp_last, fp_first = s.mean("fourier-position", last), s.mean("fourier-position", first)
-    hp_last = s.mean("hierarchical-position", last)
-    run = [v for v in (fp_last, hp_last) if v is not None]
-    best = min(run) if run else None
-    if best is None:
-        out.append(("C1", "not testable here", "neither SFA model was run"))
+    # C1: the paper's SFA models (linear readout) at the largest n, against chance; the map named.
+    ivs = {m: _interval(s, m, last) for m in ("fourier-position", "hierarchical-position")}
+    ivs = {m: iv for m, iv in ivs.items() if iv is not None}
+    if not ivs:
+        out.append(("C1", "not testable here", "neither SFA model was run on every split"))
     else:
-        ok = best < 0.5 * chance
-        out.append(("C1", "supported" if ok else "not supported",
-                    f"best SFA model error on the unseen condition {best:.2f} m at n={last} vs chance {chance:.2f} m"))
-    if fp_first is not None:
-        deg = fp_first > 0.3 * chance
-        out.append(("C2", "supported" if deg else "not supported",
-                    f"Fourier model trained on one condition: {fp_first:.2f} m on another (chance {chance:.2f} m)"))
+        m = min(ivs, key=lambda k: ivs[k][2] if not np.isnan(ivs[k][2]) else np.inf)
+        ev = (f"{m} on the unseen condition at n={last}: {_fmt(ivs[m])}; chance {chance:.2f} m, "
+              f"'localizes' below {LOCALIZES_FRACTION * chance:.2f} m") + _baseline_text(s, m, last)
+        out.append(("C1", _VERDICT[_localizes(ivs[m], chance)], ev))
+    # C2: the unseen condition against held-out poses of the training condition itself.
+    ctl = s.comparison(*C2_CONTROL)
+    if ctl is None:
+        iv = _interval(s, "fourier-position", first)
+        ev = "no same-condition control in the results"
+        if iv is not None:
+            ev += f" (Fourier model trained on one condition: {_fmt(iv)} on another; chance {chance:.2f} m)"
+        out.append(("C2", "not testable here", ev))
     else:
-        out.append(("C2", "not testable here", "fourier-position not run"))
-    if fp_last is not None and len(ns) > 1:
-        cmp_n = s.comparison(f"fourier-position n={last}", f"fourier-position n={first}")
+        side = better_side(ctl)
+        ev = (f"Fourier model trained on one condition, tested between its poses: {ctl['mean_a_m']:.2f} m on an "
+              f"unseen condition vs {ctl['mean_b_m']:.2f} m on the training condition ({describe(ctl)})")
+        out.append(("C2", "supported" if side == "b" else "not supported", ev))
+    # C3: reordered better than concatenated at the largest n, and the error falls with n over the splits.
+    if len(ns) > 1 and s.split_values("fourier-position", last):
+        tr = trend({n: s.split_values("fourier-position", n) for n in ns
+                    if s.split_values("fourier-position", n)})
+        falls = tr is not None and not np.isnan(tr["ci_high_m"]) and tr["ci_high_m"] < 0
         cmp_c = s.comparison("fourier-position", "fourier-concatenated")
-        improves = cmp_n is not None and better_side(cmp_n) == "a"
-        beats = cmp_c is None or better_side(cmp_c) == "a"
-        ev = f"Fourier model {fp_first:.2f} m at n={first} -> {fp_last:.2f} m at n={last}"
-        if cmp_n is not None:
-            ev += (f" (paired difference {cmp_n['diff_m']:+.2f} m, spread {cmp_n['spread_m']:.2f} m: "
-                   f"{_direction(cmp_n)})")
+        beats = cmp_c is not None and better_side(cmp_c) == "a"
+        ev = "Fourier model: "
+        if tr is not None:
+            ci = "no interval" if np.isnan(tr["ci_low_m"]) else f"95 % CI {tr['ci_low_m']:+.3f} to {tr['ci_high_m']:+.3f}"
+            ev += (f"error slope {tr['slope_m']:+.3f} m per added condition over n={tr['ns'][0]}..{tr['ns'][-1]} "
+                   f"({ci}, {tr['splits']} splits)")
         if cmp_c is not None:
             ev += (f"; position-reordered vs concatenated at n={last}: {cmp_c['mean_a_m']:.2f} vs "
-                   f"{cmp_c['mean_b_m']:.2f} m ({_direction(cmp_c)})")
-        verdict = "supported" if improves and beats else ("partly supported" if improves or beats else "not supported")
+                   f"{cmp_c['mean_b_m']:.2f} m ({describe(cmp_c)})")
+        else:
+            ev += "; no concatenated control in the results"
+        verdict = "supported" if falls and beats else ("partly supported" if falls or beats else "not supported")
         out.append(("C3", verdict, ev))
     else:
         out.append(("C3", "not testable here", "needs at least two training-set sizes"))
-    # The hierarchical model may be trained at some n only (notebook 09): judge it at its largest n.
-    # Judged with the paper's linear readout and with the best of ours (rows hierarchical-position+<readout>):
-    # "performs well" holds outright when the paper's model localizes; only partly when it needs our readout.
-    hn = max((n for n in ns if s.mean("hierarchical-position", n) is not None), default=None)
+    # C4: the hierarchical model at its largest n; "supported" with the paper's linear readout,
+    # "partly" when only one of ours localizes; the map's ratio on the same splits.
+    hn = max((n for n in ns if s.split_values("hierarchical-position", n)), default=None)
     if hn is not None:
-        hp = s.mean("hierarchical-position", hn)
-        ours = {m.partition("+")[2]: s.mean(m, hn) for m in s.mean_error_m
-                if m.startswith("hierarchical-position+") and s.mean(m, hn) is not None}
-        ev = (f"hierarchical model on raw panoramas: {hp:.2f} m at n={hn} with the paper's linear readout "
-              f"({'' if hn == last else 'the largest n it was run at; '}chance {chance:.2f} m)")
-        best_ro = min(ours, key=ours.get) if ours else None
+        hp = _interval(s, "hierarchical-position", hn)
+        ev = (f"hierarchical model on raw panoramas at n={hn}"
+              f"{'' if hn == last else ' (the largest n it was run at)'}, the paper's linear readout: {_fmt(hp)}")
+        ours = {m.partition("+")[2]: _interval(s, m, hn) for m in s.per_split_m
+                if m.startswith("hierarchical-position+") and s.split_values(m, hn)}
+        best_ro = min(ours, key=lambda k: ours[k][0]) if ours else None
         if best_ro is not None:
-            ev += f"; with our {best_ro} readout {ours[best_ro]:.2f} m"
-            nn = s.mean("nn-fourier", hn)
-            if nn is not None:
-                ev += f" (nearest-neighbour map {nn:.2f} m, {ours[best_ro] / nn:.1f}x)" if nn > 0 else ""
-        if hp < 0.5 * chance:
+            ev += f"; with our {best_ro} readout {_fmt(ours[best_ro])}"
+            a, b = s.split_values(f"hierarchical-position+{best_ro}", hn), s.split_values(BASELINE, hn)
+            reps = sorted(set(a) & set(b))
+            if reps and np.mean([b[r] for r in reps]) > 0:
+                ratio = np.mean([a[r] for r in reps]) / np.mean([b[r] for r in reps])
+                ev += f" ({ratio:.1f}x the map's error on the same {len(reps)} splits)"
+        if _localizes(hp, chance) == "yes":
             verdict = "supported"
-        elif best_ro is not None and ours[best_ro] < 0.5 * chance:
+        elif best_ro is not None and _localizes(ours[best_ro], chance) == "yes":
             verdict = "partly supported"
             ev += ": only with a readout beyond the paper"
+        elif _localizes(hp, chance) == "partly":
+            verdict = "partly supported"
+            ev += ": better than chance, not to within a quarter of it"
         else:
             verdict = "not supported"
         out.append(("C4", verdict, ev))
@@ -164,8 +193,13 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
     return out
 
 
+#: C5's verdict when both ratios hold: what was measured is x86, not the paper's ARM board.
+C5_X86 = "supported on x86 only (no ARM board measured)"
+
+
 def timing_claim(t: dict | None) -> tuple[str, str, str]:
-    """Verdict for C5 from the timing notebook's results dict."""
+    """Verdict for C5 from the timing notebook's results dict: both hierarchical / Fourier ratios
+    (training, execution per frame) above 10, measured on this x86 machine (:data:`C5_X86`)."""
     if not t:
         return ("C5", "not testable here", "no timing results")
     ratio_exec = t.get("exec_ratio")
@@ -180,26 +214,33 @@ def timing_claim(t: dict | None) -> tuple[str, str, str]:
         ev += (f"; its robot path's positions lie within {agree['median_diff_m']:.2f} m (median) of the "
                f"experiment's, mean error {agree['mean_error_robot_m']:.2f} m vs "
                f"{agree['mean_error_experiment_m']:.2f} m")
-    return ("C5", "supported" if ok else "not supported", ev)
+    return ("C5", C5_X86 if ok else "not supported", ev)
 
 
 def seeds_check(verdict: str, evidence: str, seeds: dict) -> tuple[str, str]:
-    """C3 (verdict, evidence) extended by notebook 08: does reordering beat concatenation in
-    every seeded world? If not, a "supported" becomes "partly supported"."""
+    """C3 (verdict, evidence) extended by notebook 08: does reordering beat concatenation over the
+    seeded worlds (paired by world, :func:`sfaloc.localization.analysis.paired_comparison`)? If
+    not, a "supported" becomes "partly supported"."""
     last = max(seeds.get("ns") or [0])
     c = next((c for c in seeds.get("comparisons", []) if c["n"] == last and c["a"] == "fourier-position"
               and c["b"] == "fourier-concatenated"), None)
     if c is None:
         return verdict, evidence
-    side = better_side(c)
-    spread = (f"beyond the spread over worlds: {'reordered' if side == 'a' else 'concatenated'} clearly better"
-              if side else "within the spread over worlds")
     evidence += (f"; in {c['worlds']} other seeded worlds (notebook 08, smaller datasets) reordered beat "
-                 f"concatenated in {c['a_better_in']} at n={last}, mean difference reordered - concatenated "
-                 f"{c['diff_m']:+.2f} m ({spread})")
-    if verdict == "supported" and c["a_better_in"] < c["worlds"]:
+                 f"concatenated in {c['a_better_in']} at n={last}, reordered - concatenated {describe(c)} (worlds)")
+    if verdict == "supported" and better_side(c) != "a":
         verdict = "partly supported"
     return verdict, evidence
+
+
+#: The rules of the verdicts, printed above the claims table.
+RULES = (f"Rules, fixed before any run: intervals are 95 % Student-t intervals over distinct splits "
+         f"(sfaloc.localization.analysis). C1 and C4: an SFA model localizes when its error's interval lies "
+         f"below {LOCALIZES_FRACTION:g} x chance (below chance only: partly). C2: the unseen condition against "
+         f"held-out poses of the training condition. C3: reordered better than concatenated at the largest n "
+         f"and an error slope over n whose interval is below zero (one of the two: partly). C5: both time ratios "
+         f"above 10, on x86. Every comparison names the baseline ({BASELINE}: the nearest-neighbour map on "
+         f"raw Fourier magnitudes).")
 
 
 #: How a damaged result file is remade.
@@ -248,7 +289,7 @@ def _year_intro(year: IncrementalSummary | None) -> str:
     if year.n_repeats:
         text += (f"; means over {year.n_repeats} starting date{'s' if year.n_repeats != 1 else ''} "
                  "(cyclic rotations of the visit order)")
-    return text + ". A condition in the claims is a visit here; the thresholds are the same."
+    return text + ". A condition in the claims is a visit here; the rules are the same."
 
 
 def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
@@ -299,8 +340,8 @@ def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
                                                 for c in ("C1", "C2", "C3", "C4")])}
     header = ["| claim | verdict | evidence |", "|---|---|---|"]
     lines = [f"# The paper's claims and our evidence ({profile} profile)", "",
-             "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07, 08 and 09; "
-             "thresholds: an SFA model 'localizes' when its mean error is below half the chance level.", ""] + header
+             "Generated by `python -m sfaloc.artefact.report` from the result files of notebooks 06, 07, 08 and 09. "
+             + RULES, ""] + header
     lines += [f"| {cid}: {text} | **{verdicts[cid][0]}** | {verdicts[cid][1]} |" for cid, text in CLAIMS]
     lines += ["", YEAR_HEADING, "", _year_intro(year), ""] + header
     lines += [f"| {cid}: {text} | **{year_verdicts[cid][0]}** | {year_verdicts[cid][1]} |"

@@ -34,6 +34,7 @@ import numpy as np
 from sfaloc import atomic
 from sfaloc.cache import code_identity, digest
 from sfaloc.numerics import configuration_key
+from sfaloc.localization.analysis import incremental_splits
 from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
@@ -380,8 +381,11 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
     n_rec = len(ds.recordings)
     if not train or any(not 0 <= t < n_rec for t in train) or not 0 <= test < n_rec:
         raise ValueError(f"train {train} / test {test} must be recording indices in 0..{n_rec - 1}")
-    if test in train:
-        raise ValueError(f"test recording {test} is also a training recording; the paper tests on an unseen condition")
+    if test in train and not params.interleave:
+        # With interleave the test views are the recording's odd frames, which no training view is:
+        # a training condition's held-out poses (the same-condition control, same_condition_control).
+        raise ValueError(f"test recording {test} is also a training recording; the paper tests on an unseen condition "
+                         "(a training recording's own held-out poses need params.interleave=True)")
     key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-{digest(key, 20)}.npz"
@@ -427,50 +431,7 @@ def _load_result(path: Path) -> RunResult:
                      extra=meta["extra"], model_path=model_path, **arrays)
 
 
-# --- the incremental protocol -------------------------------------------------------------------
-#: How the repeats of the incremental protocol order the recordings (:func:`incremental_splits`).
-ORDERS = ("permutations", "rotations")
-
-
-def incremental_splits(n_recordings: int, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
-                       orders: str = "permutations") -> list[dict]:
-    """The paper's splits: train on the first n conditions, test on condition n+1, n = 1.. .
-
-    Repeat 0 uses the recordings in their natural order (condition 1, 2, ...). Every further
-    repeat uses another order, so that the spread over repeats shows how much a result depends on
-    which conditions happen to be seen first (the paper has one order; the repeats are ours):
-
-    - ``orders="permutations"``: a seeded random permutation of the conditions (the lighting
-      experiment, whose conditions have no order of their own);
-    - ``orders="rotations"``: the natural order started at another recording and wrapped around,
-      repeat r starting at recording ``round(r * n_recordings / n_repeats)`` (a year of visits:
-      the robot may begin its year in any season, but lives through it in date order). ``seed``
-      plays no part.
-
-    Returns a list of ``{"repeat", "n", "train": tuple, "test": int}`` dicts.
-    """
-    if n_recordings < 2:
-        raise ValueError(f"the protocol needs at least 2 recordings (train on 1, test on 1), got {n_recordings}")
-    if n_repeats < 1:
-        raise ValueError(f"n_repeats must be >= 1, got {n_repeats}")
-    if orders not in ORDERS:
-        raise ValueError(f"orders must be one of {', '.join(ORDERS)}, got {orders!r}")
-    if orders == "rotations" and n_repeats > n_recordings:
-        raise ValueError(f"{n_repeats} rotations of {n_recordings} recordings would repeat a start; "
-                         f"choose n_repeats <= {n_recordings}")
-    last = n_recordings - 1 if max_n <= 0 else min(max_n, n_recordings - 1)
-    rng = np.random.default_rng(seed)
-    splits = []
-    for rep in range(n_repeats):
-        if orders == "rotations":
-            order = np.roll(np.arange(n_recordings), -int(round(rep * n_recordings / n_repeats)))
-        else:
-            order = np.arange(n_recordings) if rep == 0 else rng.permutation(n_recordings)
-        for n in range(1, last + 1):
-            splits.append({"repeat": rep, "n": n, "train": tuple(int(i) for i in order[:n]), "test": int(order[n])})
-    return splits
-
-
+# --- the incremental protocol (its splits: sfaloc.localization.analysis) -------------------------
 #: The methods that :func:`run_incremental`'s ``readouts`` read out again: the paper's two SFA models.
 READOUT_METHODS = ("fourier-position", "hierarchical-position")
 
@@ -481,13 +442,14 @@ def method_and_readout(name: str) -> tuple[str, str]:
     return method, readout or "linear"
 
 
-def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int = 0,
+def run_incremental(ds, methods, n_repeats: int | None = None, seed: int = 0, max_n: int = 0,
                     params: ModelParams = ModelParams(), profile: str = "quick", show_progress: bool = True,
-                    slow_methods=(), slow_ns=(), slow_repeats: int = 0, orders: str = "permutations",
-                    readouts=()):
+                    slow_methods=(), slow_ns=(), slow_repeats: int = 0, readouts=()):
     """Run every method on every incremental split; returns ``(rows, results)``.
 
-    ``orders``: how the repeats order the recordings (:func:`incremental_splits`).
+    The splits are :func:`sfaloc.localization.analysis.incremental_splits`' ``n_repeats`` rotated
+    orders (``None``: one per recording, leave-one-condition-out at the largest n). Repeat ``r``
+    trains with seed ``seed + r`` (the shuffled control's order, the network's noise).
 
     ``readouts``: more readouts (names of :data:`sfaloc.localization.readout.READOUTS`, ours) of
     the methods of :data:`READOUT_METHODS` among ``methods``, run after them on the same splits:
@@ -497,14 +459,15 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
     ``slow_methods`` (e.g. the hierarchical ones) run only for the n in ``slow_ns`` (empty:
     all) and the first ``slow_repeats`` repeats (0: all), to bound the paper profile's time.
 
-    ``rows``: one dict per (method, repeat, n) with the mean, median and 95th-percentile error and
+    ``rows``: one dict per (method, repeat, n) with the split's training recordings (``train``,
+    space-separated indices in training order) and test recording, the mean, median and 95th-percentile error and
     the in-sample mean error in metres, how far the furthest raw answer lay outside the area
     (``outside_max_m``, before it was bounded) and the training time; ``results``: the matching :class:`RunResult` objects, keyed
     ``(method, repeat, n)``.
     """
     from sfaloc.progress import progress
 
-    splits = incremental_splits(len(ds.recordings), n_repeats, seed, max_n, orders)
+    splits = incremental_splits(len(ds.recordings), n_repeats, max_n)
     def wanted(m, s):
         if m not in slow_methods:
             return True
@@ -520,10 +483,29 @@ def run_incremental(ds, methods, n_repeats: int = 1, seed: int = 0, max_n: int =
         res = run_method(method, ds, s["train"], s["test"], params=replace(params, readout=ro) if ro != "linear" else params,
                          seed=seed + s["repeat"], profile=profile)
         results[(name, s["repeat"], s["n"])] = res
-        rows.append({"method": name, "repeat": s["repeat"], "n": s["n"], "test": s["test"],
+        rows.append({"method": name, "repeat": s["repeat"], "n": s["n"], "train": " ".join(map(str, s["train"])), "test": s["test"],
                      "mean_m": res.mean, "median_m": res.median, "p95_m": res.p95, "in_sample_m": res.in_sample_mean,
                      "outside_max_m": float(res.outside_m.max()), "train_s": res.seconds})
     return rows, results
+
+
+def same_condition_control(ds, n_repeats: int | None = None, params: ModelParams = ModelParams(), seed: int = 0,
+                           profile: str = "quick", method: str = "fourier-position") -> dict:
+    """Does a change of condition degrade ``method``? Its same-condition control at n = 1.
+
+    For each split at n = 1 (:func:`sfaloc.localization.analysis.incremental_splits`), ``method`` is
+    trained on the even frames of the one training recording and tested on the odd frames
+    (poses between the training poses, ``params.interleave``) of the unseen test recording and of
+    the training recording itself. Returns ``{"unseen": [mean error per split], "same": [...],
+    "splits": [...]}`` (metres), paired by split.
+    """
+    iparams = replace(params, interleave=True)
+    splits = [s for s in incremental_splits(len(ds.recordings), n_repeats, 1) if s["n"] == 1]
+    unseen, same = [], []
+    for s in splits:
+        unseen.append(run_method(method, ds, s["train"], s["test"], iparams, seed + s["repeat"], profile).mean)
+        same.append(run_method(method, ds, s["train"], s["train"][0], iparams, seed + s["repeat"], profile).mean)
+    return {"unseen": unseen, "same": same, "splits": splits}
 
 
 def error_detail(results: dict, methods, n: int) -> list[dict]:

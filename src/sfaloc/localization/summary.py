@@ -3,7 +3,9 @@
 the overview read from it, so that writer and readers cannot drift apart.
 
 Errors are in metres. A method's mean (and median) error at ``n`` training conditions is the
-mean over the condition orders of the per-run mean error on the unseen condition ``n + 1``.
+mean over the splits (condition orders, :func:`sfaloc.localization.analysis.incremental_splits`)
+of the per-run mean error on the unseen condition ``n + 1``; ``per_split_m`` keeps each split's,
+from which the claims compute their intervals (:mod:`sfaloc.localization.analysis`).
 """
 from __future__ import annotations
 
@@ -20,8 +22,11 @@ class IncrementalSummary:
         ns: the numbers of training conditions, ascending (the paper: 1..9).
         chance_m: the chance level (mean distance of the test positions to the training centroid).
         mean_error_m: ``{method: {str(n): mean error}}``; a method not run at some n has no entry.
-        comparisons: paired comparisons (:func:`sfaloc.artefact.report.paired_comparison` rows:
-            ``a``, ``b``, ``n``, ``mean_a_m``, ``mean_b_m``, ``diff_m``, ``spread_m``, ``better``, ...).
+        comparisons: paired comparisons (:func:`sfaloc.localization.analysis.paired_comparison` rows:
+            ``a``, ``b``, ``n``, ``splits``, ``mean_a_m``, ``mean_b_m``, ``diff_m``, ``ci_low_m``,
+            ``ci_high_m``, ``margin_m``, ``better``).
+        per_split_m: ``{method: {str(n): {str(repeat): mean error}}}``, each split's mean error.
+        tests: ``{str(n): {str(repeat): test recording}}``, which condition each split tested.
         median_error_m: as ``mean_error_m``, of the per-run median errors.
         interleaved: the test between the training poses at the largest n (rows of method, n,
             same_poses_mean_m, interleaved_mean_m, repeats).
@@ -33,6 +38,8 @@ class IncrementalSummary:
     mean_error_m: dict
     comparisons: list
     median_error_m: dict = field(default_factory=dict)
+    per_split_m: dict = field(default_factory=dict)
+    tests: dict = field(default_factory=dict)
     interleaved: list = field(default_factory=list)
     dataset: str = ""
     dataset_checksum: str = ""
@@ -49,20 +56,24 @@ class IncrementalSummary:
         if isinstance(self.chance_m, bool) or not isinstance(self.chance_m, (int, float)) \
                 or not math.isfinite(self.chance_m):
             raise ValueError(f"chance_m must be a finite number, got {self.chance_m!r}")
-        for name in ("mean_error_m", "median_error_m"):
+        for name in ("mean_error_m", "median_error_m", "per_split_m"):
             table = getattr(self, name)
             if not isinstance(table, dict) or not all(isinstance(v, dict) for v in table.values()):
                 raise ValueError(f"{name} must map each method to {{str(n): error}}, got {table!r}")
         if not isinstance(self.comparisons, list) or not all(isinstance(c, dict) for c in self.comparisons):
             raise ValueError("comparisons must be a list of comparison rows")
-        missing = [c for c in self.comparisons if not {"a", "b", "better"} <= set(c)]
+        missing = [c for c in self.comparisons if not {"a", "b", "better", "ci_low_m", "ci_high_m"} <= set(c)]
         if missing:
-            raise ValueError("a comparison row has no 'a', 'b' or 'better' column (written by an older "
-                             f"version of notebook 06): {missing[0]!r}")
+            raise ValueError("a comparison row has no 'a', 'b', 'better' or interval (ci_low_m, ci_high_m) column "
+                             f"(written by an older version of the notebook): {missing[0]!r}")
 
     def mean(self, method: str, n: int) -> float | None:
         """``method``'s mean error at ``n`` training conditions, or None if it was not run there."""
         return self.mean_error_m.get(method, {}).get(str(n))
+
+    def split_values(self, method: str, n: int) -> dict[int, float]:
+        """``{repeat: mean error}`` of ``method`` at ``n`` (empty if it was not run there)."""
+        return {int(r): float(v) for r, v in self.per_split_m.get(method, {}).get(str(n), {}).items()}
 
     def comparison(self, a: str, b: str) -> dict | None:
         """The comparison row of ``a`` against ``b``, or None."""

@@ -1,0 +1,128 @@
+"""Settings chosen inside the training conditions: never with the test condition.
+
+Several methods have a setting that someone has to choose: the codebook readout's number of
+prototypes and neighbours, the RBF readout's ridge, the kNN readout's k, the map's number of
+neighbours and whether its features are brightness-normalised. :func:`choose` chooses each one the
+same way, for our methods and the baselines alike, from the split's ``n`` training conditions only:
+
+1. hold out one training condition ``v`` (up to :data:`MAX_FOLDS` of them, spread evenly over the
+   training order), train the method with every candidate setting on the other ``n - 1``
+   conditions (in their training order) and measure its mean error on ``v``;
+2. choose the candidate with the smallest mean error over the held-out conditions (ties: the one
+   listed first, the grid's default);
+3. the caller trains on all ``n`` conditions with that setting and tests once on the unseen one.
+
+With one training condition there is nothing to hold out: the grid's first candidate (our
+default, declared before any run) is used, and the choice says so.
+
+One exception, stated: the hierarchical network is not trained again per fold (each training
+takes tens of seconds and the folds would multiply the notebook's time several times over). For
+it the held-out condition is held out of the *readout* only: the readout is fitted on the network's
+outputs of the other training conditions and scored on the held-out condition's outputs, of a
+network that was trained on all ``n``. Its validation errors are therefore optimistic, and are
+reported as such.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+#: At most this many training conditions are held out in turn (evenly spread over the order).
+MAX_FOLDS = 3
+
+#: The candidates of each chosen setting: ``{(kind, readout): [ModelParams field values]}``. The
+#: first candidate is the default, used where nothing can be held out. ``kind`` is the method's
+#: family (``"fourier"``, ``"hierarchical"``, ``"pca"``, ``"nn"``); a readout's own parameters are
+#: ``readout_options`` (:func:`sfaloc.localization.readout.make_readout`).
+_READOUT_GRIDS = {
+    "codebook": [{"n_centres": c, "k": k} for c, k in ((500, 3), (500, 1), (200, 3), (200, 1))],
+    "rbf": [{"alpha": a} for a in (1e-3, 1e-4, 1e-2)],
+    "knn": [{"k": k} for k in (5, 1, 3, 10)],
+    "quadratic": [{"alpha": a} for a in (1e-6, 1e-3)],
+}
+#: The map's candidates: neighbours averaged, and raw or row-normalised magnitudes.
+MAP_GRID = [{"nn_k": k, "normalise": nm} for nm in (False, True) for k in (1, 3, 5)]
+
+
+def grid(method: str, readout: str) -> list[dict]:
+    """The candidates (ModelParams field values) :func:`choose` tries for ``method`` read out by
+    ``readout``; empty when nothing is chosen (the paper's linear readout, the raw map)."""
+    kind = method.split("-")[0]
+    if method == "nn-fourier-selected":
+        return [dict(c) for c in MAP_GRID]
+    if kind == "nn":
+        return []
+    return [{"readout_options": tuple(sorted(c.items()))} for c in _READOUT_GRIDS.get(readout, [])]
+
+
+def folds(train: tuple) -> list[int]:
+    """The training conditions held out in turn: up to :data:`MAX_FOLDS`, evenly spread over the
+    training order (all of them for ``n <= MAX_FOLDS``; none for ``n = 1``)."""
+    n = len(train)
+    if n < 2:
+        return []
+    if n <= MAX_FOLDS:
+        return list(train)
+    return [train[int(round(i * (n - 1) / (MAX_FOLDS - 1)))] for i in range(MAX_FOLDS)]
+
+
+def describe_candidate(c: dict) -> str:
+    """A candidate in words: ``"n_centres=500, k=3"``."""
+    items = list(c.get("readout_options", ())) + [(k, v) for k, v in c.items() if k != "readout_options"]
+    return ", ".join(f"{k}={v}" for k, v in items)
+
+
+def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick") -> dict | None:
+    """Choose ``method``'s setting (with ``params.readout``) on the training conditions ``train``.
+
+    Returns ``None`` when the method has nothing to choose (:func:`grid`), else
+    ``{"chosen": candidate, "chosen_text", "scores": [{"candidate", "validation_mean_m"}],
+    "held_out": [conditions], "how": text}``; the candidate is a dict of ModelParams values.
+    """
+    from sfaloc.localization.experiment import run_method
+
+    cands = grid(method, params.readout)
+    if not cands:
+        return None
+    train = tuple(int(t) for t in train)
+    held = folds(train)
+    base = replace(params, select=False)
+    if not held:
+        return {"chosen": cands[0], "chosen_text": describe_candidate(cands[0]), "scores": [], "held_out": [],
+                "how": "one training condition: nothing to hold out, the default"}
+    kind = method.split("-")[0]
+    scores = []
+    for c in cands:
+        p = replace(base, **c)
+        if kind == "hierarchical":
+            errs = _readout_only(method, ds, train, held, p, seed, profile)
+        else:
+            errs = [run_method(method, ds, tuple(t for t in train if t != v), v, p, seed, profile).mean for v in held]
+        scores.append({"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(errs))})
+    best = int(np.argmin([s["validation_mean_m"] for s in scores]))  # first of equals: the default
+    how = ("held out of the readout only (the network trained on all n)" if kind == "hierarchical"
+           else "trained on the other training conditions")
+    return {"chosen": cands[best], "chosen_text": describe_candidate(cands[best]), "scores": scores,
+            "held_out": held, "how": how}
+
+
+def _readout_only(method, ds, train, held, params, seed, profile) -> list[float]:
+    """Mean errors on each held-out training condition of ``params``' readout fitted on the other
+    conditions' outputs of ``method``'s model trained on all of ``train``."""
+    from sfaloc.localization.experiment import bounded_answers, run_method
+    from sfaloc.localization.readout import make_readout
+    from sfaloc.localization.regression import localization_errors
+
+    # The model trained on all n (any test recording: the training outputs do not depend on it).
+    other = next(r for r in range(len(ds.recordings)) if r not in train)
+    res = run_method(method, ds, train, other, replace(params, readout="linear", readout_options=()), seed, profile)
+    cond = res.train_conditions
+    errs = []
+    for v in held:
+        fit, val = cond != v, cond == v
+        ro = make_readout(params.readout, **dict(params.readout_options)).fit(res.train_outputs[fit],
+                                                                             res.train_positions[fit])
+        pred, _ = bounded_answers(ro.predict(res.train_outputs[val]))
+        errs.append(float(localization_errors(pred, res.train_positions[val]).mean()))
+    return errs
