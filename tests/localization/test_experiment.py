@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from altered_dataset import with_test_images  # tests/altered_dataset.py
 
 from sfaloc.localization.experiment import (ModelParams, delta_of, invariance_index, run_method,
                                             variance_explained)
@@ -116,17 +117,6 @@ def test_a_readout_is_a_model_parameter_and_the_map_has_none(year_world):
     assert not np.array_equal(lin.pred, rbf.pred)
 
 
-def _with_test_images(ds, test: int, panoramas: np.ndarray):
-    """A copy of dataset ``ds`` whose recording ``test`` shows ``panoramas`` (same poses), with an
-    identity of its own so that no cached feature of ``ds`` is taken for it."""
-    from dataclasses import replace as dc_replace
-
-    recs = list(ds.recordings)
-    recs[test] = dc_replace(recs[test], panoramas=panoramas)
-    manifest = {**ds.manifest, "checksums": {**ds.manifest["checksums"], "altered": f"test {test}"}}
-    return dc_replace(ds, recordings=recs, manifest=manifest)
-
-
 def test_no_answer_outside_the_area_and_unusual_images_are_flagged(world):
     """A test image unlike any training image (the panoramas turned upside down and inverted) makes
     the paper's linear readout extrapolate; the answers stay in the area, and the run says by how
@@ -136,7 +126,7 @@ def test_no_answer_outside_the_area_and_unusual_images_are_flagged(world):
     params = ModelParams(linear_dim=10, n_rows=10)
     train, test = (0, 1), 2
     normal = run_method("fourier-position", world, train, test, params=params, use_cache=False)
-    odd = _with_test_images(world, test, 255 - world.recordings[test].panoramas[:, ::-1])
+    odd = with_test_images(world, test, 255 - world.recordings[test].panoramas[:, ::-1])
     wild = run_method("fourier-position", odd, train, test, params=params, use_cache=False)
     for res in (normal, wild):
         assert np.abs(res.pred).max() <= AREA_SIZE / 2
@@ -211,11 +201,12 @@ def test_every_readout_of_a_model_shares_its_cached_training(world, tmp_path, mo
     fits = []
     real = experiment.make_model
     monkeypatch.setattr(experiment, "make_model", lambda *a, **k: fits.append(a) or real(*a, **k))
-    cb = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"), profile="quick")
+    cb = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook", select=False),
+                    profile="quick")
     assert fits == []  # nothing trained again
     assert cb.model_path == lin.model_path and cb.load_model().nbytes == lin.load_model().nbytes
     np.testing.assert_array_equal(cb.test_outputs, lin.test_outputs)
-    fresh = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"),
+    fresh = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook", select=False),
                        use_cache=False)
     np.testing.assert_array_equal(cb.pred, fresh.pred)
     assert len(fits) == 1

@@ -53,19 +53,25 @@ def nearest(queries: np.ndarray, points: np.ndarray, k: int = 1, points_sq: np.n
 
 
 class NearestNeighbourLocalizer:
-    """1-nearest-neighbour localization in feature space.
+    """Nearest-neighbour localization in feature space: the position of the nearest training
+    image, or with ``k > 1`` the mean position of the ``k`` nearest.
 
     Parameters
     ----------
+    k : int
+        Training images whose positions are averaged (1: the raw map, one view).
     chunk_size : int
         Test vectors processed per block; the distance block is ``chunk_size x N_train``
         float64 (1024 x 2790 is 23 MB), so memory stays small for any test set size.
     """
 
-    def __init__(self, chunk_size: int = CHUNK_SIZE):
+    def __init__(self, chunk_size: int = CHUNK_SIZE, k: int = 1):
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
             raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+            raise ValueError(f"k must be a positive integer, got {k!r}")
         self.chunk_size = int(chunk_size)
+        self.k = int(k)
         self.train_features_: np.ndarray | None = None
         self.train_xy_: np.ndarray | None = None
 
@@ -96,9 +102,16 @@ class NearestNeighbourLocalizer:
         return idx, dist
 
     def predict(self, test_features: np.ndarray) -> np.ndarray:
-        """Positions ``(M, 2)`` (metres) of the nearest training images of ``test_features (M, d)``."""
-        idx, _ = self.kneighbors(test_features)
-        return self.train_xy_[idx]
+        """Positions ``(M, 2)`` (metres) of the nearest training images of ``test_features (M, d)``
+        (with ``k > 1``: the mean position of the ``k`` nearest)."""
+        if self.k == 1:
+            idx, _ = self.kneighbors(test_features)
+            return self.train_xy_[idx]
+        self._check_fitted()
+        t = _as_2d(test_features, "test_features", self.train_features_.shape[1])
+        k = min(self.k, len(self.train_features_))
+        idx, _ = nearest(t, self.train_features_, k, self._sq, self.chunk_size)
+        return self.train_xy_[idx].mean(axis=1)
 
 
 class PCARegressor:

@@ -17,7 +17,11 @@ Methods (see :data:`METHODS`):
                             position-reordered. The paper's raw-image model.
 - ``hierarchical-concatenated`` the network, no reordering.
 - ``nn-fourier``            nearest neighbour on the Fourier features ("Fourier signature"
-                            place recognition): the position of the most similar training view.
+                            place recognition): the position of the most similar training view
+                            (the raw map: 1 neighbour, raw magnitudes).
+- ``nn-fourier-selected``   the same map with its neighbours and its feature normalisation
+                            chosen on the training conditions (:mod:`sfaloc.localization.selection`):
+                            the strongest baseline.
 - ``pca-fourier``           PCA of the Fourier features to the same number of outputs + the
                             same regression: is slowness needed at all?
 """
@@ -38,15 +42,15 @@ from sfaloc.localization.analysis import incremental_splits
 from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
-           "hierarchical-concatenated", "nn-fourier", "pca-fourier")
+           "hierarchical-concatenated", "nn-fourier", "nn-fourier-selected", "pca-fourier")
 # The modules each method's path runs: their code identity (comments and docstrings aside) is
 # part of the method's cache key, so an edit to the hierarchy leaves the Fourier results valid.
 # the odometry of a drift sweep (ModelParams.odometry_level) is drawn by the trajectory module
 _SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression",
-           "sfaloc.localization.readout", "sfaloc.world.trajectory")
+           "sfaloc.localization.readout", "sfaloc.localization.selection", "sfaloc.world.trajectory")
 _CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
          "hierarchical": _SHARED + ("sfaloc.sfa",),
-         "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines"),
+         "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines", "sfaloc.localization.selection"),
          "pca": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines")}
 
 
@@ -85,6 +89,15 @@ class ModelParams:
         normalise: divide every panorama row by its mean brightness before any method sees it
             (:func:`sfaloc.localization.fourier.normalise_row_brightness`; an ablation of ours:
             what a one-line invariance buys, against what SFA learns).
+        readout_options: the readout's own parameters, ``(name, value)`` pairs for
+            :func:`sfaloc.localization.readout.make_readout` (empty: its defaults).
+        nn_k: the nearest-neighbour map's answer is the mean position of this many nearest
+            training views (1: the raw map's one view).
+        select: choose ``readout_options`` (or the map's ``nn_k`` and ``normalise``) on the
+            training conditions before training (:func:`sfaloc.localization.selection.choose`),
+            wherever the method has a setting to choose; what was chosen, and the validation
+            scores, are in :attr:`RunResult.extra` ``["selection"]``. ``False``: use the given
+            ``readout_options`` as they are (a sensitivity table, or the selection's own folds).
 
     Every method's answers are kept inside the robot's known area
     (:data:`sfaloc.world.trajectory.AREA_SIZE`, :func:`sfaloc.localization.readout.bound_to_area`);
@@ -103,6 +116,9 @@ class ModelParams:
     readout: str = "linear"
     expansion: str = "quadratic"
     normalise: bool = False
+    readout_options: tuple = ()
+    nn_k: int = 1
+    select: bool = True
 
     def __post_init__(self):
         from sfaloc.localization.readout import READOUTS
@@ -113,6 +129,16 @@ class ModelParams:
             raise ValueError(f"unknown expansion {self.expansion!r}; choose one of {', '.join(EXPANSIONS)}")
         if not isinstance(self.normalise, bool):
             raise ValueError(f"normalise must be True or False, got {self.normalise!r}")
+        if not isinstance(self.select, bool):
+            raise ValueError(f"select must be True or False, got {self.select!r}")
+        if isinstance(self.nn_k, bool) or not isinstance(self.nn_k, int) or self.nn_k < 1:
+            raise ValueError(f"nn_k must be a positive integer, got {self.nn_k!r}")
+        opts = self.readout_options.items() if isinstance(self.readout_options, dict) else self.readout_options
+        try:
+            opts = tuple(sorted((str(k), v) for k, v in opts))
+        except (TypeError, ValueError):
+            raise ValueError(f"readout_options must be (name, value) pairs, got {self.readout_options!r}") from None
+        object.__setattr__(self, "readout_options", opts)  # one canonical form: sorted pairs (the cache key)
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -133,6 +159,7 @@ class RunResult:
         train_positions: (N_train, 2) true positions of the training images.
         delta: (k,) Delta values of the training outputs in training order (SFA only).
         seconds: training time (fresh computation; from the cache it is the stored value).
+        train_conditions: (N_train,) the recording each training image came from, in training order.
         in_sample_errors: (N_train,) errors of the same model on its own training images, metres
             (what the readout loses, beside what the unseen condition costs: :attr:`errors`).
         novelty: (N,) per test image, how far what the method reads of it (SFA outputs, PCA
@@ -157,6 +184,7 @@ class RunResult:
     delta: np.ndarray
     seconds: float
     in_sample_errors: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    train_conditions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     novelty: np.ndarray = field(default_factory=lambda: np.zeros(0))
     outside_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra: dict = field(default_factory=dict)
@@ -326,13 +354,14 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     true_xy = [ds.recordings[r].poses[tr, :2] for r in train]
     pos_chunks = gather(seq, true_xy)
     train_pos = np.concatenate(pos_chunks)
+    train_cond = np.concatenate(gather(seq, [np.full(len(x), r) for x, r in zip(local, train)]))
     test_x = feats[test][te]
     true = ds.recordings[test].poses[te, :2]
     t0 = time.perf_counter()
     model, model_path, delta = None, None, np.zeros(0)
     if kind == "nn":
         train_x = np.concatenate(chunks)
-        nn = NearestNeighbourLocalizer().fit(train_x, train_pos)
+        nn = NearestNeighbourLocalizer(k=params.nn_k).fit(train_x, train_pos)
         seconds = time.perf_counter() - t0
         raw, raw_in = nn.predict(test_x), nn.predict(train_x)
         train_out = test_out = np.zeros((0, 0))
@@ -348,7 +377,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
                                                                                       test_x, stored)
         # the linear readout of PCA's components is PCARegressor's own regression
         readout = reader.regressor_ if kind == "pca" and params.readout == "linear" else \
-            make_readout(params.readout).fit(train_out, train_pos)
+            make_readout(params.readout, **dict(params.readout_options)).fit(train_out, train_pos)
         raw, raw_in = readout.predict(test_out), readout.predict(train_out)
         novel = novelty(test_out, train_out)
     pred, outside = bounded_answers(raw)
@@ -357,6 +386,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     return RunResult(method=method, train=tuple(int(t) for t in train), test=int(test), pred=pred, true=true,
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds), in_sample_errors=in_sample,
+                     train_conditions=train_cond,
                      novelty=novel, outside_m=outside, extra={"sequence": seq.summary()}, model=model,
                      model_path=model_path)
 
@@ -386,6 +416,17 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         # a training condition's held-out poses (the same-condition control, same_condition_control).
         raise ValueError(f"test recording {test} is also a training recording; the paper tests on an unseen condition "
                          "(a training recording's own held-out poses need params.interleave=True)")
+    if params.select:
+        from sfaloc.localization.selection import choose, grid
+
+        if not grid(method, params.readout):  # nothing to choose: the plain run (one cache entry)
+            return run_method(method, ds, train, test, replace(params, select=False), seed, profile, use_cache)
+        # choose the setting on the training conditions, then train on all of them and test once
+        choice = choose(method, ds, train, params, seed, profile, test, use_cache)
+        res = run_method(method, ds, train, test, replace(params, select=False, **choice["chosen"]), seed, profile,
+                         use_cache)
+        res.extra = {**res.extra, "selection": choice}
+        return res
     key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-{digest(key, 20)}.npz"
@@ -417,7 +458,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
 
 
 _ARRAYS = ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta",
-           "in_sample_errors", "novelty", "outside_m")
+           "in_sample_errors", "train_conditions", "novelty", "outside_m")
 
 
 def _load_result(path: Path) -> RunResult:

@@ -25,7 +25,7 @@ def training_map(ds, train, params: ModelParams):
     feats = model_inputs(ds, "fourier", params)
     train_x = np.concatenate([feats[r] for r in train])
     train_xy = np.concatenate([ds.recordings[r].poses[:, :2] for r in train])
-    return NearestNeighbourLocalizer().fit(train_x, train_xy), train_x
+    return NearestNeighbourLocalizer(k=params.nn_k).fit(train_x, train_xy), train_x
 
 
 def panoramas_of(omni: np.ndarray) -> np.ndarray:
@@ -44,13 +44,19 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     """Answers of the trained run ``res`` (of ``ds`` with ``params``) for ``panoramas`` ``(K, 60, 600)``.
 
     Methods: the SFA models (``fourier-*``, ``hierarchical-*``, with ``params.readout``) and the
-    nearest-neighbour map (``nn-fourier``: its map is the run's training recordings). Returns
+    nearest-neighbour maps (``nn-fourier*``: the map is the run's training recordings). A setting
+    the run chose on its training conditions (``res.extra["selection"]``) is applied as it was. Returns
     ``{"pred": (K, 2) metres inside the area, "outside_m": (K,), "novelty": (K,)}`` as
     :class:`RunResult` defines them.
     """
     from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
     from sfaloc.localization.readout import make_readout, novelty
 
+    from dataclasses import replace
+
+    sel = res.extra.get("selection") if isinstance(res.extra, dict) else None
+    if sel:
+        params = replace(params, select=False, **sel["chosen"])
     kind = res.method.split("-")[0]
     if kind not in ("fourier", "hierarchical", "nn"):
         raise ValueError(f"{res.method}: only the SFA models and nn-fourier localize new views here")
@@ -69,7 +75,8 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
         novel = novelty(x, train_x)
     else:
         out = res.load_model().transform(x)
-        raw = make_readout(params.readout).fit(res.train_outputs, res.train_positions).predict(out)
+        readout = make_readout(params.readout, **dict(params.readout_options))
+        raw = readout.fit(res.train_outputs, res.train_positions).predict(out)
         novel = novelty(out, res.train_outputs)
     pred, outside = bounded_answers(raw)
     return {"pred": pred, "outside_m": outside, "novelty": novel}

@@ -355,9 +355,9 @@ class CodebookReadout(Readout):
     k : int
         Prototypes averaged per prediction (fewer if fewer prototypes remain). The default, 3,
         interpolates between neighbouring places; k = 1 snaps every answer to one prototype's
-        place. Both defaults were chosen looking at the paper profile's runs (notebook 10 shows
-        the error for 200 and 500 prototypes and k = 1 and 3 beside them, so that the choice's
-        effect is visible).
+        place. The experiments do not use these defaults as they are: they choose both per split
+        on the training conditions (:mod:`sfaloc.localization.selection`), and use the defaults
+        only where nothing can be held out (one training condition).
     seed : int
         Seed of the k-means.
 

@@ -73,8 +73,13 @@ def describe_candidate(c: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in items)
 
 
-def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick") -> dict | None:
+def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick", test: int | None = None,
+           use_cache: bool = True) -> dict | None:
     """Choose ``method``'s setting (with ``params.readout``) on the training conditions ``train``.
+
+    ``test``: the split's test recording, used for one thing only: the hierarchical network's
+    model trained on all of ``train`` is the split's own (cached) one, whose training outputs do
+    not depend on the test images. Nothing of the test recording is scored.
 
     Returns ``None`` when the method has nothing to choose (:func:`grid`), else
     ``{"chosen": candidate, "chosen_text", "scores": [{"candidate", "validation_mean_m"}],
@@ -96,9 +101,10 @@ def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick"
     for c in cands:
         p = replace(base, **c)
         if kind == "hierarchical":
-            errs = _readout_only(method, ds, train, held, p, seed, profile)
+            errs = _readout_only(method, ds, train, held, p, seed, profile, test, use_cache)
         else:
-            errs = [run_method(method, ds, tuple(t for t in train if t != v), v, p, seed, profile).mean for v in held]
+            errs = [run_method(method, ds, tuple(t for t in train if t != v), v, p, seed, profile, use_cache).mean
+                    for v in held]
         scores.append({"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(errs))})
     best = int(np.argmin([s["validation_mean_m"] for s in scores]))  # first of equals: the default
     how = ("held out of the readout only (the network trained on all n)" if kind == "hierarchical"
@@ -107,16 +113,17 @@ def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick"
             "held_out": held, "how": how}
 
 
-def _readout_only(method, ds, train, held, params, seed, profile) -> list[float]:
+def _readout_only(method, ds, train, held, params, seed, profile, test, use_cache) -> list[float]:
     """Mean errors on each held-out training condition of ``params``' readout fitted on the other
     conditions' outputs of ``method``'s model trained on all of ``train``."""
     from sfaloc.localization.experiment import bounded_answers, run_method
     from sfaloc.localization.readout import make_readout
     from sfaloc.localization.regression import localization_errors
 
-    # The model trained on all n (any test recording: the training outputs do not depend on it).
-    other = next(r for r in range(len(ds.recordings)) if r not in train)
-    res = run_method(method, ds, train, other, replace(params, readout="linear", readout_options=()), seed, profile)
+    # The model trained on all n: the split's own (its training outputs do not depend on the test recording).
+    other = test if test is not None else next(r for r in range(len(ds.recordings)) if r not in train)
+    res = run_method(method, ds, train, other, replace(params, readout="linear", readout_options=()), seed, profile,
+                     use_cache)
     cond = res.train_conditions
     errs = []
     for v in held:
@@ -126,3 +133,30 @@ def _readout_only(method, ds, train, held, params, seed, profile) -> list[float]
         pred, _ = bounded_answers(ro.predict(res.train_outputs[val]))
         errs.append(float(localization_errors(pred, res.train_positions[val]).mean()))
     return errs
+
+
+def selection_rows(results: dict) -> list[dict]:
+    """One row per run that chose a setting: ``results`` as ``{(name, repeat, n): RunResult}``
+    (:func:`sfaloc.localization.experiment.run_incremental`). Columns: ``method``, ``n``, ``repeat``,
+    ``train``, ``test``, ``held_out``, ``chosen``, ``how`` and ``validation`` (every candidate's
+    mean error on the held-out training conditions, metres, in the grid's order)."""
+    rows = []
+    for (name, rep, n), res in sorted(results.items(), key=lambda kv: (kv[0][0], kv[0][2], kv[0][1])):
+        sel = res.extra.get("selection") if isinstance(res.extra, dict) else None
+        if not sel:
+            continue
+        rows.append({"method": name, "n": int(n), "repeat": int(rep), "train": " ".join(map(str, res.train)),
+                     "test": int(res.test), "held_out": " ".join(map(str, sel["held_out"])) or "none",
+                     "chosen": sel["chosen_text"], "how": sel["how"],
+                     "validation": "; ".join(f"{s['candidate']}: {s['validation_mean_m']:.3f}" for s in sel["scores"])
+                     or "none"})
+    return rows
+
+
+def chosen_counts(rows: list[dict]) -> list[dict]:
+    """How often each setting was chosen, per method and n (rows of :func:`selection_rows`)."""
+    counts: dict = {}
+    for r in rows:
+        key = (r["method"], r["n"], r["chosen"])
+        counts[key] = counts.get(key, 0) + 1
+    return [{"method": m, "n": n, "chosen": c, "splits": k} for (m, n, c), k in sorted(counts.items())]
