@@ -26,19 +26,18 @@ datasets:
 # of the paper's 279 poses on the loop (~0.18 m), a difference a robot on the route would not notice.
 analysis:
   equivalence_margin_m: 0.10
-03-reordering:
+# The paper's Fourier model, for every notebook that has these parameters: 30 rows x 15 magnitudes
+# = 450 inputs (our reading of the paper's 450), linear SFA 450 -> 20, quadratic SFA 20 -> 8.
+model:
   linear_dim: 20       # paper: linear SFA 450 -> 20
   n_rows: 30           # our reading of the paper's 450 inputs: 30 rows x 15 magnitudes
+  output_dim: 8        # paper: the 8 slowest outputs are regressed to x and y
 04-fourier:
-  linear_dim: 20
-  n_rows: 30
   place: 20
 05-hierarchical:
   n_train: 3          # ours: 3 conditions keep the 4x rotated training set ~3350 images
   n_rotations: 4
 06-incremental:
-  linear_dim: 20       # paper: linear SFA 450 -> 20, quadratic SFA 20 -> 8
-  n_rows: 30           # 30 rows x 15 magnitudes = 450
   # the condition orders: one per condition (the notebook's default), so that at n = 9 every condition is
   # the test condition once (leave-one-condition-out)
   hier_repeats: 5      # ours: the hierarchical network on the first 5 orders, 5 distinct test conditions (time)
@@ -46,20 +45,14 @@ analysis:
 07-timing:
   n_train: 3
   frames: 50
-08-dataset-seeds:
-  linear_dim: 10       # the quick profile's model (150 Fourier inputs), which 100 images per condition support
+08-dataset-seeds:      # not the model above: the quick profile's (150 Fourier inputs), which 100 images per condition support
+  linear_dim: 10
   n_rows: 10
 09-year:
   year_dataset: paper-year
-  n_starts: 4          # ours: the date order begun in each quarter of the year (paired rule over 4 orders)
-  linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
-  n_rows: 30
+  n_starts: 4          # ours: the date order begun in each quarter of the year (4 splits per n)
   hier_ns: [1, 7, 12, 17, 23] # ours: the network at five points of the year (those of table-09-error-summary)
 10-readout:
-  linear_dim: 20       # the paper's model: 30 rows x 15 magnitudes = 450 -> linear 20 -> quadratic 8
-  n_rows: 30
   hier_repeats: 5      # as notebook 06's hier_repeats (the orders are notebook 06's: its cache entries are shared)
 11-harder-tests:
   every: 6             # ours: 47 of the 279 poses per test set (13 sets, ~560 views rendered, a few minutes)
-  linear_dim: 20       # the paper's model (the runs of notebooks 06 and 10, from the cache)
-  n_rows: 30

@@ -22,18 +22,15 @@ datasets:              # notebook 08: the same generator, other seeds
   quick-year: {seed: 0, conditions: year, n_conditions: 6, n_poses: 60, resolution: 96, spp: 2, route_noise: 0.3, odometry_noise: 1.0}
 analysis:              # how comparisons are worded: "equivalent" within +-0.10 m (params/paper.yaml says why)
   equivalence_margin_m: 0.10
-03-reordering:
-  linear_dim: 10
-  n_rows: 10
-04-fourier:
-  linear_dim: 10
-  n_rows: 10
-06-incremental:
+model:                 # the Fourier model of every notebook that has it: 10 rows x 15 = 150 inputs -> 10 -> 8 (fewer inputs than training images)
   linear_dim: 10
   n_rows: 10
 07-timing:
   n_train: 2
   frames: 20
-08-dataset-seeds:
+08-dataset-seeds:      # smaller worlds (3 x 80 views), a smaller model: 5 rows x 15 = 75 inputs -> 8
   linear_dim: 8
   n_rows: 5
+09-year:               # the quick year's 60 views per visit: 4 rows x 15 = 60 inputs -> 8
+  linear_dim: 8
+  n_rows: 4

@@ -55,7 +55,7 @@ def test_profile_sections_are_declared(profile):
 
     data = yaml.safe_load((PARAMS / f"{profile}.yaml").read_text())
     stems = {p.stem for p in NOTEBOOK_FILES}
-    assert set(data) - {"dataset", "datasets", "analysis"} <= stems, "a section names no notebook"
+    assert set(data) - {"dataset", "datasets", "analysis", "model"} <= stems, "a section names no notebook"
     for nb in NOTEBOOK_FILES:
         notebook_parameters(nb, profile)  # raises on an undeclared key
 

@@ -10,6 +10,9 @@ A profile file has these top-level sections, and no others:
   seeded gardens).
 - ``analysis`` (optional): how comparisons are worded, declared before the run
   (:class:`sfaloc.localization.analysis.Protocol`): ``equivalence_margin_m``.
+- ``model`` (optional): the Fourier model's sizes, declared once for every notebook that has
+  them as parameters (:data:`MODEL_KEYS`); a notebook's own section may set one again for that
+  notebook only (a smaller world's smaller model), and should say why.
 - one section per notebook, named after its file stem (``06-incremental``): values for the
   names its ``parameters`` cell declares (:mod:`sfaloc.artefact.runbook` checks each name).
 
@@ -27,6 +30,8 @@ from sfaloc import paths
 
 #: The keys of the optional ``analysis:`` section.
 ANALYSIS_KEYS = ("equivalence_margin_m",)
+#: The keys of the optional ``model:`` section (positive integers): the Fourier model's sizes.
+MODEL_KEYS = ("linear_dim", "output_dim", "n_rows")
 _NOTEBOOK_SECTION = re.compile(r"^\d\d-[a-z0-9-]+$")
 
 
@@ -62,6 +67,15 @@ def load_profile(profile: str) -> dict:
             raise _fail(profile, f"section {key!r} must be a mapping of names to values, got {value!r}")
         if key in ("dataset", "datasets"):
             continue
+        if key == "model":
+            unknown = sorted(set(value) - set(MODEL_KEYS))
+            if unknown:
+                raise _fail(profile, f"model: unknown key(s) {', '.join(map(repr, unknown))}; it takes {', '.join(MODEL_KEYS)}")
+            bad = {k: v for k, v in value.items() if isinstance(v, bool) or not isinstance(v, int) or v < 1}
+            if bad:
+                raise _fail(profile, f"model: {', '.join(f'{k}: {v!r}' for k, v in bad.items())}: sizes must be "
+                                     "positive integers")
+            continue
         if key == "analysis":
             unknown = sorted(set(value) - set(ANALYSIS_KEYS))
             if unknown:
@@ -77,7 +91,7 @@ def load_profile(profile: str) -> dict:
                                  "`dataset:` section, and `profile` is the file's name")
         if not _NOTEBOOK_SECTION.match(str(key)) or not (paths.NOTEBOOKS / f"{key}.ipynb").is_file():
             raise _fail(profile, f"section {key!r} names no notebook (there is no notebooks/{key}.ipynb); "
-                                 "sections: dataset, datasets, analysis, and one per notebook stem such as "
+                                 "sections: dataset, datasets, analysis, model, and one per notebook stem such as "
                                  "06-incremental")
     if "dataset" not in data:
         raise _fail(profile, "has no `dataset:` section (its `name:` is the folder under data/)")
@@ -129,3 +143,8 @@ def notebook_section(profile: str, notebook: str) -> dict:
 def analysis_section(profile: str) -> dict:
     """The values of ``params/<profile>.yaml``'s ``analysis:`` section (empty when it has none)."""
     return dict(load_profile(profile).get("analysis", {}))
+
+
+def model_section(profile: str) -> dict:
+    """The values of ``params/<profile>.yaml``'s ``model:`` section (empty when it has none)."""
+    return dict(load_profile(profile).get("model", {}))

@@ -86,6 +86,24 @@ def test_profile_parameters_are_defaults_plus_profile():
     assert paper["methods"] == quick["methods"]  # not set by the paper profile: the default
 
 
+def test_the_model_is_declared_once_and_a_section_may_set_its_own():
+    """params/<profile>.yaml's model: reaches every notebook that declares its sizes; notebook 08's
+    section (smaller worlds) keeps its own smaller model."""
+    from sfaloc.profiles import model_section
+
+    model = model_section("paper")
+    for nb in ("03-reordering", "04-fourier", "06-incremental", "09-year", "10-readout", "11-harder-tests"):
+        got = runbook.profile_parameters(nb, "paper")
+        assert (got["linear_dim"], got["n_rows"]) == (model["linear_dim"], model["n_rows"]) == (20, 30), nb
+    assert runbook.profile_parameters("06-incremental", "paper")["output_dim"] == 8
+    seeds = runbook.profile_parameters("08-dataset-seeds", "paper")
+    assert (seeds["linear_dim"], seeds["n_rows"]) == (10, 10)
+    assert "output_dim" not in runbook.profile_parameters("03-reordering", "paper")  # not declared there
+    from sfaloc.paths import PARAMS
+
+    assert (PARAMS / "paper.yaml").read_text().count("linear_dim:") == 2  # the model and notebook 08
+
+
 def _profile_folder(tmp_path):
     params = tmp_path / "params"
     params.mkdir()

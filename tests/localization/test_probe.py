@@ -9,8 +9,10 @@ from sfaloc.localization.probe import localize_panoramas, panoramas_of
 
 
 @pytest.mark.parametrize("method,readout", [("fourier-position", "linear"), ("fourier-position", "codebook"),
-                                            ("hierarchical-position", "linear"), ("nn-fourier", "linear")])
+                                            ("hierarchical-position", "linear"), ("nn-fourier", "linear"),
+                                            ("nn-fourier-selected", "linear"), ("fourier-position", "knn")])
 def test_the_test_recording_again_gives_the_runs_answers(world, method, readout):
+    """Also with a setting the run chose on its training conditions (applied as the run chose it)."""
     params = ModelParams(linear_dim=6, n_rows=4, readout=readout)
     res = run_method(method, world, (0, 1), 2, params=params, use_cache=False)
     got = localize_panoramas(res, world, world.recordings[2].panoramas, params)

@@ -410,6 +410,8 @@ def _profile(tmp_path, text):
     ("dataset: {name: x, colour: red}\n", "unknown dataset parameter(s) colour"),
     ("dataset: {name: x}\n99-nothing: {a: 1}\n", "names no notebook"),
     ("dataset: {name: x}\nanalysis: {margin: 1}\n", "analysis: unknown key(s) 'margin'"),
+    ("dataset: {name: x}\nmodel: {width: 3}\n", "model: unknown key(s) 'width'"),
+    ("dataset: {name: x}\nmodel: {linear_dim: 0}\n", "linear_dim: 0: sizes must be positive integers"),
     ("dataset: {name: x}\nanalysis: {equivalence_margin_m: -1}\n", "equivalence_margin_m must be a number of metres > 0"),
     ("common: {dataset: x}\ndataset: {name: x}\n", "'common' is gone"),
     ("dataset: {name: x}\ndatasets: {x: {seed: 2}}\n", "used twice"),

@@ -32,7 +32,7 @@ from pathlib import Path
 from sfaloc import atomic
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
-from sfaloc.profiles import dataset_names, notebook_section
+from sfaloc.profiles import dataset_names, model_section, notebook_section
 
 
 def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give another notebook"):
@@ -66,7 +66,8 @@ def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give a
 
 def notebook_parameters(notebook: Path, profile: str) -> dict:
     """The parameters ``profile`` passes to ``notebook``: ``profile`` and ``dataset`` where declared,
-    and the profile's section for the notebook."""
+    the profile's ``model:`` sizes the notebook declares, and the profile's section for the notebook
+    (which may set a model size again, for that notebook only)."""
     import papermill
 
     declared = papermill.inspect_notebook(str(notebook))
@@ -89,6 +90,7 @@ def notebook_parameters(notebook: Path, profile: str) -> dict:
             f"params/{profile}.yaml section {notebook.stem!r} sets {', '.join(unknown)}, which "
             f"{notebook.name} does not declare; declared: {', '.join(sorted(declared))}"
         )
+    params.update({k: v for k, v in model_section(profile).items() if k in declared})
     params.update(section)
     return params
 

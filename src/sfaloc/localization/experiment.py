@@ -422,7 +422,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         if not grid(method, params.readout):  # nothing to choose: the plain run (one cache entry)
             return run_method(method, ds, train, test, replace(params, select=False), seed, profile, use_cache)
         # choose the setting on the training conditions, then train on all of them and test once
-        choice = choose(method, ds, train, params, seed, profile, test, use_cache)
+        choice = choose(method, ds, train, params, run_method, seed, profile, test, use_cache)
         res = run_method(method, ds, train, test, replace(params, select=False, **choice["chosen"]), seed, profile,
                          use_cache)
         res.extra = {**res.extra, "selection": choice}

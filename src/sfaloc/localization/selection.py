@@ -12,6 +12,10 @@ same way, for our methods and the baselines alike, from the split's ``n`` traini
    listed first, the grid's default);
 3. the caller trains on all ``n`` conditions with that setting and tests once on the unseen one.
 
+The runs are made by the ``run`` the caller passes
+(:func:`sfaloc.localization.experiment.run_method`, which calls :func:`choose` wherever a method
+has a setting to choose), so that this module stays below the experiment.
+
 With one training condition there is nothing to hold out: the grid's first candidate (our
 default, declared before any run) is used, and the choice says so.
 
@@ -73,9 +77,12 @@ def describe_candidate(c: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in items)
 
 
-def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick", test: int | None = None,
+def choose(method: str, ds, train, params, run, seed: int = 0, profile: str = "quick", test: int | None = None,
            use_cache: bool = True) -> dict | None:
     """Choose ``method``'s setting (with ``params.readout``) on the training conditions ``train``.
+
+    ``run``: ``run(method, ds, train, test, params, seed, profile, use_cache) -> RunResult``, as
+    :func:`sfaloc.localization.experiment.run_method`, which makes every run of the folds.
 
     ``test``: the split's test recording, used for one thing only: the hierarchical network's
     model trained on all of ``train`` is the split's own (cached) one, whose training outputs do
@@ -85,8 +92,6 @@ def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick"
     ``{"chosen": candidate, "chosen_text", "scores": [{"candidate", "validation_mean_m"}],
     "held_out": [conditions], "how": text}``; the candidate is a dict of ModelParams values.
     """
-    from sfaloc.localization.experiment import run_method
-
     cands = grid(method, params.readout)
     if not cands:
         return None
@@ -101,9 +106,9 @@ def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick"
     for c in cands:
         p = replace(base, **c)
         if kind == "hierarchical":
-            errs = _readout_only(method, ds, train, held, p, seed, profile, test, use_cache)
+            errs = _readout_only(method, ds, train, held, p, run, seed, profile, test, use_cache)
         else:
-            errs = [run_method(method, ds, tuple(t for t in train if t != v), v, p, seed, profile, use_cache).mean
+            errs = [run(method, ds, tuple(t for t in train if t != v), v, p, seed, profile, use_cache).mean
                     for v in held]
         scores.append({"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(errs))})
     best = int(np.argmin([s["validation_mean_m"] for s in scores]))  # first of equals: the default
@@ -113,24 +118,24 @@ def choose(method: str, ds, train, params, seed: int = 0, profile: str = "quick"
             "held_out": held, "how": how}
 
 
-def _readout_only(method, ds, train, held, params, seed, profile, test, use_cache) -> list[float]:
+def _readout_only(method, ds, train, held, params, run, seed, profile, test, use_cache) -> list[float]:
     """Mean errors on each held-out training condition of ``params``' readout fitted on the other
-    conditions' outputs of ``method``'s model trained on all of ``train``."""
-    from sfaloc.localization.experiment import bounded_answers, run_method
-    from sfaloc.localization.readout import make_readout
+    conditions' outputs of ``method``'s model trained on all of ``train`` (answers kept inside the
+    area, as every run's are)."""
+    from sfaloc.localization.readout import bound_to_area, make_readout
     from sfaloc.localization.regression import localization_errors
+    from sfaloc.world.trajectory import AREA_SIZE
 
     # The model trained on all n: the split's own (its training outputs do not depend on the test recording).
     other = test if test is not None else next(r for r in range(len(ds.recordings)) if r not in train)
-    res = run_method(method, ds, train, other, replace(params, readout="linear", readout_options=()), seed, profile,
-                     use_cache)
+    res = run(method, ds, train, other, replace(params, readout="linear", readout_options=()), seed, profile, use_cache)
     cond = res.train_conditions
     errs = []
     for v in held:
         fit, val = cond != v, cond == v
         ro = make_readout(params.readout, **dict(params.readout_options)).fit(res.train_outputs[fit],
                                                                              res.train_positions[fit])
-        pred, _ = bounded_answers(ro.predict(res.train_outputs[val]))
+        pred = bound_to_area(ro.predict(res.train_outputs[val]), AREA_SIZE / 2)
         errs.append(float(localization_errors(pred, res.train_positions[val]).mean()))
     return errs
 
