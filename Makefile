@@ -33,7 +33,7 @@ help:  ## list the verbs
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
 	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
 	@echo "make reference  publish figures/ as the reference results (after make reproduce)"
-	@echo "make readme     fill the README's results and performance sections (after make reproduce, make bench)"
+	@echo "make readme     fill the README's headline, docs/results.md and docs/performance.md (after make reproduce, make bench)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
 	@echo "make clean      remove build/ (executed notebooks, report); keeps data/ and figures/"
 	@echo "make distclean  remove build/, data/, figures/ outputs and .venv/"
@@ -149,7 +149,7 @@ compare: $(VENV_STAMP)  ## compare figures/ with the published reference results
 reference: $(VENV_STAMP)  ## publish figures/ as the reference results (after make reproduce; then commit reference/)
 	$(VPY) tools/compare_results.py --write-reference
 
-readme: $(VENV_STAMP)  ## fill the README's results and performance sections (after make reproduce and make bench)
+readme: $(VENV_STAMP)  ## fill the README's headline, docs/results.md and docs/performance.md (after make reproduce and make bench)
 	$(VPY) tools/update_readme.py
 
 # --- tests ---------------------------------------------------------------------------------

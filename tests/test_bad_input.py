@@ -123,21 +123,22 @@ class Box:
         tool = load_tool("update_readme", alias="update_readme_for_tests")
         figures, bench, docs = self.folder("rfigures"), self.folder("bench"), self.folder("docs")
         table = "| n | mean_m |\n|---|---|\n| 1 | 2.00 |\n"
-        parts = ["# Project", "", tool.START, ""]
+        parts = ["# Results", "", tool.START, ""]
         for name, caption in tool.TABLES + tool.YEAR_TABLES + tool.BEYOND_TABLES:
             (figures / name).write_text(table)
             parts += [f"**{caption}** (`figures/{name}`)", "", table.strip(), ""]
         claims = "| claim | verdict | evidence |\n|---|---|---|\n| C1: x. | **supported** | e |\n"
         (figures / "claims.md").write_text("# Claims\n\n" + claims)
-        parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", "", claims.strip(), "",
-                  tool.END, "", tool.PERF_START, "", tool.PERF_END, ""]
+        parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", "", claims.strip(), "", tool.END, ""]
+        self.text("docs/" + tool.RESULTS_DOC, "\n".join(parts))
+        self.text("docs/" + tool.PERF_DOC, "\n".join(["# Performance", "", tool.PERF_START, "", tool.PERF_END, ""]))
         for f in tool.FIGURES:
             (figures / f).write_bytes(PNG)
         stages = {"unwrap": 1e-4, "features": 4e-5, "sfa": 3e-5, "regression": 6e-6, "total": 1.9e-4}
         (figures / "results-07-timing.json").write_text(json.dumps(
             {"threads": 1, "runs": {"1": {"fourier": {"stages": stages}}}}))
         write_bench(bench, spp=4)
-        readme = self.text("README.md", "\n".join(parts))
+        readme = self.text("README.md", "\n".join(["# Project", "", tool.START, "", claims.strip(), "", tool.END, ""]))
         return {"figures": figures, "bench": bench, "docs": docs, "readme": readme}
 
     def readme_args(self, **override: Path) -> list[str]:
@@ -338,6 +339,10 @@ CASES = [
          ("dataset_step.json", "speed_vs_baseline")),
     Case("readme-without-markers", "readme", _break_readme_input("README.md", "# A README without markers\n"),
          ("README.md", "lacks the markers")),
+    Case("readme-results-doc-without-markers", "readme", _break_readme_input("docs/results.md", "# Results\n"),
+         ("results.md", "lacks the markers")),
+    Case("readme-perf-doc-missing", "readme", _break_readme_input("docs/performance.md", None),
+         ("performance.md", "git checkout")),
     Case("readme-docs-parent-is-a-file", "readme",
          lambda w: (w.text("dfile", ""), w.readme_args(docs=w.path("dfile/docs")))[1],
          ("dfile", "is a file, not a folder")),
@@ -388,11 +393,13 @@ def test_controls_succeed(box):
     assert proc.returncode == 0 and box.path("cmp/comparison.md").is_file(), proc.stderr
     proc = run(box, "readme", box.readme_args())
     assert proc.returncode == 0, proc.stderr
-    assert "| what | measured | goal |" in box.path("README.md").read_text()
+    assert "| what | measured | goal |" in box.path("docs/performance.md").read_text()
+    assert "| C1: x. | **supported** | e |" in box.path("README.md").read_text()
+    assert "`figures/table-06-error-per-n.md`" in box.path("docs/results.md").read_text()
     assert sorted(p.name for p in box.path("docs").iterdir()) == sorted(
         ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
          "fig-09-error-in-date-order.png", "fig-10-readout-answers.png", "fig-10-cost-vs-map-size.png",
-         "fig-11-error-by-test-set.png"])
+         "fig-11-error-by-test-set.png", "results.md", "performance.md"])
     assert not list(box.root.rglob(".*.tmp*")), "a temporary file of an atomic write was left"
 
 

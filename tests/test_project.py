@@ -140,3 +140,18 @@ def test_no_cell_ends_in_a_bare_save_call(nb):
                 "save_figure", "save_table", "save_json", "set_context"):
             line = cell.source.splitlines()[last.end_lineno - 1]
             assert line[last.end_col_offset:].lstrip().startswith(";"), f"{nb.name}: end with ';': {line.strip()}"
+
+
+def test_the_readme_is_a_short_front_door_whose_links_resolve():
+    """At most 150 lines once its generated block is filled; every relative link leads to a file of the
+    repository; no commit hash in its typed prose (the generated block names the run's commit)."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 150, f"README.md has {len(text.splitlines())} lines; move detail to docs/"
+    links = re.findall(r"\]\(([^)#\s]+)\)", text)
+    assert links, "the README links nothing"
+    missing = [l for l in links if "://" not in l and not (ROOT / l).exists()]
+    assert not missing, f"README links to missing files: {missing}"
+    typed = text.split("<!-- results:start -->")[0] + text.split("<!-- results:end -->")[-1]
+    assert not re.search(r"\b[0-9a-f]{7,40}\b", typed), "a commit hash in the README's typed prose"

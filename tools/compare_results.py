@@ -124,13 +124,14 @@ def parse_tables(text: str) -> list[Table]:
 
 
 def readme_blocks(readme_text: str) -> list[tuple[str, str, list[Table]]]:
-    """``(file name, caption, tables)`` for each caption of the README's results section: every
+    """``(file name, caption, tables)`` for each caption of a results section (``docs/results.md``,
+    as tools/update_readme.py writes it): every
     table between it and the next caption (``claims.md`` holds two: the lighting's and the year's).
 
     Raises ``ValueError`` if the section's markers are missing.
     """
     if START not in readme_text or END not in readme_text:
-        raise ValueError(f"the README has no results section (markers {START} ... {END})")
+        raise ValueError(f"the text has no results section (markers {START} ... {END})")
     section = readme_text.split(START, 1)[1].split(END, 1)[0]
     blocks, current = [], None
     for line in section.splitlines():
@@ -144,7 +145,7 @@ def readme_blocks(readme_text: str) -> list[tuple[str, str, list[Table]]]:
 
 
 def readme_tables(readme_text: str) -> list[tuple[str, str, Table]]:
-    """``(file name, caption, table)``: the first table under each caption of the README's
+    """``(file name, caption, table)``: the first table under each caption of a
     results section (:func:`readme_blocks`); a caption without a table gets an empty one
     (reported as such)."""
     return [(name, caption, tables[0] if tables else Table([], []))

@@ -1,18 +1,24 @@
-"""Fill the README's results and performance sections from generated files.
+"""Fill the README's headline, ``docs/results.md`` and ``docs/performance.md`` from generated files.
 
     .venv/bin/python tools/update_readme.py        (make readme, after make reproduce and make bench)
 
-Replaces the text between ``<!-- results:start -->`` and ``<!-- results:end -->`` with the
-generated tables (error per n, comparisons, timing ratios, claims, the year's tables, notebooks 10 and 11's) and copies the key figures
-to ``docs/`` so that the README shows them in a fresh clone; and the text between
-``<!-- perf:start -->`` and ``<!-- perf:end -->`` with the performance table, from the
-benchmarks' JSON (``build/bench/``) and notebook 07's ``results-07-timing.json``. Nothing in
-either section is typed.
+Three documents, each between its markers, so that the prose around them stays as written:
+
+- the README (``<!-- results:start -->`` ... ``<!-- results:end -->``): the headline figure and
+  the claims tables (``figures/claims.md``), and where the rest is;
+- ``docs/results.md`` (the same markers): every generated table (error per n, comparisons,
+  timing ratios, claims, the year's tables, notebooks 10 and 11's) with its key figures, which
+  are copied to ``docs/`` so that both documents show them in a fresh clone;
+- ``docs/performance.md`` (``<!-- perf:start -->`` ... ``<!-- perf:end -->``): the performance
+  table, from the benchmarks' JSON (``build/bench/``) and notebook 07's ``results-07-timing.json``.
+
+Nothing in any of these blocks is typed.
 
 Every input is read and checked before anything is written: a missing or damaged file (not
 UTF-8, not JSON, without the fields the tables need) or a README without the markers stops it
 with one line ``error: ...`` naming the file, exit 2, and neither README.md nor docs/ changes.
-``--figures``, ``--bench``, ``--readme`` and ``--docs`` point it at other folders (the tests do).
+``--figures``, ``--bench``, ``--readme`` and ``--docs`` point it at other folders (the tests do);
+``docs/results.md`` and ``docs/performance.md`` are the ``--docs`` folder's.
 """
 import json
 import statistics
@@ -243,37 +249,75 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--figures", type=Path, default=FIG, help="the paper profile's figures and tables (default figures/)")
     ap.add_argument("--bench", type=Path, default=BENCH, help="the benchmarks' JSON (default build/bench/)")
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="the README to fill (default README.md)")
-    ap.add_argument("--docs", type=Path, default=DOCS, help="where the README's figures are copied (default docs/)")
+    ap.add_argument("--docs", type=Path, default=DOCS,
+                    help="where results.md and performance.md are and the figures are copied (default docs/)")
     ap.add_argument("--results-only", action="store_true",
                     help="fill only the results section (after make reproduce, without make bench)")
     args = ap.parse_args(argv)
     try:
-        copies, text = prepare(args.figures, args.bench, args.readme, args.docs, results_only=args.results_only)
+        copies, texts = prepare(args.figures, args.bench, args.readme, args.docs, results_only=args.results_only)
     except ValueError as err:
         print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
     try:
         for src, dst in copies:
             atomic.copy_file(src, dst)
-        atomic.write_text(args.readme, text)
+        for path, text in texts.items():
+            atomic.write_text(path, text)
     except OSError as err:
         print(f"error: {atomic.one_line(err)}; {shown(args.readme)} and {shown(args.docs)}/ may be partly updated, "
               "run again", file=sys.stderr)
         return 1
-    if args.results_only:
-        print(f"{shown(args.readme)} results section updated from {shown(args.figures)}/")
-    else:
-        print(f"{shown(args.readme)} results and performance sections updated from {shown(args.figures)}/ and "
-              f"{shown(args.bench)}/")
+    print(f"{', '.join(shown(p) for p in texts)} updated from {shown(args.figures)}/"
+          + ("" if args.results_only else f" and {shown(args.bench)}/"))
     return 0
 
 
+#: The documents :func:`prepare` fills, in the ``--docs`` folder.
+RESULTS_DOC, PERF_DOC = "results.md", "performance.md"
+
+
+def results_parts(tables: dict, claims: list[str], prefix: str) -> list[str]:
+    """The lines of every generated table and key figure (``docs/results.md``); figures are linked
+    as ``prefix + name``."""
+    parts = [f"![error vs conditions]({prefix}{FIGURES[0]})", ""]
+    for name, caption in TABLES:
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += [f"![predicted vs true]({prefix}{FIGURES[1]})", ""]
+    # claims.md: the lighting experiment's table, then the year's (under its own heading), which the year's
+    # figures and tables follow
+    parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", ""] + claims[2:] + [""]
+    parts += ["**The year outdoors** (notebook 09): the error on the next visit as the visits accumulate (one "
+              "place on every visit of the year: `fig-09-one-place-over-the-year`, in the report)", "",
+              f"![error in date order]({prefix}{FIGURES[3]})", ""]
+    for name, caption in YEAR_TABLES:
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += ["### Beyond the paper: a better readout, its cost, and harder tests (notebooks 10 and 11)", "",
+              "Where each readout of the Fourier model's 8 slow outputs places the unseen lighting's views "
+              "(`fig-10-readout-answers`):", "", f"![readout answers]({prefix}{FIGURES[4]})", ""]
+    for name, caption in BEYOND_TABLES[:3]:
+        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+    parts += [f"![cost against map size]({prefix}{FIGURES[5]})", ""]
+    parts += [f"**{BEYOND_TABLES[3][1]}** (`figures/{BEYOND_TABLES[3][0]}`)", "", tables[BEYOND_TABLES[3][0]], "",
+              f"![error by test set]({prefix}{FIGURES[6]})", ""]
+    return parts
+
+
+def headline_parts(claims: list[str], provenance: str) -> list[str]:
+    """The README's block: the headline figure, the claims tables (``claims.md`` less its title) and
+    where everything else is."""
+    return ([f"![error vs conditions](docs/{FIGURES[0]})", "", *claims[2:], "",
+             f"Every table and figure: [docs/results.md](docs/{RESULTS_DOC}) (generated, like this block). {provenance}",
+             ""])
+
+
 def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
-            results_only: bool = False) -> tuple[list[tuple[Path, Path]], str]:
+            results_only: bool = False) -> tuple[list[tuple[Path, Path]], dict]:
     """Read and check every input; returns the figure copies to make (source, destination) and
-    the new README text, and writes nothing. Raises ValueError naming the file that is missing
-    or damaged, or the destination that cannot be written. ``results_only``: the performance
-    section is left as it is (no benchmark files needed)."""
+    ``{path: new text}`` of the README, ``docs/results.md`` and (unless ``results_only``)
+    ``docs/performance.md``, and writes nothing. Raises ValueError naming the file that is
+    missing or damaged, or the destination that cannot be written. ``results_only``: the
+    performance document is left as it is (no benchmark files needed)."""
     if not fig.is_dir():
         raise ValueError(f"the figures folder {shown(fig)} does not exist; run `make reproduce` first (or give --figures)")
     missing = [n for n, _ in TABLES + YEAR_TABLES + BEYOND_TABLES if not (fig / n).is_file()] + [f for f in FIGURES if not (fig / f).is_file()]
@@ -296,33 +340,20 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
         cluster_d = _read_json(cluster, "run `make bench` again to rewrite it")
         step_d = _read_json(step, "run `make bench` again to rewrite it")
     readme = _read_text(readme_path, "give the README to fill with --readme")
+    results_path, perf_path = docs / RESULTS_DOC, docs / PERF_DOC
     copies = [(fig / f, docs / f) for f in FIGURES]
     for _, dst in copies:
         atomic.check_target(dst, "--docs")
-    atomic.check_target(readme_path, "--readme")
-    parts = [f"![error vs conditions](docs/{FIGURES[0]})", ""]
-    for name, caption in TABLES:
-        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
-    parts += [f"![predicted vs true](docs/{FIGURES[1]})", ""]
-    # claims.md: the lighting experiment's table, then the year's (under its own heading), which the year's
-    # figures and tables follow
-    parts += ["**The paper's claims and our verdicts** (`figures/claims.md`)", ""] + claims[2:] + [""]
-    parts += ["**The year outdoors** (notebook 09): the error on the next visit as the visits accumulate (one "
-              "place on every visit of the year: `fig-09-one-place-over-the-year`, in the report)", "",
-              f"![error in date order](docs/{FIGURES[3]})", ""]
-    for name, caption in YEAR_TABLES:
-        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
-    parts += ["### Beyond the paper: a better readout, its cost, and harder tests (notebooks 10 and 11)", "",
-              "Where each readout of the Fourier model's 8 slow outputs places the unseen lighting's views "
-              "(`fig-10-readout-answers`):", "", f"![readout answers](docs/{FIGURES[4]})", ""]
-    for name, caption in BEYOND_TABLES[:3]:
-        parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
-    parts += [f"![cost against map size](docs/{FIGURES[5]})", ""]
-    parts += [f"**{BEYOND_TABLES[3][1]}** (`figures/{BEYOND_TABLES[3][0]}`)", "", tables[BEYOND_TABLES[3][0]], "",
-              f"![error by test set](docs/{FIGURES[6]})", ""]
-    readme = _replace(readme, START, END, parts, readme_path)
+    for path in (readme_path, results_path) + (() if results_only else (perf_path,)):
+        atomic.check_target(path, "--readme" if path == readme_path else "--docs")
+    results_doc = _read_text(results_path, f"restore it (git checkout docs/{RESULTS_DOC})")
+    perf_doc = None if results_only else _read_text(perf_path, f"restore it (git checkout docs/{PERF_DOC})")
+    provenance = _provenance(fig)
+    texts = {readme_path: _replace(readme, START, END, headline_parts(claims, provenance), readme_path),
+             results_path: _replace(results_doc, START, END, [provenance, ""] + results_parts(tables, claims, ""),
+                                    results_path)}
     if results_only:
-        return copies, readme
+        return copies, texts
     paper_spp = int(dataset_fields("paper")[1]["spp"])
     try:
         rows = performance_rows(render_d, sfa_d, timing, paper_spp, cluster_d, step_d)
@@ -334,7 +365,24 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
     dates = sorted({str(d["date"]) for d in (render_d, sfa_d, cluster_d, step_d)})
     note = (f"From `make bench` on {' and '.join(dates)} (`build/bench/*.json`) and notebook 07 of the last "
             "`make reproduce`; ratios are measured side by side in one run. Re-run both to measure your machine.")
-    return copies, _replace(readme, PERF_START, PERF_END, [note, ""] + rows, readme_path)
+    texts[perf_path] = _replace(perf_doc, PERF_START, PERF_END, [note, ""] + rows, perf_path)
+    return copies, texts
+
+
+def _provenance(fig: Path) -> str:
+    """One generated line: which commit and machine the figures come from (their provenance files)."""
+    for path in sorted(fig.glob("provenance-*.json")):
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        src, machine = data.get("source") or {}, data.get("machine") or {}
+        rev = src.get("revision") or src.get("commit")
+        cpu = (machine.get("cpu") or {}).get("model") if isinstance(machine.get("cpu"), dict) else machine.get("cpu")
+        if rev:
+            return (f"From the run of commit `{str(rev)[:10]}`{' (uncommitted changes)' if src.get('dirty') else ''}"
+                    f"{f' on {cpu}' if cpu else ''} (`figures/{path.name}`).")
+    return "From the last `make reproduce` (`figures/`)."
 
 
 if __name__ == "__main__":

@@ -80,7 +80,10 @@ def test_c1_needs_the_interval_below_a_quarter_of_chance_and_names_the_map():
     s = summary({1: 6.0, 9: 1.0}, concat=2.5, extra={"nn-fourier": {9: 0.5}})
     verdict, evidence = claims(s)["C1"]
     assert verdict == "supported"
-    assert "against the nearest-neighbour map (nn-fourier, 0.50 m)" in evidence and "nn-fourier better" in evidence
+    assert "against the raw map (nn-fourier, 0.50 m)" in evidence and "nn-fourier better" in evidence
+    # the strongest baseline is named where it was run
+    s = summary({1: 6.0, 9: 1.0}, concat=2.5, extra={"nn-fourier": {9: 0.5}, "nn-fourier-selected": {9: 0.3}})
+    assert "against the strongest map (nn-fourier-selected, 0.30 m)" in claims(s)["C1"][1]
     assert verdicts(summary({1: 6.0, 9: 7.5}))["C1"] == "not supported"
 
 
@@ -105,7 +108,7 @@ def test_c4_is_judged_with_the_paper_readout_and_with_ours_on_the_same_splits():
                    extra={"hierarchical-position+codebook": {5: 0.2}, "nn-fourier": {5: 0.1}})
     verdict, evidence = claims(base)["C4"]
     assert verdict == "partly supported" and evidence.endswith("only with a readout beyond the paper")
-    assert "with our codebook readout 0.20 m" in evidence and "2.0x the map's error on the same 5 splits" in evidence
+    assert "with our codebook readout 0.20 m" in evidence and "2.0x the error of nn-fourier on the same 5 splits" in evidence
     base["per_split_m"]["hierarchical-position"]["5"] = splits(1.0)  # the paper's model localizes too
     assert verdicts(base)["C4"] == "supported"
     base["per_split_m"]["hierarchical-position"]["5"] = splits(0.9 * CHANCE)

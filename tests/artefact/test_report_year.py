@@ -154,16 +154,20 @@ def test_the_readme_shows_both_tables_and_compare_still_matches_the_claims(figur
                                                                    "fourier_per_frame_ms": 0.2}))
     write_bench(bench, int(dataset_fields("paper")[1]["spp"]))
     readme = tmp_path / "README.md"
-    readme.write_text("\n".join(["# Project", "", "## Results", "", update_readme.START, "", update_readme.END, "",
-                                 update_readme.PERF_START, "", update_readme.PERF_END, ""]))
+    readme.write_text("\n".join(["# Project", "", "## Results", "", update_readme.START, "", update_readme.END, ""]))
+    docs.mkdir()
+    (docs / update_readme.RESULTS_DOC).write_text("\n".join(["# Results", "", update_readme.START, update_readme.END, ""]))
+    (docs / update_readme.PERF_DOC).write_text("\n".join(["# Perf", "", update_readme.PERF_START, update_readme.PERF_END]))
     claims = claims_markdown("paper", figures)
     (figures / "claims.md").write_text(claims)
-    _, text = update_readme.prepare(figures, bench, readme, docs)
-    section = text.split(update_readme.START, 1)[1].split(update_readme.END, 1)[0]
-    assert claims.split("\n", 2)[2].strip() in section  # all of claims.md but its title
-    assert section.index("| C5:") < section.index(YEAR_HEADING) < section.rindex("| C4:")
-    assert section.count("| claim | verdict | evidence |") == 2
-    # the README's claims block is the figures file's two tables, as tools/compare_results.py reads them
+    _, texts = update_readme.prepare(figures, bench, readme, docs)
+    for text in (texts[readme], texts[docs / update_readme.RESULTS_DOC]):  # the README's headline and the results
+        section = text.split(update_readme.START, 1)[1].split(update_readme.END, 1)[0]
+        assert claims.split("\n", 2)[2].strip() in section  # all of claims.md but its title
+        assert section.index("| C5:") < section.index(YEAR_HEADING) < section.rindex("| C4:")
+        assert section.count("| claim | verdict | evidence |") == 2
+    assert "| what | measured | goal |" in texts[docs / update_readme.PERF_DOC]
+    # the results document's claims block is the figures file's two tables, as tools/compare_results.py reads them
     shown = {name: tables for name, _, tables in compare_results.readme_blocks(text)}["claims.md"]
     written = compare_results.parse_tables((figures / "claims.md").read_text())
     assert len(shown) == len(written) == 2

@@ -240,11 +240,11 @@ def test_the_published_reference_passes_on_itself_and_fails_on_a_perturbed_copy(
     assert "| `table-06-error-per-n.md` | 9 of 9 |" in report and "**differs**" in report
 
 
-def test_the_readme_shows_the_reference_tables(tmp_path):
-    """The README's results section (tools/update_readme.py) holds the reference's tables: the
-    published numbers a reader sees are those make compare checks against."""
+def test_the_results_document_and_the_readme_show_the_reference_tables(tmp_path):
+    """docs/results.md (tools/update_readme.py) holds the reference's tables, and the README's
+    headline its claims: the published numbers a reader sees are those make compare checks against."""
     update_readme = load_tool("update_readme", root=ROOT)
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / update_readme.RESULTS_DOC).read_text()
     found = compare_results.readme_tables(text)
     assert [n for n, _, _ in found] == ([n for n, _ in update_readme.TABLES] + ["claims.md"]
                                         + [n for n, _ in update_readme.YEAR_TABLES]
@@ -254,7 +254,12 @@ def test_the_readme_shows_the_reference_tables(tmp_path):
         ref = compare_results.parse_tables((reference / name).read_text())
         assert len(tables) == len(ref), name
         for a, b in zip(tables, ref):
-            assert (a.header, a.rows) == (b.header, b.rows), f"README's {name} is not reference/paper/{name}"
+            assert (a.header, a.rows) == (b.header, b.rows), f"docs/results.md's {name} is not reference/paper/{name}"
+    readme = (ROOT / "README.md").read_text()
+    headline = readme.split(update_readme.START, 1)[1].split(update_readme.END, 1)[0]
+    claims = compare_results.parse_tables((reference / "claims.md").read_text())
+    shown = compare_results.parse_tables(headline)
+    assert [(t.header, t.rows) for t in shown] == [(t.header, t.rows) for t in claims]
 
 
 YEAR_CLAIMS = """| claim | verdict | evidence |

@@ -64,8 +64,10 @@ LOCALIZES_FRACTION = 0.25
 #: (notebook 06's rows of these names).
 C2_CONTROL = ("fourier-position n=1, unseen condition (between poses)",
               "fourier-position n=1, same condition (between poses)")
-#: The baseline every claim names: the nearest-neighbour map on the raw Fourier magnitudes.
-BASELINE = "nn-fourier"
+#: The baselines the claims name: the strongest first (the map with its settings chosen on the
+#: training conditions), then the raw map (one nearest view on raw Fourier magnitudes); a claim
+#: quotes the first of them that was run.
+BASELINES = ("nn-fourier-selected", "nn-fourier")
 
 
 def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
@@ -95,15 +97,23 @@ def _localizes(iv, chance: float) -> str:
     return "yes" if iv[2] < LOCALIZES_FRACTION * chance else "partly" if iv[2] < chance else "no"
 
 
+def _baseline(s: IncrementalSummary, n: int) -> str | None:
+    """The strongest of :data:`BASELINES` run at ``n``, or None."""
+    return next((b for b in BASELINES if s.split_values(b, n)), None)
+
+
 def _baseline_text(s: IncrementalSummary, method: str, n: int) -> str:
-    """``"; against the map (nn-fourier): difference ... "`` on the splits both ran, or ``""``."""
-    a, b = s.split_values(method, n), s.split_values(BASELINE, n)
+    """``"; against the strongest map (nn-fourier-selected, ...): difference ..."`` on the splits
+    both ran, or ``""``."""
+    base = _baseline(s, n)
+    a, b = s.split_values(method, n), s.split_values(base, n) if base else {}
     reps = sorted(set(a) & set(b))
     if not reps:
         return ""
     margin = next((c["margin_m"] for c in s.comparisons if "margin_m" in c), DEFAULT_MARGIN_M)  # the profile's
-    row = paired_comparison(method, BASELINE, [a[r] for r in reps], [b[r] for r in reps], n, margin_m=margin)
-    return f"; against the nearest-neighbour map ({BASELINE}, {row['mean_b_m']:.2f} m): {describe(row)}"
+    row = paired_comparison(method, base, [a[r] for r in reps], [b[r] for r in reps], n, margin_m=margin)
+    which = "the strongest map" if base == BASELINES[0] else "the raw map"
+    return f"; against {which} ({base}, {row['mean_b_m']:.2f} m): {describe(row)}"
 
 
 _VERDICT = {"yes": "supported", "partly": "partly supported", "no": "not supported"}
@@ -172,11 +182,12 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
         best_ro = min(ours, key=lambda k: ours[k][0]) if ours else None
         if best_ro is not None:
             ev += f"; with our {best_ro} readout {_fmt(ours[best_ro])}"
-            a, b = s.split_values(f"hierarchical-position+{best_ro}", hn), s.split_values(BASELINE, hn)
+            base = _baseline(s, hn)
+            a, b = s.split_values(f"hierarchical-position+{best_ro}", hn), s.split_values(base, hn) if base else {}
             reps = sorted(set(a) & set(b))
             if reps and np.mean([b[r] for r in reps]) > 0:
                 ratio = np.mean([a[r] for r in reps]) / np.mean([b[r] for r in reps])
-                ev += f" ({ratio:.1f}x the map's error on the same {len(reps)} splits)"
+                ev += f" ({ratio:.1f}x the error of {base} on the same {len(reps)} splits)"
         if _localizes(hp, chance) == "yes":
             verdict = "supported"
         elif best_ro is not None and _localizes(ours[best_ro], chance) == "yes":
@@ -239,8 +250,8 @@ RULES = (f"Rules, fixed before any run: intervals are 95 % Student-t intervals o
          f"below {LOCALIZES_FRACTION:g} x chance (below chance only: partly). C2: the unseen condition against "
          f"held-out poses of the training condition. C3: reordered better than concatenated at the largest n "
          f"and an error slope over n whose interval is below zero (one of the two: partly). C5: both time ratios "
-         f"above 10, on x86. Every comparison names the baseline ({BASELINE}: the nearest-neighbour map on "
-         f"raw Fourier magnitudes).")
+         f"above 10, on x86. Every comparison names its baseline ({BASELINES[0]}: the nearest-neighbour map with "
+         f"its settings chosen on the training conditions, the strongest; {BASELINES[1]}: the raw map).")
 
 
 #: How a damaged result file is remade.
