@@ -399,7 +399,7 @@ def test_controls_succeed(box):
     assert sorted(p.name for p in box.path("docs").iterdir()) == sorted(
         ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
          "fig-09-error-in-date-order.png", "fig-10-readout-answers.png", "fig-10-cost-vs-map-size.png",
-         "fig-11-error-by-test-set.png", "results.md", "performance.md"])
+         "fig-11-error-by-test-set.png", "fig-06-comparisons.png", "results.md", "performance.md"])
     assert not list(box.root.rglob(".*.tmp*")), "a temporary file of an atomic write was left"
 
 

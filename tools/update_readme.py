@@ -59,7 +59,7 @@ BEYOND_TABLES = [
 # report's key figures, not in git)
 FIGURES = ["fig-06-error-vs-conditions.png", "fig-06-predicted-vs-true.png", "fig-01-dataset-overview.png",
            "fig-09-error-in-date-order.png", "fig-10-readout-answers.png", "fig-10-cost-vs-map-size.png",
-           "fig-11-error-by-test-set.png"]
+           "fig-11-error-by-test-set.png", "fig-06-comparisons.png"]
 
 
 BENCH = ROOT / "build" / "bench"
@@ -283,6 +283,8 @@ def results_parts(tables: dict, claims: list[str], prefix: str) -> list[str]:
     parts = [f"![error vs conditions]({prefix}{FIGURES[0]})", ""]
     for name, caption in TABLES:
         parts += [f"**{caption}** (`figures/{name}`)", "", tables[name], ""]
+        if name == "table-06-comparisons.md":
+            parts += [f"![paired differences with their intervals]({prefix}{FIGURES[7]})", ""]
     parts += [f"![predicted vs true]({prefix}{FIGURES[1]})", ""]
     # claims.md: the lighting experiment's table, then the year's (under its own heading), which the year's
     # figures and tables follow
@@ -306,7 +308,8 @@ def results_parts(tables: dict, claims: list[str], prefix: str) -> list[str]:
 def headline_parts(claims: list[str], provenance: str) -> list[str]:
     """The README's block: the headline figure, the claims tables (``claims.md`` less its title) and
     where everything else is."""
-    return ([f"![error vs conditions](docs/{FIGURES[0]})", "", *claims[2:], "",
+    return ([f"![error vs conditions](docs/{FIGURES[0]})", "",
+             f"![paired differences with their intervals](docs/{FIGURES[7]})", "", *claims[2:], "",
              f"Every table and figure: [docs/results.md](docs/{RESULTS_DOC}) (generated, like this block). {provenance}",
              ""])
 

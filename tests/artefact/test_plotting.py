@@ -328,3 +328,22 @@ def test_notebook_10_and_11_figures_draw_what_they_are_given():
     fig = plotting.readout_answers(out * 5, out * 5, {"linear": out * 4, "codebook": out * 5})
     assert [a.get_title().splitlines()[1] for a in fig.axes] == ["mean error 1.00 m", "mean error 0.00 m"]
     plt.close(fig)
+
+
+def test_comparison_intervals_colour_each_word():
+    """One row per comparison, its interval as a bar, coloured by what the interval allows."""
+    from matplotlib.colors import to_hex
+
+    from sfaloc.localization.analysis import paired_comparison
+
+    rows = [paired_comparison("a", "b", [1.0, 1.1, 0.9], [2.0, 2.1, 1.9], 9),  # a better
+            paired_comparison("c", "d", [0.50, 0.51, 0.49], [0.50, 0.50, 0.51], 9),  # equivalent
+            paired_comparison("e", "f", [1.0, 3.0, 0.2], [2.0, 1.0, 1.5], 9)]  # not distinguishable
+    fig = plotting.comparison_intervals(rows, title="t")
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["a  -  b  (3)", "c  -  d  (3)", "e  -  f  (3)"]
+    points = [l for l in ax.lines if l.get_marker() == "o"]
+    assert [to_hex(l.get_color()) for l in points] == [to_hex("C0"), to_hex("C2"), to_hex("0.5")]
+    assert [float(l.get_xdata()[0]) for l in points] == pytest.approx([r["diff_m"] for r in rows])
+    with pytest.raises(ValueError, match="no comparisons"):
+        plotting.comparison_intervals([])

@@ -528,6 +528,42 @@ def error_vs_conditions(errors: Mapping[str, Mapping[int, np.ndarray]], chance, 
     return fig
 
 
+def comparison_intervals(rows: Sequence[Mapping], title: str = "") -> "plt.Figure":
+    """Paired differences with their intervals, one row per comparison (notebooks 06 and 09).
+
+    ``rows``: :func:`sfaloc.localization.analysis.paired_comparison` rows (``a``, ``b``, ``diff_m``,
+    ``ci_low_m``, ``ci_high_m``, ``margin_m``, ``splits``, ``better``). Each is drawn as its mean
+    difference a - b [m] with the interval as a bar: left of zero ``a`` errs less. The shaded band
+    is the equivalence margin; the colour says the word: blue ``a`` better, red ``b`` better, green
+    equivalent, grey not distinguishable. The x axis is linear inside +-0.1 m and logarithmic
+    beyond, so that a 2 cm difference and a 2 m one both show.
+    """
+    from sfaloc.localization.analysis import better_side, is_equivalent
+
+    rows = list(rows)
+    if not rows:
+        raise ValueError("no comparisons to draw")
+    fig, ax = plt.subplots(figsize=(9, 0.36 * len(rows) + 1.3))
+    margin = max(float(r["margin_m"]) for r in rows)
+    ax.axvspan(-margin, margin, color="0.9", zorder=0)
+    ax.axvline(0, color="k", lw=0.8)
+    for i, r in enumerate(rows):
+        side = better_side(r)
+        colour = {"a": "C0", "b": "C3"}.get(side, "C2" if is_equivalent(r) else "0.5")
+        lo, hi = r["ci_low_m"], r["ci_high_m"]
+        if np.isfinite(lo) and np.isfinite(hi):
+            ax.plot([lo, hi], [i, i], "-", color=colour, lw=2)
+        ax.plot(r["diff_m"], i, "o", color=colour)
+    ax.set_yticks(range(len(rows)), [f"{r['a']}  -  {r['b']}  ({r['splits']})" for r in rows], fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xscale("symlog", linthresh=0.1, linscale=2.0)
+    ax.set(xlabel=f"a - b [m], mean over splits with its 95 % interval (left of 0: a errs less; "
+                  f"grey: margin +-{margin:g} m)", title=title)
+    ax.tick_params(axis="x", labelsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def predicted_vs_true(results: Mapping[tuple, object], methods: Sequence[str], ns: Sequence[int],
                       repeat: int = 0) -> "plt.Figure":
     """Predicted against true positions on the test condition, one row per method and one column
