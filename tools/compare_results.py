@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sfaloc import atomic
+from sfaloc.artefact.plotting import provenance_record as run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- results:start -->", "<!-- results:end -->"
@@ -423,28 +424,7 @@ def exit_code(results: list[TableResult], strict_timing: bool = False) -> int:
 
 # --- where results come from -------------------------------------------------------------------
 
-def run_record(figures_dir: Path) -> dict:
-    """How a figures folder was made, from its provenance files: ``machine`` (the one machine
-    record they share, or None if they disagree or lack one), ``source`` (commit), ``datasets``
-    (name -> checksum) and ``notebooks``."""
-    machines, sources, datasets, notebooks = [], [], {}, []
-    for prov in sorted(figures_dir.glob("provenance-*.json")):
-        try:
-            d = json.loads(prov.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if not isinstance(d, dict):
-            continue
-        notebooks.append(str(d.get("notebook", prov.stem)))
-        machines.append(d.get("machine"))
-        sources.append(d.get("source"))
-        ds = d.get("dataset")
-        for one in (ds if isinstance(ds, list) else [ds] if ds else []):
-            if isinstance(one, dict) and "name" in one:
-                datasets[str(one["name"])] = one.get("checksum")
-    machine = machines[0] if machines and all(m == machines[0] for m in machines) else None
-    source = sources[0] if sources and all(s == sources[0] for s in sources) else None
-    return {"machine": machine, "source": source, "datasets": datasets, "notebooks": notebooks}
+# (run_record: sfaloc.artefact.plotting.provenance_record, the reader beside the provenance's writer)
 
 
 def load_record(reference: Path) -> dict:

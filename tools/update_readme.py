@@ -373,19 +373,17 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
 
 
 def _provenance(fig: Path) -> str:
-    """One generated line: which commit and machine the figures come from (their provenance files)."""
-    for path in sorted(fig.glob("provenance-*.json")):
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        src, machine = data.get("source") or {}, data.get("machine") or {}
-        rev = src.get("revision") or src.get("commit")
-        cpu = (machine.get("cpu") or {}).get("model") if isinstance(machine.get("cpu"), dict) else machine.get("cpu")
-        if rev:
-            return (f"From the run of commit `{str(rev)[:10]}`{' (uncommitted changes)' if src.get('dirty') else ''}"
-                    f"{f' on {cpu}' if cpu else ''} (`figures/{path.name}`).")
-    return "From the last `make reproduce` (`figures/`)."
+    """One generated line: which commit and machine the figures come from (their provenance files,
+    :func:`sfaloc.artefact.plotting.provenance_record`; a commit only if every notebook ran at it)."""
+    from sfaloc.artefact.plotting import provenance_record
+
+    record = provenance_record(fig)
+    src, machine = record["source"] or {}, record["machine"] or {}
+    if not src.get("commit"):
+        return "From the last `make reproduce` (`figures/`; its notebooks ran at more than one commit)."
+    cpu = f" on {machine['cpu']}" if machine.get("cpu") else ""
+    return (f"From the run of commit `{src['commit'][:10]}`{' (uncommitted changes)' if src.get('dirty') else ''}"
+            f"{cpu} (`figures/provenance-*.json`).")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import io
 import math
 import os
@@ -126,6 +127,31 @@ def machine() -> dict:
     from sfaloc.world.render import cycles_capabilities
 
     return {**describe(), "cycles": cycles_capabilities()}
+
+
+def provenance_record(figures_dir: Path) -> dict:
+    """How a figures folder was made, read back from the ``provenance-*.json`` that :func:`set_context`
+    writes: ``machine`` (the one machine
+    record they share, or None if they disagree or lack one), ``source`` (commit), ``datasets``
+    (name -> checksum) and ``notebooks``."""
+    machines, sources, datasets, notebooks = [], [], {}, []
+    for prov in sorted(figures_dir.glob("provenance-*.json")):
+        try:
+            d = json.loads(prov.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not isinstance(d, dict):
+            continue
+        notebooks.append(str(d.get("notebook", prov.stem)))
+        machines.append(d.get("machine"))
+        sources.append(d.get("source"))
+        ds = d.get("dataset")
+        for one in (ds if isinstance(ds, list) else [ds] if ds else []):
+            if isinstance(one, dict) and "name" in one:
+                datasets[str(one["name"])] = one.get("checksum")
+    machine = machines[0] if machines and all(m == machines[0] for m in machines) else None
+    source = sources[0] if sources and all(s == sources[0] for s in sources) else None
+    return {"machine": machine, "source": source, "datasets": datasets, "notebooks": notebooks}
 
 
 def _folder(profile: str) -> Path:

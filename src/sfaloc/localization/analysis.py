@@ -148,11 +148,29 @@ def describe(row: dict) -> str:
     return f"difference {row['diff_m']:+.2f} m [{ci}] over {row['splits']} splits: {word}"
 
 
-def split_means(results: dict, method: str, n: int) -> dict[int, float]:
-    """``{repeat: mean error}`` of ``method`` at ``n`` training conditions, from the
-    ``{(method, repeat, n): RunResult}`` of :func:`sfaloc.localization.experiment.run_incremental`."""
-    return {rep: float(res.mean) for (m, rep, nn), res in sorted(results.items(), key=lambda kv: kv[0][1])
+def split_means(results: dict, method: str, n: int, stat: str = "mean") -> dict[int, float]:
+    """``{repeat: error}`` of ``method`` at ``n`` training conditions, from the
+    ``{(method, repeat, n): RunResult}`` of :func:`sfaloc.localization.experiment.run_incremental`;
+    ``stat``: which of the run's errors (``"mean"``, ``"median"``, ``"p95"``)."""
+    return {rep: float(getattr(res, stat)) for (m, rep, nn), res in sorted(results.items(), key=lambda kv: kv[0][1])
             if m == method and nn == n}
+
+
+def per_split(results: dict, methods, stat: str = "mean") -> dict:
+    """``{method: {str(n): {str(repeat): error}}}`` for every n a method was run at (the
+    ``per_split_m`` of :class:`sfaloc.localization.summary.IncrementalSummary`)."""
+    ns = sorted({n for (_, _, n) in results})
+    return {m: {str(n): {str(r): v for r, v in split_means(results, m, n, stat).items()}
+                for n in ns if split_means(results, m, n, stat)} for m in methods}
+
+
+def split_tests(results: dict, method: str) -> dict:
+    """``{str(n): {str(repeat): test recording}}``: which condition each split of ``method`` tested."""
+    out: dict = {}
+    for (m, rep, n), res in sorted(results.items(), key=lambda kv: (kv[0][2], kv[0][1])):
+        if m == method:
+            out.setdefault(str(n), {})[str(rep)] = int(res.test)
+    return out
 
 
 def summarise(results: dict, method: str, n: int, confidence: float = CONFIDENCE) -> dict | None:

@@ -39,6 +39,7 @@ from sfaloc import atomic
 from sfaloc.cache import code_identity, digest
 from sfaloc.numerics import configuration_key
 from sfaloc.localization.analysis import incremental_splits
+from sfaloc.localization.readout import bounded_answers
 from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
@@ -287,17 +288,6 @@ def make_model(kind: str, params: ModelParams, seed: int = 0):
         cfg = HierarchyConfig(output_dim=params.output_dim, noise_std=params.hier_noise, n_rotations=params.n_rotations)
         return HierarchicalSFA(cfg, seed=seed)
     raise ValueError(f"no SFA model of kind {kind!r}; kinds: fourier, hierarchical")
-
-
-def bounded_answers(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A method's raw answers ``(M, 2)`` metres kept inside the robot's area, and by how much each
-    was outside it: ``(pred (M, 2), outside_m (M,))`` (:data:`sfaloc.world.trajectory.AREA_SIZE`)."""
-    from sfaloc.localization.readout import bound_to_area
-    from sfaloc.localization.regression import localization_errors
-    from sfaloc.world.trajectory import AREA_SIZE
-
-    pred = bound_to_area(raw, AREA_SIZE / 2)
-    return pred, localization_errors(raw, pred)
 
 
 def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, stored):

@@ -7,7 +7,7 @@ ARM argument (Sec. V) is about, and what notebook 07 times stage by stage.
 **Hierarchical model**: exactly the experiment's stages (``unwrap.to_grey`` then
 ``unwrap.unwrap`` into the 600 x 60 panorama, the model's ``transform``, the regression's
 ``predict``), so it gives the experiment's positions. Like the experiment
-(:func:`sfaloc.localization.experiment.bounded_answers`), both kinds keep an answer inside the
+(:func:`sfaloc.localization.readout.bounded_answers`), both kinds keep an answer inside the
 robot's known area: a raw answer outside it is moved to the nearest point of the area.
 
 **Fourier model**: the features only need the 300 x 30 grey panorama that

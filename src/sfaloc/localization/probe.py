@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.experiment import ModelParams, RunResult, bounded_answers, model_inputs
+from sfaloc.localization.experiment import ModelParams, RunResult, model_inputs
+from sfaloc.localization.readout import bounded_answers
 
 __all__ = ["localize_panoramas", "panoramas_of", "training_map"]
 

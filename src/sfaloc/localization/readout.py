@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from sfaloc.localization.baselines import nearest
-from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression
+from sfaloc.localization.regression import LinearRegressor, _as_2d, _as_pair, fit_regression, localization_errors
 from sfaloc.sfa.expansion import quadratic_expansion
 
 __all__ = [
@@ -50,6 +50,7 @@ __all__ = [
     "READOUTS",
     "make_readout",
     "bound_to_area",
+    "bounded_answers",
     "novelty",
 ]
 
@@ -462,6 +463,15 @@ def bound_to_area(pred: np.ndarray, half_size: float) -> np.ndarray:
             or not np.isfinite(half_size) or half_size <= 0:
         raise ValueError(f"half_size must be a finite number of metres > 0, got {half_size!r}")
     return np.clip(p, -float(half_size), float(half_size))
+
+
+def bounded_answers(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A method's raw answers ``(M, 2)`` metres kept inside the robot's area, and by how much each
+    was outside it: ``(pred (M, 2), outside_m (M,))`` (:data:`sfaloc.world.trajectory.AREA_SIZE`)."""
+    from sfaloc.world.trajectory import AREA_SIZE
+
+    pred = bound_to_area(raw, AREA_SIZE / 2)
+    return pred, localization_errors(raw, pred)
 
 
 def novelty(outputs: np.ndarray, train_outputs: np.ndarray) -> np.ndarray:

@@ -122,9 +122,8 @@ def _readout_only(method, ds, train, held, params, run, seed, profile, test, use
     """Mean errors on each held-out training condition of ``params``' readout fitted on the other
     conditions' outputs of ``method``'s model trained on all of ``train`` (answers kept inside the
     area, as every run's are)."""
-    from sfaloc.localization.readout import bound_to_area, make_readout
+    from sfaloc.localization.readout import bounded_answers, make_readout
     from sfaloc.localization.regression import localization_errors
-    from sfaloc.world.trajectory import AREA_SIZE
 
     # The model trained on all n: the split's own (its training outputs do not depend on the test recording).
     other = test if test is not None else next(r for r in range(len(ds.recordings)) if r not in train)
@@ -135,7 +134,7 @@ def _readout_only(method, ds, train, held, params, run, seed, profile, test, use
         fit, val = cond != v, cond == v
         ro = make_readout(params.readout, **dict(params.readout_options)).fit(res.train_outputs[fit],
                                                                              res.train_positions[fit])
-        pred = bound_to_area(ro.predict(res.train_outputs[val]), AREA_SIZE / 2)
+        pred, _ = bounded_answers(ro.predict(res.train_outputs[val]))
         errs.append(float(localization_errors(pred, res.train_positions[val]).mean()))
     return errs
 
