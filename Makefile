@@ -102,6 +102,8 @@ build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) buil
 
 # The overview reads the results of every other notebook.
 build/$(1)/00-overview.ipynb: $(filter-out build/$(1)/00-overview.ipynb,$(addprefix build/$(1)/,$(NB_NAMES)))
+# Notebook 10 reads notebook 06's trained networks from the cache: after it, not beside it.
+build/$(1)/10-readout.ipynb: build/$(1)/06-incremental.ipynb
 
 build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
 	@echo "[step] report ($(1))"
@@ -109,15 +111,23 @@ build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
 endef
 $(foreach p,$(PROFILES),$(eval $(call PROFILE_RULES,$(p))))
 
-reproduce: build/paper/report/index.html  ## the whole paper, paper profile
+# The notebooks of a chain run JOBS at a time once the dataset is there (each computes on one
+# core: the numeric pins fix one BLAS thread, so JOBS changes no number, only the wall time;
+# sfaloc.numerics). Every line a notebook prints carries its number. JOBS=1: one at a time.
+JOBS ?= 2
+CHAIN = $(MAKE) --no-print-directory -j$(JOBS) --output-sync=line
+
+reproduce: $(VENV_STAMP)  ## the whole paper, paper profile
+	+@$(CHAIN) build/paper/report/index.html
 	@echo "done: figures/ (figures and tables), build/paper/report/index.html (report)"
 
-quick: build/quick/report/index.html  ## the whole chain on the quick profile
+quick: $(VENV_STAMP)  ## the whole chain on the quick profile
+	+@$(CHAIN) build/quick/report/index.html
 	@echo "done: build/quick/figures/, build/quick/report/index.html"
 
 run:  ## the whole chain on params/$(PROFILE).yaml
 	@test -f params/$(PROFILE).yaml || { echo "error: no params/$(PROFILE).yaml; profiles: $(PROFILES) (copy params/quick.yaml to add one)"; exit 2; }
-	$(MAKE) build/$(PROFILE)/report/index.html
+	+@$(CHAIN) build/$(PROFILE)/report/index.html
 	@echo "done: $(if $(filter paper,$(PROFILE)),figures/,build/$(PROFILE)/figures/), build/$(PROFILE)/report/index.html"
 
 # JupyterLab on the repository root (README, notebooks, build/ and figures/ all in its file

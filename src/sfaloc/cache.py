@@ -17,8 +17,22 @@ import ast
 import hashlib
 import importlib.util
 import json
+import sys
+import zipfile
 from functools import lru_cache
 from pathlib import Path
+
+
+#: What reading a damaged cache file raises: truncated or bit-flipped ``.npz`` files raise
+#: ``BadZipFile`` or ``EOFError``, an empty one ``ValueError``, a missing array ``KeyError``.
+DAMAGED = (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile)
+
+
+def discard_damaged(path: Path, err: BaseException) -> None:
+    """Remove a cache file that could not be read, saying so in one line (it is computed again)."""
+    print(f"note: cache file {path} could not be read ({type(err).__name__}: {err}); computing it again",
+          file=sys.stderr, flush=True)
+    Path(path).unlink(missing_ok=True)
 
 
 def digest(obj, length: int = 64) -> str:

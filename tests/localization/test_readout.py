@@ -352,3 +352,16 @@ def test_novelty_known_values():
     np.testing.assert_allclose(novelty(np.array([[5.5, 0.0]]), dup), [0.5], rtol=1e-9)
     with pytest.raises(ValueError, match="outputs must have 2 columns"):
         novelty(np.zeros((2, 4)), train)
+
+
+@pytest.mark.parametrize("name", ["codebook", "knn"])
+def test_a_fit_predicts_with_another_k_as_a_fresh_fit_would(name, rng):
+    x, y = rng.normal(size=(300, 4)), rng.uniform(-5, 5, size=(300, 2))
+    q = rng.normal(size=(40, 4))
+    fitted = make_readout(name, k=3).fit(x, y)
+    np.testing.assert_array_equal(fitted.predicting_with(k=1).predict(q), make_readout(name, k=1).fit(x, y).predict(q))
+    np.testing.assert_array_equal(fitted.predict(q), make_readout(name, k=3).fit(x, y).predict(q))  # untouched
+    with pytest.raises(ValueError, match="fit depends on"):
+        fitted.predicting_with(seed=1)
+    with pytest.raises(ValueError, match="k must be a positive integer"):
+        fitted.predicting_with(k=0)

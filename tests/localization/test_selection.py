@@ -72,3 +72,48 @@ def test_the_selected_map_may_average_neighbours_and_normalise(world, cache):
     assert not np.array_equal(three.pred, one.pred)
     with pytest.raises(ValueError, match="nn_k must be a positive integer"):
         ModelParams(nn_k=0)
+
+
+@pytest.mark.parametrize("method, readout", [("fourier-position", "codebook"), ("fourier-position", "knn"),
+                                             ("nn-fourier-selected", "linear"), ("pca-fourier", "rbf")])
+def test_a_folds_scores_are_the_plain_runs_means(world, cache, method, readout):
+    # validation_errors computes only what a score needs; each score must still be exactly the
+    # mean error of the whole run that the candidate would make
+    from sfaloc.localization.experiment import validation_errors
+
+    params = replace(PARAMS, readout=readout, select=False)
+    cands = grid(method, readout)
+    fast = validation_errors(method, world, (0, 1), 2, cands, params, profile="quick")
+    plain = [run_method(method, world, (0, 1), 2, replace(params, **c), profile="quick").mean for c in cands]
+    assert fast == plain
+
+
+def test_the_choice_is_kept_and_a_damaged_one_made_again(world, cache, monkeypatch, capsys):
+    from sfaloc.localization import selection
+    from sfaloc.paths import cache_dir
+
+    params = replace(PARAMS, readout="codebook", select=True)
+    first = run_method("fourier-position", world, (0, 1), 2, params, profile="quick").extra["selection"]
+    (path,) = cache_dir("quick").glob("fourier-position-choice-*.json")
+
+    def no_second_choice(*args, **kwargs):
+        raise AssertionError("the kept choice was not used")
+
+    with monkeypatch.context() as m:
+        m.setattr(selection, "choose", no_second_choice)
+        assert run_method("fourier-position", world, (0, 1), 2, params, profile="quick").extra["selection"] == first
+    path.write_text('{"chosen": ')  # cut short
+    again = run_method("fourier-position", world, (0, 1), 2, params, profile="quick").extra["selection"]
+    assert again == first and path.name in capsys.readouterr().err
+
+
+def test_a_damaged_result_file_is_computed_again_and_named(world, cache, capsys):
+    from sfaloc.paths import cache_dir
+
+    params = replace(PARAMS, select=False)
+    a = run_method("fourier-position", world, (0, 1), 2, params, profile="quick")
+    for f in cache_dir("quick").glob("fourier-position-*.npz"):
+        f.write_bytes(f.read_bytes()[: len(f.read_bytes()) // 2])  # truncated: BadZipFile or EOFError
+    b = run_method("fourier-position", world, (0, 1), 2, params, profile="quick")
+    np.testing.assert_array_equal(a.pred, b.pred)
+    assert "could not be read" in capsys.readouterr().err

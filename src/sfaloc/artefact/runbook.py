@@ -143,7 +143,8 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     made = atomic.make_dirs(out.parent)
     atomic.sweep_stale(out.parent)  # temporaries of runs killed outright
     # papermill forwards the notebook's printed output through the `papermill` logger.
-    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    # Each line names its notebook: make runs several notebooks at once (the Makefile's JOBS).
+    logging.basicConfig(level=logging.WARNING, format=f"  {notebook.name[:2]} | %(message)s")
     pm_log = logging.getLogger("papermill")
     pm_log.setLevel(logging.INFO)
     # Keep the notebook's own output, drop papermill's per-cell "Executing Cell n" banners.

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.cache import code_identity, digest
+from sfaloc.cache import DAMAGED, code_identity, digest, discard_damaged
 from sfaloc.numerics import configuration_key
 from sfaloc.localization.analysis import incremental_splits
 from sfaloc.localization.readout import bounded_answers
@@ -54,6 +54,9 @@ _CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
          "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines", "sfaloc.localization.selection"),
          "pca": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines")}
 
+
+#: The modules that act only after a model is trained (its readout, and the choice of its setting).
+_AFTER_MODEL = ("sfaloc.localization.readout", "sfaloc.localization.selection")
 
 #: The Fourier model's second step (:attr:`ModelParams.expansion`).
 EXPANSIONS = ("quadratic", "none")
@@ -224,11 +227,12 @@ class RunResult:
 def code_hash(method: str, readout: bool = True) -> str:
     """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`).
 
-    ``readout=False``: without the readout module, for the cached model and its outputs, which do
-    not depend on it (a change of a readout re-reads the stored outputs; it trains nothing again).
+    ``readout=False``: without the readout and selection modules, for the cached model and its
+    outputs, which depend on neither (a change of a readout or of how settings are chosen re-reads
+    the stored outputs; it trains nothing again).
     """
     mods = _CODE[method.split("-")[0]]
-    return code_identity(*(m for m in mods if readout or m != "sfaloc.localization.readout"))
+    return code_identity(*(m for m in mods if readout or m not in _AFTER_MODEL))
 
 
 def dataset_checksum(ds) -> str:
@@ -304,8 +308,8 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
             with np.load(stored[1], allow_pickle=False) as z:
                 out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]))
             return (None, str(stored[0])) + out
-        except (OSError, ValueError, KeyError):
-            stored[1].unlink(missing_ok=True)  # damaged: fit again
+        except DAMAGED as err:
+            discard_damaged(stored[1], err)  # fit again
     t0 = time.perf_counter()
     model = make_model(kind, params, seed).fit(chunks)
     seconds = time.perf_counter() - t0
@@ -321,17 +325,14 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
     return model, model_path, delta, train_out, test_out, seconds
 
 
-def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int,
-                 stored=None) -> RunResult:
-    from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
-    from sfaloc.localization.readout import make_readout, novelty
-    from sfaloc.localization.regression import localization_errors
+def _split_data(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int):
+    """What ``method`` trains and is tested on in one split: ``(seq, chunks, train_pos (N, 2) m,
+    train_cond (N,), test_x, true (M, 2) m)``: the training sequence, its model inputs in chunks,
+    the true position and recording of every training image in training order, and the test
+    recording's inputs and true positions."""
     from sfaloc.localization.reorder import build_sequence, gather
 
     kind = method.split("-")[0]
-    if kind == "nn" and params.readout != "linear":
-        raise ValueError(f"{method} has no readout (it answers the position of the nearest training view); "
-                         f"run it with readout='linear', got {params.readout!r}")
     feats = model_inputs(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
@@ -341,12 +342,68 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)
     local = [feats[r][tr] for r in train]
     chunks = gather(seq, local)
-    true_xy = [ds.recordings[r].poses[tr, :2] for r in train]
-    pos_chunks = gather(seq, true_xy)
-    train_pos = np.concatenate(pos_chunks)
+    train_pos = np.concatenate(gather(seq, [ds.recordings[r].poses[tr, :2] for r in train]))
     train_cond = np.concatenate(gather(seq, [np.full(len(x), r) for x, r in zip(local, train)]))
-    test_x = feats[test][te]
-    true = ds.recordings[test].poses[te, :2]
+    return seq, chunks, train_pos, train_cond, feats[test][te], ds.recordings[test].poses[te, :2]
+
+
+def validation_errors(method: str, ds, train, held: int, candidates: list[dict], params: ModelParams, seed: int = 0,
+                      profile: str = "quick", use_cache: bool = True) -> list[float]:
+    """Mean error (metres) on recording ``held`` of ``method`` trained on ``train``, once per
+    candidate setting (dicts of :class:`ModelParams` values, :func:`sfaloc.localization.selection.grid`):
+    the scores of one fold of :func:`sfaloc.localization.selection.choose`.
+
+    Each score is the mean of what :func:`run_method` (``select=False``) would give with that
+    candidate, computed with only what the score needs: the held-out condition's answers (no
+    novelty, no errors on the training images, no result file per candidate). An SFA or PCA model
+    is trained (or read from the cache) once for all the candidates, which differ only in its
+    readout; a readout whose candidates differ only in what its prediction reads (the
+    neighbours ``k``) is fitted once (:meth:`sfaloc.localization.readout.Readout.predicting_with`).
+    The map has no model: each candidate is its nearest-neighbour answer on its own features.
+    """
+    from sfaloc.localization.baselines import NearestNeighbourLocalizer
+    from sfaloc.localization.readout import READOUTS, make_readout
+    from sfaloc.localization.regression import localization_errors
+
+    kind = method.split("-")[0]
+    base = replace(params, select=False)
+    cands = [replace(base, **c) for c in candidates]
+    errs = []
+    if kind == "nn":
+        for p in cands:
+            _, chunks, train_pos, _, test_x, true = _split_data(method, ds, train, held, p, seed)
+            nn = NearestNeighbourLocalizer(k=p.nn_k).fit(np.concatenate(chunks), train_pos)
+            errs.append(float(localization_errors(bounded_answers(nn.predict(test_x))[0], true).mean()))
+        return errs
+    if any(replace(p, readout_options=()) != replace(base, readout_options=()) for p in cands):
+        # candidates that change the model itself: one plain run each
+        return [run_method(method, ds, train, held, p, seed, profile, use_cache).mean for p in cands]
+    # the model's outputs (the linear readout's run: the model is cached apart from its readout)
+    res = run_method(method, ds, train, held, replace(base, readout="linear", readout_options=()), seed, profile,
+                     use_cache)
+    fitted: dict = {}
+    for p in cands:
+        opts = dict(p.readout_options)
+        late = {k: v for k, v in opts.items() if k in READOUTS[p.readout].predict_only}
+        key = tuple(sorted((k, v) for k, v in opts.items() if k not in late))
+        if key not in fitted:
+            fitted[key] = make_readout(p.readout, **opts).fit(res.train_outputs, res.train_positions)
+        readout = fitted[key].predicting_with(**late)
+        errs.append(float(localization_errors(bounded_answers(readout.predict(res.test_outputs))[0], res.true).mean()))
+    return errs
+
+
+def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int,
+                 stored=None) -> RunResult:
+    from sfaloc.localization.baselines import NearestNeighbourLocalizer, PCARegressor
+    from sfaloc.localization.readout import make_readout, novelty
+    from sfaloc.localization.regression import localization_errors
+
+    kind = method.split("-")[0]
+    if kind == "nn" and params.readout != "linear":
+        raise ValueError(f"{method} has no readout (it answers the position of the nearest training view); "
+                         f"run it with readout='linear', got {params.readout!r}")
+    seq, chunks, train_pos, train_cond, test_x, true = _split_data(method, ds, train, test, params, seed)
     t0 = time.perf_counter()
     model, model_path, delta = None, None, np.zeros(0)
     if kind == "nn":
@@ -412,7 +469,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         if not grid(method, params.readout):  # nothing to choose: the plain run (one cache entry)
             return run_method(method, ds, train, test, replace(params, select=False), seed, profile, use_cache)
         # choose the setting on the training conditions, then train on all of them and test once
-        choice = choose(method, ds, train, params, run_method, seed, profile, test, use_cache)
+        choice = _cached_choice(method, ds, train, test, params, seed, profile, use_cache)
         res = run_method(method, ds, train, test, replace(params, select=False, **choice["chosen"]), seed, profile,
                          use_cache)
         res.extra = {**res.extra, "selection": choice}
@@ -423,12 +480,13 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
     if use_cache and path.exists():
         try:
             return _load_result(path)
-        except (OSError, ValueError, KeyError):
-            path.unlink(missing_ok=True)  # damaged cache entry: recompute
+        except DAMAGED as err:
+            discard_damaged(path, err)  # recompute
     stored = None
     if use_cache and method.split("-")[0] in ("fourier", "hierarchical"):
         # the model and its outputs, shared by every readout of it (see _model_outputs)
-        model_key = {**key, "params": {**params.to_dict(), "readout": None}, "code": code_hash(method, readout=False)}
+        model_key = {**key, "params": {**params.to_dict(), "readout": None, "readout_options": None, "select": None},
+                     "code": code_hash(method, readout=False)}
         stem = f"{method}-{digest(model_key, 20)}"
         stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
     slow = method.startswith("hierarchical") and not (stored and stored[0].exists() and stored[1].exists())
@@ -445,6 +503,33 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
             meta["model_path"] = Path(res.model_path).name
         atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
     return res
+
+
+def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, profile: str,
+                   use_cache: bool) -> dict:
+    """:func:`sfaloc.localization.selection.choose`'s choice for one split, kept in the cache.
+
+    The choice depends on the training conditions only, not on the test recording (its key has
+    no test); a warm rerun reads it instead of scoring the grid again. A file that cannot be read
+    as a choice is chosen again and replaced.
+    """
+    from sfaloc.localization.selection import choose
+
+    key = {"choice": method, "train": list(train), "params": params.to_dict(), "seed": seed,
+           "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
+    path = cache_dir(profile) / f"{method}-choice-{digest(key, 20)}.json"
+    if use_cache and path.exists():
+        try:
+            choice = json.loads(path.read_text())
+            if isinstance(choice, dict) and isinstance(choice.get("chosen"), dict):
+                return choice
+        except DAMAGED as err:
+            discard_damaged(path, err)  # choose again
+    choice = choose(method, ds, train, params, run_method, seed, profile, test, use_cache, validate=validation_errors)
+    if use_cache:
+        atomic.write_json(path, choice)
+        choice = json.loads(path.read_text())  # one form whether read or made (tuples as lists)
+    return choice
 
 
 _ARRAYS = ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta",

@@ -163,9 +163,28 @@ class Readout:
     """
 
     stores_training: bool = False
+    #: Parameters that only the prediction reads (a fit does not depend on them), so that one fit
+    #: serves every value: :meth:`predicting_with`.
+    predict_only: tuple = ()
 
     def __init__(self) -> None:
         self.n_outputs_: int | None = None
+
+    def predicting_with(self, **options) -> "Readout":
+        """A copy of this fitted readout that predicts with other values of :attr:`predict_only`
+        parameters (positive integers), sharing the fitted arrays: what a fresh readout with those
+        values, fitted on the same data, would predict (a validation grid fits once, not per value)."""
+        import copy
+
+        self._check_fitted()
+        other = sorted(set(options) - set(self.predict_only))
+        if other:
+            raise ValueError(f"{type(self).__name__}'s fit depends on {', '.join(other)}: fit a new readout "
+                             f"(only {', '.join(self.predict_only) or 'nothing'} can change after the fit)")
+        new = copy.copy(self)
+        for name, value in options.items():
+            setattr(new, name, _check_positive_int(value, name))
+        return new
 
     def fit(self, outputs: np.ndarray, xy: np.ndarray) -> "Readout":
         """Fit on the training outputs ``(N, k)`` and their positions ``(N, 2)`` in metres."""
@@ -366,6 +385,8 @@ class CodebookReadout(Readout):
     ``positions_ (C, 2)`` metres.
     """
 
+    predict_only = ("k",)
+
     def __init__(self, n_centres: int = 500, k: int = 3, seed: int = 0) -> None:
         super().__init__()
         self.n_centres = _check_positive_int(n_centres, "n_centres")
@@ -411,6 +432,7 @@ class KNNReadout(Readout):
     """
 
     stores_training = True
+    predict_only = ("k",)
 
     def __init__(self, k: int = 5) -> None:
         super().__init__()
@@ -426,6 +448,8 @@ class KNNReadout(Readout):
         self._train_sq = np.einsum("ij,ij->i", self.train_z_, self.train_z_)
 
     def _predict(self, x):
+        if self.k > len(self.train_z_):  # a k set after the fit (predicting_with)
+            raise ValueError(f"k={self.k} neighbours need at least {self.k} training outputs; got {len(self.train_z_)}")
         idx, _ = nearest((x - self.mean_) / self.std_, self.train_z_, self.k, self._train_sq)
         return self.train_xy_[idx].mean(axis=1)
 

@@ -12,9 +12,13 @@ same way, for our methods and the baselines alike, from the split's ``n`` traini
    listed first, the grid's default);
 3. the caller trains on all ``n`` conditions with that setting and tests once on the unseen one.
 
-The runs are made by the ``run`` the caller passes
-(:func:`sfaloc.localization.experiment.run_method`, which calls :func:`choose` wherever a method
-has a setting to choose), so that this module stays below the experiment.
+The runs are made by what the caller passes (:func:`sfaloc.localization.experiment.run_method`,
+which calls :func:`choose` wherever a method has a setting to choose, and
+:func:`sfaloc.localization.experiment.validation_errors`, which scores a fold's candidates from one
+trained model), so that this module stays below the experiment. A fold's score is exactly the mean
+error of the whole run that the candidate would make (tested); only what the score does not need
+is left out (novelty, errors on the training images), which made the selection's folds most of the
+time of notebooks 06, 09 and 10.
 
 With one training condition there is nothing to hold out: the grid's first candidate (our
 default, declared before any run) is used, and the choice says so.
@@ -78,11 +82,15 @@ def describe_candidate(c: dict) -> str:
 
 
 def choose(method: str, ds, train, params, run, seed: int = 0, profile: str = "quick", test: int | None = None,
-           use_cache: bool = True) -> dict | None:
+           use_cache: bool = True, validate=None) -> dict | None:
     """Choose ``method``'s setting (with ``params.readout``) on the training conditions ``train``.
 
     ``run``: ``run(method, ds, train, test, params, seed, profile, use_cache) -> RunResult``, as
-    :func:`sfaloc.localization.experiment.run_method`, which makes every run of the folds.
+    :func:`sfaloc.localization.experiment.run_method`. ``validate``: ``validate(method, ds, train,
+    held, candidates, params, seed, profile, use_cache) -> [mean error per candidate]``, as
+    :func:`sfaloc.localization.experiment.validation_errors`, which scores one fold's candidates
+    without making a whole run of each; ``None``: one run of ``run`` per candidate and fold (the
+    same scores, slower).
 
     ``test``: the split's test recording, used for one thing only: the hierarchical network's
     model trained on all of ``train`` is the split's own (cached) one, whose training outputs do
@@ -102,15 +110,16 @@ def choose(method: str, ds, train, params, run, seed: int = 0, profile: str = "q
         return {"chosen": cands[0], "chosen_text": describe_candidate(cands[0]), "scores": [], "held_out": [],
                 "how": "one training condition: nothing to hold out, the default"}
     kind = method.split("-")[0]
-    scores = []
-    for c in cands:
-        p = replace(base, **c)
-        if kind == "hierarchical":
-            errs = _readout_only(method, ds, train, held, p, run, seed, profile, test, use_cache)
-        else:
-            errs = [run(method, ds, tuple(t for t in train if t != v), v, p, seed, profile, use_cache).mean
-                    for v in held]
-        scores.append({"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(errs))})
+    if kind == "hierarchical":
+        errs = [_readout_only(method, ds, train, held, replace(base, **c), run, seed, profile, test, use_cache)
+                for c in cands]
+    elif validate is not None:  # errs[candidate][fold]
+        errs = np.array([validate(method, ds, tuple(t for t in train if t != v), v, cands, base, seed, profile,
+                                  use_cache) for v in held]).T.tolist()
+    else:
+        errs = [[run(method, ds, tuple(t for t in train if t != v), v, replace(base, **c), seed, profile,
+                     use_cache).mean for v in held] for c in cands]
+    scores = [{"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(e))} for c, e in zip(cands, errs)]
     best = int(np.argmin([s["validation_mean_m"] for s in scores]))  # first of equals: the default
     how = ("held out of the readout only (the network trained on all n)" if kind == "hierarchical"
            else "trained on the other training conditions")

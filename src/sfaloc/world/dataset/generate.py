@@ -12,7 +12,7 @@ from typing import Iterator
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.cache import digest
+from sfaloc.cache import DAMAGED, digest, discard_damaged
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
@@ -241,8 +241,8 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
         try:
             with np.load(path, allow_pickle=False) as z:
                 return z["views"]
-        except (OSError, ValueError, KeyError):
-            path.unlink(missing_ok=True)  # damaged: render again
+        except DAMAGED as err:
+            discard_damaged(path, err)  # render again
     scene, _, conditions, _ = make_plan(ds.spec)
     with spec_renderer(ds.spec, scene, threads) as r:
         r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
