@@ -91,9 +91,7 @@ define PROFILE_RULES
 build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	@echo "[step] dataset ($(1))"
 	@mkdir -p $$(@D)
-	@t0=$$$$(date +%s) && echo "$(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS)" && \
-	  $(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS) && \
-	  echo "[done] dataset ($(1)) in $$$$(( $$$$(date +%s) - t0 )) s"
+	$(VPY) -m sfaloc.artefact.steps --profile $(1) --step dataset -- $(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS)
 	@touch $$@
 
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).

@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 from sfaloc import atomic
+from sfaloc.artefact.steps import done_line, peak_memory_mb, write_record
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 from sfaloc.profiles import dataset_names, model_section, notebook_section
@@ -180,28 +181,9 @@ def run(notebook: Path, profile: str, out: Path) -> int:
         atomic.remove_empty(made)
         raise
     wall, peak = time.perf_counter() - t0, peak_memory_mb()
-    write_step_record(profile, notebook.stem, wall, peak)
-    print(f"[done] {rel} ({profile}) in {wall:.0f} s, peak memory {peak:.0f} MB -> {shown(out)}", flush=True)
+    write_record(profile, notebook.stem, wall, peak)
+    print(f"{done_line(rel, profile, wall, peak)} -> {shown(out)}", flush=True)
     return 0
-
-
-def peak_memory_mb() -> float:
-    """The largest resident memory (MB) of this process and of any child it has waited for: the
-    notebook's kernel, in which every render and fit of the notebook runs."""
-    import resource
-
-    kb = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
-    return kb / 1024.0  # Linux reports kilobytes
-
-
-def write_step_record(profile: str, notebook: str, wall_s: float, peak_mb: float) -> Path:
-    """``build/<profile>/steps/<notebook>.json``: what one step of the chain cost, where (wall
-    seconds, peak memory in MB, the CPU), for the evaluator's page (``docs/artifact.md``)."""
-    from sfaloc.numerics import cpu_model
-
-    return atomic.write_json(BUILD / profile / "steps" / f"{notebook}.json",
-                             {"notebook": notebook, "profile": profile, "wall_s": round(wall_s, 1),
-                              "peak_memory_mb": round(peak_mb), "cpu": cpu_model()})
 
 
 def main(argv: list[str] | None = None) -> int:
