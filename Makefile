@@ -115,17 +115,24 @@ $(foreach p,$(PROFILES),$(eval $(call PROFILE_RULES,$(p))))
 JOBS ?= 2
 CHAIN = $(MAKE) --no-print-directory -j$(JOBS) --output-sync=line
 
+# A chain as one step: its wall time, start to end, kept beside its steps' (sfaloc.artefact.steps).
+define TIMED_CHAIN
+	@mkdir -p build/$(1) && date +%s > build/$(1)/.chain-start
+	+@$(CHAIN) build/$(1)/report/index.html
+	@$(VPY) -m sfaloc.artefact.steps --profile $(1) --step chain --since build/$(1)/.chain-start
+endef
+
 reproduce: $(VENV_STAMP)  ## the whole paper, paper profile
-	+@$(CHAIN) build/paper/report/index.html
+	$(call TIMED_CHAIN,paper)
 	@echo "done: figures/ (figures and tables), build/paper/report/index.html (report)"
 
 quick: $(VENV_STAMP)  ## the whole chain on the quick profile
-	+@$(CHAIN) build/quick/report/index.html
+	$(call TIMED_CHAIN,quick)
 	@echo "done: build/quick/figures/, build/quick/report/index.html"
 
 run:  ## the whole chain on params/$(PROFILE).yaml
 	@test -f params/$(PROFILE).yaml || { echo "error: no params/$(PROFILE).yaml; profiles: $(PROFILES) (copy params/quick.yaml to add one)"; exit 2; }
-	+@$(CHAIN) build/$(PROFILE)/report/index.html
+	$(call TIMED_CHAIN,$(PROFILE))
 	@echo "done: $(if $(filter paper,$(PROFILE)),figures/,build/$(PROFILE)/figures/), build/$(PROFILE)/report/index.html"
 
 # JupyterLab on the repository root (README, notebooks, build/ and figures/ all in its file

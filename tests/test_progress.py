@@ -29,3 +29,13 @@ def test_a_terminal_gets_a_bar(monkeypatch):
     assert not prog.batch_mode()
     monkeypatch.setenv("SFALOC_BATCH", "1")  # what sfaloc.artefact.runbook sets for make
     assert prog.batch_mode()
+
+
+def test_under_the_runbook_progress_goes_to_its_console_file(monkeypatch, tmp_path, capsys):
+    channel = tmp_path / "nb.progress"
+    monkeypatch.setenv(prog.CHANNEL, str(channel))
+    prog.note("trained the network in 12 s")
+    assert channel.read_text() == "trained the network in 12 s\n" and capsys.readouterr().out == ""
+    monkeypatch.delenv(prog.CHANNEL)
+    prog.note("anywhere else it is printed")
+    assert capsys.readouterr().out == "  anywhere else it is printed\n"

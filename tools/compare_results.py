@@ -51,10 +51,9 @@ from sfaloc.artefact.plotting import provenance_record as run_record
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 REFERENCE = ROOT / "reference" / "paper"
-#: Off the reference's numeric configuration: a number may move by the larger of these ...
-ABS_TOL, REL_TOL = 0.05, 0.05
-#: ... and this fraction of its spread over splits in the same row (module docstring; measured in docs/numerics.md)
-SPREAD_FACTOR = 0.5
+# Off the reference's numeric configuration: the tolerances (sfaloc.artefact.evaluation, which the
+# evaluator's page quotes)
+from sfaloc.artefact.evaluation import ABS_TOL, REL_TOL, SPREAD_FACTOR  # noqa: E402
 #: the file of the reference folder that says where its tables come from
 RECORD = "reference.json"
 #: tables whose numbers are measured times: reported, but not part of the verdict by default

@@ -251,11 +251,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="the README to fill (default README.md)")
     ap.add_argument("--docs", type=Path, default=DOCS,
                     help="where results.md and performance.md are and the figures are copied (default docs/)")
+    ap.add_argument("--artifact", type=Path, default=ROOT / "ARTIFACT.md",
+                    help="the evaluator's page to fill (default ARTIFACT.md)")
+    ap.add_argument("--steps", type=Path, default=ROOT / "build",
+                    help="the build folder whose paper/steps/ records say what each step cost (default build/)")
     ap.add_argument("--results-only", action="store_true",
                     help="fill only the results section (after make reproduce, without make bench)")
     args = ap.parse_args(argv)
     try:
-        copies, texts = prepare(args.figures, args.bench, args.readme, args.docs, results_only=args.results_only)
+        copies, texts = prepare(args.figures, args.bench, args.readme, args.docs, results_only=args.results_only,
+                                artifact=args.artifact, build=args.steps)
     except ValueError as err:
         print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
@@ -314,8 +319,22 @@ def headline_parts(claims: list[str], provenance: str) -> list[str]:
              ""])
 
 
+ARTIFACT_START, ARTIFACT_END = "<!-- artifact:start -->", "<!-- artifact:end -->"
+
+
+def artifact_parts(fig: Path, build: Path | None, claims: str) -> list[str]:
+    """The evaluator's page's block (:mod:`sfaloc.artefact.evaluation`): the whole run's cost and
+    one row per claim, from the run's tables and step records (``build/paper/steps/``)."""
+    from sfaloc.artefact.evaluation import artifact_rows, whole_run
+    from sfaloc.artefact.steps import read_records
+
+    records = read_records("paper", build) if build is not None else {}
+    return [whole_run(records), "", *artifact_rows(fig, records, claims)]
+
+
 def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
-            results_only: bool = False) -> tuple[list[tuple[Path, Path]], dict]:
+            results_only: bool = False, artifact: Path | None = None,
+            build: Path | None = None) -> tuple[list[tuple[Path, Path]], dict]:
     """Read and check every input; returns the figure copies to make (source, destination) and
     ``{path: new text}`` of the README, ``docs/results.md`` and (unless ``results_only``)
     ``docs/performance.md``, and writes nothing. Raises ValueError naming the file that is
@@ -355,6 +374,11 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
     texts = {readme_path: _replace(readme, START, END, headline_parts(claims, provenance), readme_path),
              results_path: _replace(results_doc, START, END, [provenance, ""] + results_parts(tables, claims, ""),
                                     results_path)}
+    if artifact is not None:
+        atomic.check_target(artifact, "--artifact")
+        page = _read_text(artifact, "restore it (git checkout ARTIFACT.md)")
+        texts[artifact] = _replace(page, ARTIFACT_START, ARTIFACT_END,
+                                   [provenance, ""] + artifact_parts(fig, build, "\n".join(claims)), artifact)
     if results_only:
         return copies, texts
     paper_spp = int(dataset_fields("paper")[1]["spp"])

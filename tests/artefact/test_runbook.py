@@ -198,3 +198,16 @@ def test_a_run_sweeps_temporaries_of_killed_runs(tmp_path, monkeypatch):
     stale.write_text("{")
     assert runbook.run(_notebook(tmp_path / "93-ok.ipynb", "pass"), "mine", out) == 0
     assert sorted(p.name for p in out.parent.iterdir()) == ["93-ok.ipynb"]
+
+
+def test_progress_goes_to_the_console_and_results_stay_on_the_page(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runbook, "BUILD", tmp_path / "build")
+    body = "from sfaloc.progress import note\nnote('halfway there')\nprint('the result is 42')"
+    nb = _notebook(tmp_path / "97-progress.ipynb", body)
+    out = tmp_path / "out" / "97-progress.ipynb"
+    assert runbook.run(nb, "quick", out) == 0
+    console = capsys.readouterr().out
+    assert "  97 | halfway there" in console and "the result is 42" not in console
+    page = "".join(o.get("text", "") for c in nbformat.read(out, as_version=4).cells for o in c.get("outputs", []))
+    assert "the result is 42" in page and "halfway" not in page
+    assert not list(out.parent.glob(".*progress"))  # the channel is removed

@@ -52,6 +52,24 @@ def test_tables_are_rendered_and_no_warning_box(executed, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_no_warning_box_no_machine_path_no_progress_log(executed, name):
+    # what the page shows is the notebook's story: a warning a reader must see is a sentence of the
+    # notebook (e.g. experiment.underdetermined_summary), progress goes to the console
+    # (sfaloc.progress.note), and no path of the machine that ran it appears
+    from sfaloc.paths import ROOT
+
+    nb = nbformat.read(executed / name, as_version=4)
+    for i, c in enumerate(nb.cells):
+        if c.cell_type != "code":
+            continue
+        boxes = [o for o in c.get("outputs", []) if o.get("output_type") == "stream" and o.get("name") == "stderr"]
+        assert not boxes, f"{name}, cell {i}: a warning box: {boxes[0].get('text', '')[:300]}"
+        text = _text(c)
+        assert str(ROOT) not in text, f"{name}, cell {i}: the path of this checkout ({ROOT}) is on the page"
+        assert not re.search(r"ETA \d+ s", text), f"{name}, cell {i}: a progress log on the page"
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_teacher_copy_exercises_are_correct(executed, name):
     nb = nbformat.read(executed / name, as_version=4)
     ks = _exercises(nb)

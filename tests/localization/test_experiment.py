@@ -267,3 +267,26 @@ def test_the_same_condition_control_tests_between_the_training_poses(world, tmp_
     assert len(same.true) == len(world.recordings[0].poses[1::2])  # the odd frames only
     with pytest.raises(ValueError, match="also a training recording"):
         run_method("fourier-position", world, (0,), 0, params=params, profile="quick")
+
+
+def test_an_underdetermined_fit_is_kept_as_a_fact_not_a_warning(world, tmp_path, monkeypatch, recwarn):
+    # 150 inputs and ~100 training images: the first SFA step is underdetermined. The run says so in
+    # its result (and a cached rerun, and another readout of the same model, say the same), no warning
+    from dataclasses import replace as _replace
+
+    from sfaloc import paths
+    from sfaloc.localization.experiment import ModelParams, run_method, underdetermined_summary
+    from sfaloc.sfa import UnderdeterminedWarning
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)
+    p = ModelParams(linear_dim=6, n_rows=10, select=False)
+    a = run_method("fourier-position", world, (0,), 1, p, profile="quick")
+    b = run_method("fourier-position", world, (0,), 1, _replace(p, readout="knn"), profile="quick")
+    c = run_method("fourier-position", world, (0,), 1, p, profile="quick")  # from the cache
+    assert a.extra["underdetermined"] and a.extra["underdetermined"] == b.extra["underdetermined"] \
+        == c.extra["underdetermined"]
+    assert "samples of 150 input dimensions" in a.extra["underdetermined"][0]
+    assert not [w for w in recwarn if issubclass(w.category, UnderdeterminedWarning)]
+    text = underdetermined_summary({"x": a, "y": b})
+    assert text.startswith("2 of 2 runs trained an underdetermined SFA step") and "n = 1" in text
+    assert underdetermined_summary([]) == ""

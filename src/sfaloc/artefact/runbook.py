@@ -21,6 +21,7 @@ removed, and the exit is 143. Temporary files of runs killed outright are swept 
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -127,6 +128,50 @@ def check_run(notebook: Path, profile: str, out: Path) -> dict:
     return params
 
 
+@contextlib.contextmanager
+def progress_console(path: Path, prefix: str, poll_s: float = 0.5):
+    """While the block runs, every line appended to ``path`` (the kernel's progress,
+    :func:`sfaloc.progress.note`) is printed here as ``  <prefix> | line``; the file is removed
+    at the end. The kernel finds the file through :data:`sfaloc.progress.CHANNEL`."""
+    import threading
+
+    from sfaloc.progress import CHANNEL
+
+    path.write_text("")
+    before = os.environ.get(CHANNEL)
+    os.environ[CHANNEL] = str(path)  # inherited by the kernel papermill starts
+    stop = threading.Event()
+
+    def pump():
+        buf = b""
+        with path.open("rb") as fh:
+            while True:
+                chunk = fh.read()
+                if chunk:
+                    *lines, buf = (buf + chunk).split(b"\n")  # a part-written line waits in buf
+                    for line in lines:
+                        print(f"  {prefix} | {line.decode('utf-8', 'replace')}", flush=True)
+                    continue
+                if stop.is_set():
+                    break
+                stop.wait(poll_s)
+        if buf:
+            print(f"  {prefix} | {buf.decode('utf-8', 'replace')}", flush=True)
+
+    thread = threading.Thread(target=pump, daemon=True)
+    thread.start()
+    try:
+        yield path
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        if before is None:
+            os.environ.pop(CHANNEL, None)
+        else:
+            os.environ[CHANNEL] = before
+        path.unlink(missing_ok=True)
+
+
 class _CellFailed(Exception):
     """A cell raised; the partly executed notebook has been moved to ``failed``."""
 
@@ -143,13 +188,9 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     params = check_run(notebook, profile, out)
     made = atomic.make_dirs(out.parent)
     atomic.sweep_stale(out.parent)  # temporaries of runs killed outright
-    # papermill forwards the notebook's printed output through the `papermill` logger.
-    # Each line names its notebook: make runs several notebooks at once (the Makefile's JOBS).
-    logging.basicConfig(level=logging.WARNING, format=f"  {notebook.name[:2]} | %(message)s")
-    pm_log = logging.getLogger("papermill")
-    pm_log.setLevel(logging.INFO)
-    # Keep the notebook's own output, drop papermill's per-cell "Executing Cell n" banners.
-    pm_log.addFilter(lambda rec: not str(rec.getMessage()).startswith(("Executing Cell", "Ending Cell", "Executing notebook", "Input Notebook", "Output Notebook", "Black is not installed", "Executing:")))
+    # The page keeps what the notebook prints; the console gets its progress (sfaloc.progress.note),
+    # each line prefixed by the notebook's number, as make runs several notebooks at once (JOBS).
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
     os.environ["SFALOC_BATCH"] = "1"  # notebooks print coarse progress lines instead of bars
     os.environ.setdefault("TQDM_DISABLE", "1")
     rel = shown(notebook)
@@ -158,13 +199,14 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     try:
         with atomic.atomic_path(out) as tmp:  # renamed onto `out` only if every cell succeeded
             try:
-                papermill.execute_notebook(
-                    str(notebook), str(tmp), parameters=params, kernel_name="python3",
-                    cwd=str(NOTEBOOKS), progress_bar=False, log_output=True,
-                    # Stop the kernel at once when done or stopped (SIGTERM): a graceful shutdown of a
-                    # kernel busy in a cell makes it print a traceback, and there is nothing to wait for.
-                    shutdown_kernel="immediate",
-                )
+                with progress_console(out.parent / f".{notebook.stem}.progress", notebook.name[:2]):
+                    papermill.execute_notebook(
+                        str(notebook), str(tmp), parameters=params, kernel_name="python3",
+                        cwd=str(NOTEBOOKS), progress_bar=False, log_output=False,
+                        # Stop the kernel at once when done or stopped (SIGTERM): a graceful shutdown of a
+                        # kernel busy in a cell makes it print a traceback, and there is nothing to wait for.
+                        shutdown_kernel="immediate",
+                    )
             except PapermillExecutionError as err:
                 failed = BUILD / profile / "failed" / notebook.name
                 failed.parent.mkdir(parents=True, exist_ok=True)
@@ -181,7 +223,8 @@ def run(notebook: Path, profile: str, out: Path) -> int:
         atomic.remove_empty(made)
         raise
     wall, peak = time.perf_counter() - t0, peak_memory_mb()
-    write_record(profile, notebook.stem, wall, peak)
+    if out.parent == (BUILD / profile).resolve():  # a step of the profile's chain (not an ad-hoc --out)
+        write_record(profile, notebook.stem, wall, peak)
     print(f"{done_line(rel, profile, wall, peak)} -> {shown(out)}", flush=True)
     return 0
 

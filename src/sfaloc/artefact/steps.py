@@ -68,21 +68,42 @@ def done_line(step: str, profile: str, wall_s: float, peak_mb: float) -> str:
     return f"[done] {step} ({profile}) in {wall_s:.0f} s, peak memory {peak_mb:.0f} MB"
 
 
+def _since(profile: str, step: str, start_file: Path) -> int:
+    """Record a step that began at the time in ``start_file`` and ends now (the chain as a whole)."""
+    try:
+        start = float(start_file.read_text().strip())
+    except (OSError, ValueError) as err:
+        print(f"error: --since {start_file}: {atomic.one_line(err)}; write the start time there first "
+              "(date +%s > FILE)", file=sys.stderr)
+        return 2
+    peaks = [r["peak_memory_mb"] for name, r in read_records(profile).items() if name != step]
+    wall, peak = time.time() - start, max(peaks, default=0.0)
+    write_record(profile, step, wall, peak)
+    start_file.unlink(missing_ok=True)
+    print(done_line(step, profile, wall, peak), flush=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from sfaloc.process import ArgumentParser
     from sfaloc.paths import check_profile
 
     argv = list(sys.argv[1:] if argv is None else argv)
+    cut = argv.index("--") if "--" in argv else len(argv)
+    ap = ArgumentParser(prog="python -m sfaloc.artefact.steps", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--profile", required=True, help="the profile whose chain the step belongs to")
+    ap.add_argument("--step", required=True, help="the step's name, e.g. dataset")
+    ap.add_argument("--since", type=Path, default=None,
+                    help="instead of running a command: the step began at the time written in this file "
+                         "(seconds since the epoch; the whole chain), and its peak is its steps' largest")
+    args = ap.parse_args(argv[:cut])
+    command = argv[cut + 1:]
+    if args.since is not None:
+        return _since(args.profile, args.step, args.since)
     if "--" not in argv:
         print("error: no command: python -m sfaloc.artefact.steps --profile P --step NAME -- COMMAND ...",
               file=sys.stderr)
         return 2
-    cut = argv.index("--")
-    ap = ArgumentParser(prog="python -m sfaloc.artefact.steps", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--profile", required=True, help="the profile whose chain the step belongs to")
-    ap.add_argument("--step", required=True, help="the step's name, e.g. dataset")
-    args = ap.parse_args(argv[:cut])
-    command = argv[cut + 1:]
     try:
         check_profile(args.profile)
         if not command:

@@ -306,12 +306,13 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
     if stored is not None and stored[0].exists() and stored[1].exists():
         try:
             with np.load(stored[1], allow_pickle=False) as z:
-                out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]))
+                out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]),
+                       [str(u) for u in z["underdetermined"]])
             return (None, str(stored[0])) + out
         except DAMAGED as err:
             discard_damaged(stored[1], err)  # fit again
     t0 = time.perf_counter()
-    model = make_model(kind, params, seed).fit(chunks)
+    model, underdetermined = _fit_quietly(make_model(kind, params, seed), chunks)
     seconds = time.perf_counter() - t0
     delta = np.asarray(model.delta_)
     train_out = np.concatenate([model.transform(c) for c in chunks])
@@ -320,9 +321,52 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
     if stored is not None:
         model.save(stored[0])
         atomic.write_npz(stored[1], delta=delta, train_outputs=train_out, test_outputs=test_out,
-                         seconds=np.array(seconds))
+                         seconds=np.array(seconds), underdetermined=np.array(underdetermined, dtype=str))
         model_path = str(stored[0])
-    return model, model_path, delta, train_out, test_out, seconds
+    return model, model_path, delta, train_out, test_out, seconds, underdetermined
+
+
+def _fit_quietly(model, chunks):
+    """``model.fit(chunks)`` and the SFA steps of it that were underdetermined (fewer training
+    images than inputs), as short texts (``"100 samples of 150 input dimensions"``, one per kind).
+
+    That a fit is underdetermined is a fact about the run, not a fault: it is kept with the result
+    (:attr:`RunResult.extra` ``["underdetermined"]``) and said in a sentence by the notebooks
+    (:func:`underdetermined_summary`), instead of a warning per fit on the page. Other warnings
+    pass through.
+    """
+    import re
+    import warnings
+
+    from sfaloc.sfa import UnderdeterminedWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model.fit(chunks)
+    found = set()
+    for w in caught:
+        if issubclass(w.category, UnderdeterminedWarning):
+            m = re.search(r"on (\d+ samples of \d+ input dimensions)", str(w.message))
+            found.add(m.group(1) if m else str(w.message).split(":")[0])
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return model, sorted(found)
+
+
+def underdetermined_summary(results) -> str:
+    """One sentence on the fits among ``results`` (RunResults, or a dict of them) whose SFA was
+    underdetermined (fewer training images than inputs: the solver whitens over the directions
+    above its rank threshold and regularises, notebook 02); empty when none was."""
+    runs = list(results.values()) if isinstance(results, dict) else list(results)
+    hit = [r for r in runs if isinstance(r.extra, dict) and r.extra.get("underdetermined")]
+    if not hit:
+        return ""
+    ns = sorted({len(r.train) for r in hit})
+    example = hit[0].extra["underdetermined"][0]
+    return (f"{len(hit)} of {len(runs)} runs trained an underdetermined SFA step (fewer training images than "
+            f"inputs, e.g. {example}; at n = {', '.join(map(str, ns))}): the solver whitens over the directions "
+            "above its rank threshold and regularises them (notebook 02), so these models fit their training "
+            "sequence and may generalise less well.")
 
 
 def _split_data(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int):
@@ -405,7 +449,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
                          f"run it with readout='linear', got {params.readout!r}")
     seq, chunks, train_pos, train_cond, test_x, true = _split_data(method, ds, train, test, params, seed)
     t0 = time.perf_counter()
-    model, model_path, delta = None, None, np.zeros(0)
+    model, model_path, delta, underdetermined = None, None, np.zeros(0), []
     if kind == "nn":
         train_x = np.concatenate(chunks)
         nn = NearestNeighbourLocalizer(k=params.nn_k).fit(train_x, train_pos)
@@ -420,8 +464,8 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
             seconds = time.perf_counter() - t0
             train_out, test_out = reader.transform(train_x), reader.transform(test_x)
         else:
-            model, model_path, delta, train_out, test_out, seconds = _model_outputs(kind, params, seed, chunks,
-                                                                                      test_x, stored)
+            model, model_path, delta, train_out, test_out, seconds, underdetermined = _model_outputs(
+                kind, params, seed, chunks, test_x, stored)
         # the linear readout of PCA's components is PCARegressor's own regression
         readout = reader.regressor_ if kind == "pca" and params.readout == "linear" else \
             make_readout(params.readout, **dict(params.readout_options)).fit(train_out, train_pos)
@@ -434,7 +478,8 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
                      errors=errors, train_outputs=np.asarray(train_out), test_outputs=np.asarray(test_out),
                      train_positions=train_pos, delta=delta, seconds=float(seconds), in_sample_errors=in_sample,
                      train_conditions=train_cond,
-                     novelty=novel, outside_m=outside, extra={"sequence": seq.summary()}, model=model,
+                     novelty=novel, outside_m=outside, model=model,
+                     extra={"sequence": seq.summary(), "underdetermined": list(underdetermined)},
                      model_path=model_path)
 
 
@@ -490,11 +535,11 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         stem = f"{method}-{digest(model_key, 20)}"
         stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
     slow = method.startswith("hierarchical") and not (stored and stored[0].exists() and stored[1].exists())
-    if slow:  # the one step that takes long enough (tens of seconds) to announce
-        print(f"training {method} on condition(s) {list(train)}, testing on {test} ...", end=" ", flush=True)
     res = _fit_predict(method, ds, train, test, params, seed, stored)
-    if slow:
-        print(f"{res.seconds:.0f} s", flush=True)
+    if slow:  # the one step that takes long enough (tens of seconds) to announce
+        from sfaloc.progress import note
+
+        note(f"trained {method} on condition(s) {list(train)} in {res.seconds:.0f} s (test: {test})")
     if use_cache:
         arrays = {k: getattr(res, k) for k in _ARRAYS}
         meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
