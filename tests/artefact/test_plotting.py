@@ -308,6 +308,7 @@ def test_notebook_10_and_11_figures_draw_what_they_are_given():
     assert len(bars) == 4
     assert min(b.get_width() for b in bars) == 0.01  # below 1 cm drawn at 1 cm (log axis)
     assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == ["route", "fog"]
+    assert fig.axes[0].get_title() and fig.axes[0].get_ylabel() == "test set" and "[m]" in fig.axes[0].get_xlabel()
     plt.close(fig)
     fig = plotting.in_sample_vs_unseen([{"label": "a", "in_sample_mean_m": 1e-9, "mean_m": 0.5},
                                         {"label": "b", "in_sample_mean_m": 0.2, "mean_m": 0.3}], reference=0.07)
@@ -326,7 +327,10 @@ def test_notebook_10_and_11_figures_draw_what_they_are_given():
     assert len(fig.axes) == 2 and len(fig.axes[0].get_lines()) == 3
     plt.close(fig)
     fig = plotting.readout_answers(out * 5, out * 5, {"linear": out * 4, "codebook": out * 5})
-    assert [a.get_title().splitlines()[1] for a in fig.axes] == ["mean error 1.00 m", "mean error 0.00 m"]
+    *panels, bar = fig.axes
+    assert [a.get_title().splitlines()[1] for a in panels] == ["mean error 1.00 m", "mean error 0.00 m"]
+    assert [a.get_xlabel() for a in panels] == ["x [m]", "x [m]"] and panels[0].get_ylabel() == "y [m]"
+    assert bar.get_ylabel() == "true place: fraction of the route" and fig._suptitle is not None
     plt.close(fig)
 
 
@@ -347,3 +351,18 @@ def test_comparison_intervals_colour_each_word():
     assert [float(l.get_xdata()[0]) for l in points] == pytest.approx([r["diff_m"] for r in rows])
     with pytest.raises(ValueError, match="no comparisons"):
         plotting.comparison_intervals([])
+
+
+def test_error_vs_conditions_in_panels_with_intervals(rng):
+    errors = {m: {1: rng.random(4), 2: rng.random(4)} for m in
+              ("fourier-position", "fourier-concatenated", "nn-fourier", "fourier-position+codebook")}
+    panels = plotting.paper_and_ours(list(errors))
+    assert panels == [("the paper's models and controls", ["fourier-position", "fourier-concatenated"]),
+                      ("ours and the baselines", ["fourier-position", "nn-fourier", "fourier-position+codebook"])]
+    fig = plotting.error_vs_conditions(errors, 4.0, spread="ci", title="two panels", panels=panels)
+    left, right = fig.axes
+    assert left.get_title() == panels[0][0] and fig._suptitle.get_text() == "two panels"
+    assert len(left.collections) == 2 and len(right.collections) == 3  # a 95 % band per method
+    assert left.get_ylabel() == "mean localization error [m]" and right.get_xlabel().startswith("training conditions")
+    assert [t.get_text() for t in right.get_legend().get_texts()][:3] == panels[1][1]
+    _done(fig)

@@ -519,38 +519,74 @@ def position_vs_orientation(fractions: Mapping[int, tuple]) -> "plt.Figure":
     return fig
 
 
+#: The paper's rows (its models and their controls); every other row is ours or a baseline.
+PAPER_ROWS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
+              "hierarchical-concatenated")
+
+
+def paper_and_ours(methods: Sequence[str]) -> list[tuple[str, list[str]]]:
+    """Two panels for :func:`error_vs_conditions`: the paper's models and controls
+    (:data:`PAPER_ROWS`), then ours and the baselines with the paper's fast model repeated as the
+    reference line (a panel with nothing in it is left out)."""
+    paper = [m for m in methods if m in PAPER_ROWS]
+    ours = [m for m in methods if m not in PAPER_ROWS]
+    if ours and "fourier-position" in methods:
+        ours = ["fourier-position"] + ours
+    return [(t, ms) for t, ms in (("the paper's models and controls", paper), ("ours and the baselines", ours)) if ms]
+
+
 def error_vs_conditions(errors: Mapping[str, Mapping[int, np.ndarray]], chance, spread: str = "band",
-                        title: str = "", label_suffix: str = "") -> "plt.Figure":
+                        title: str = "", label_suffix: str = "",
+                        panels: Sequence[tuple[str, Sequence[str]]] | None = None) -> "plt.Figure":
     """Mean localization error against the number of training conditions, one line per method
     (notebooks 06, 08, 09; colours and markers from :func:`method_style`).
 
     ``errors``: method -> {n: (r,) mean test errors [m] of its r runs at n (condition orders, or
     worlds)}; a method may lack some n. ``spread``: ``"band"`` shades min..max over the runs,
+    ``"ci"`` the 95 % Student-t interval of the mean (:func:`sfaloc.localization.analysis.t_interval`),
     ``"lines"`` draws each run as a thin line (the r runs must be in the same order at every n).
     ``chance``: the chance level [m], or one per world: the dashed line is at their mean. The y
     axis is clipped at 1.6 x the (largest) chance level: a model worse than that is off the top.
-    The legend (labels: method + ``label_suffix``) goes beside the axes, where it covers no curve.
+    ``panels``: ``[(panel title, [methods])]`` side by side with one y axis (e.g.
+    :func:`paper_and_ours`), so that fewer lines and bands share a panel; ``None``: one panel of
+    every method. Each panel's key (labels: method + ``label_suffix``) lies inside it.
     """
-    if spread not in ("band", "lines"):
-        raise ValueError(f"spread must be 'band' or 'lines', got {spread!r}")
+    from sfaloc.localization.analysis import t_interval
+
+    if spread not in ("band", "ci", "lines"):
+        raise ValueError(f"spread must be 'band', 'ci' or 'lines', got {spread!r}")
     levels = np.atleast_1d(np.asarray(chance, dtype=float))
     ns = sorted({n for per_n in errors.values() for n in per_n})
-    fig, ax = plt.subplots(figsize=(6.5, 4))
-    for m, per_n in errors.items():
-        col, st = method_style(m)
-        have = [n for n in ns if n in per_n]
-        runs = [np.asarray(per_n[n], dtype=float) for n in have]
-        mean = [float(v.mean()) for v in runs]
-        if spread == "lines":
-            for k in range(len(runs[0])):
-                ax.plot(have, [v[k] for v in runs], "-", color=col, lw=0.7, alpha=0.5)
-        ax.plot(have, mean, st, color=col, label=m + label_suffix)
-        if spread == "band":
-            ax.fill_between(have, [v.min() for v in runs], [v.max() for v in runs], color=col, alpha=0.15)
-    ax.axhline(levels.mean(), color="k", lw=0.8, ls="--", label="chance (centroid)")
-    ax.set(xlabel="training conditions n (test on condition n+1)", ylabel="mean localization error [m]",
-           xticks=ns, ylim=(0, 1.6 * levels.max()), title=title)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    groups = [("", list(errors))] if panels is None else [(t, [m for m in ms if m in errors]) for t, ms in panels]
+    fig, axes = plt.subplots(1, len(groups), figsize=(6.5 if len(groups) == 1 else 5.6 * len(groups), 4),
+                             sharey=True, squeeze=False)
+    for ax, (panel_title, methods) in zip(axes[0], groups):
+        for m in methods:
+            per_n = errors[m]
+            col, st = method_style(m)
+            have = [n for n in ns if n in per_n]
+            runs = [np.asarray(per_n[n], dtype=float) for n in have]
+            mean = [float(v.mean()) for v in runs]
+            if spread == "lines":
+                for k in range(len(runs[0])):
+                    ax.plot(have, [v[k] for v in runs], "-", color=col, lw=0.7, alpha=0.5)
+            ax.plot(have, mean, st, color=col, label=m + label_suffix)
+            if spread == "band":
+                ax.fill_between(have, [v.min() for v in runs], [v.max() for v in runs], color=col, alpha=0.15)
+            elif spread == "ci":
+                iv = [t_interval(v) if v.size > 1 else (v.mean(), v.mean(), v.mean()) for v in runs]
+                ax.fill_between(have, [lo for _, lo, _ in iv], [hi for _, _, hi in iv], color=col, alpha=0.15)
+        ax.axhline(levels.mean(), color="k", lw=0.8, ls="--", label="chance (centroid)")
+        ax.set(xlabel="training conditions n (test on condition n+1)", xticks=ns, ylim=(0, 1.6 * levels.max()),
+               title=panel_title or title)
+        if panels is None:
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+        else:
+            ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
+    axes[0][0].set_ylabel("mean localization error [m]")
+    if panels is not None and title:
+        fig.suptitle(title)
+    fig.tight_layout()
     return fig
 
 
@@ -888,20 +924,31 @@ def readout_answers(route_xy: np.ndarray, true_xy: np.ndarray, answers: Mapping[
 
     ``route_xy``: (M, 2) the route [m] (grey); ``true_xy``: (N, 2) true positions of the test
     images; ``answers``: name -> (N, 2) predicted positions [m]. Each answer is joined to its true
-    position by a thin line, coloured by the place along the route; titles give the mean error."""
+    position by a thin line, coloured by the place along the route (the colour bar: the fraction of
+    the route from its start); titles give the mean error. Axes in metres, the area's centre at 0."""
+    import matplotlib as mpl
+
     names = list(answers)
-    fig, axes = plt.subplots(1, len(names), figsize=(2.9 * len(names), 3.2), squeeze=False)
-    col = plt.get_cmap("twilight")(np.linspace(0, 1, len(true_xy), endpoint=False))
+    fig, axes = plt.subplots(1, len(names), figsize=(2.9 * len(names) + 0.8, 3.5), squeeze=False, sharey=True)
+    cmap = plt.get_cmap("twilight")
+    col = cmap(np.linspace(0, 1, len(true_xy), endpoint=False))
     for ax, name in zip(axes[0], names):
         p = np.asarray(answers[name])
-        ax.plot(*route_xy.T, color="0.75", lw=3, zorder=0)
+        ax.plot(*route_xy.T, color="0.75", lw=3, zorder=0, label="the route")
         for t, q, c in zip(true_xy, p, col):
             ax.plot([t[0], q[0]], [t[1], q[1]], color=c, lw=0.5)
         ax.scatter(*p.T, c=col, s=3, zorder=3)
         err = float(np.mean(np.hypot(*(p - true_xy).T)))
-        ax.set(xlim=(-half, half), ylim=(-half, half), aspect="equal", xticks=[], yticks=[],
+        ax.set(xlim=(-half, half), ylim=(-half, half), aspect="equal", xlabel="x [m]",
                title=f"{name}\nmean error {err:.2f} m")
+        ax.tick_params(labelsize=7)
+    axes[0][0].set_ylabel("y [m]")
+    fig.suptitle("Where each readout places the unseen condition's views (dot: its answer; line: to the true place)",
+                 fontsize=9)
     fig.tight_layout()
+    bar = fig.colorbar(mpl.cm.ScalarMappable(norm=mpl.colors.Normalize(0, 1), cmap=cmap), ax=list(axes[0]),
+                       fraction=0.02, pad=0.01)
+    bar.set_label("true place: fraction of the route", fontsize=7)
     return fig
 
 
@@ -983,6 +1030,8 @@ def error_by_test_set(rows: Sequence[Mapping], methods: Sequence[str], chance: f
     ax.set_xscale("log")
     ax.set_xlim(0.007, None)
     ax.set_xlabel("mean localization error [m] (log scale; below 1 cm drawn at 1 cm)")
+    ax.set_ylabel("test set")
+    ax.set_title("Harder test sets under the unseen lighting: mean error per localizer")
     ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(1.01, 0.0), borderaxespad=0)
     fig.tight_layout()
     return fig
