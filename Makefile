@@ -117,23 +117,27 @@ JOBS ?= 2
 CHAIN = $(MAKE) --no-print-directory -j$(JOBS) --output-sync=line
 
 # A chain as one step: its wall time, start to end, kept beside its steps' (sfaloc.artefact.steps).
-define TIMED_CHAIN
-	@mkdir -p build/$(1) && date +%s > build/$(1)/.chain-start
-	+@$(CHAIN) build/$(1)/report/index.html
-	@$(VPY) -m sfaloc.artefact.steps --profile $(1) --step chain --since build/$(1)/.chain-start
-endef
+# (Three recipe lines each, not a macro: under make -n only the $(MAKE) line may run.)
+CHAIN_START = mkdir -p build/$(1) && date +%s > build/$(1)/.chain-start
+CHAIN_END = $(VPY) -m sfaloc.artefact.steps --profile $(1) --step chain --since build/$(1)/.chain-start
 
 reproduce: $(VENV_STAMP)  ## the whole paper, paper profile
-	$(call TIMED_CHAIN,paper)
+	@$(call CHAIN_START,paper)
+	+@$(CHAIN) build/paper/report/index.html
+	@$(call CHAIN_END,paper)
 	@echo "done: figures/ (figures and tables), build/paper/report/index.html (report)"
 
 quick: $(VENV_STAMP)  ## the whole chain on the quick profile
-	$(call TIMED_CHAIN,quick)
+	@$(call CHAIN_START,quick)
+	+@$(CHAIN) build/quick/report/index.html
+	@$(call CHAIN_END,quick)
 	@echo "done: build/quick/figures/, build/quick/report/index.html"
 
 run:  ## the whole chain on params/$(PROFILE).yaml
 	@test -f params/$(PROFILE).yaml || { echo "error: no params/$(PROFILE).yaml; profiles: $(PROFILES) (copy params/quick.yaml to add one)"; exit 2; }
-	$(call TIMED_CHAIN,$(PROFILE))
+	@$(call CHAIN_START,$(PROFILE))
+	+@$(CHAIN) build/$(PROFILE)/report/index.html
+	@$(call CHAIN_END,$(PROFILE))
 	@echo "done: $(if $(filter paper,$(PROFILE)),figures/,build/$(PROFILE)/figures/), build/$(PROFILE)/report/index.html"
 
 # JupyterLab on the repository root (README, notebooks, build/ and figures/ all in its file
@@ -165,8 +169,8 @@ compare: $(VENV_STAMP)  ## compare figures/ with the published reference results
 reference: $(VENV_STAMP)  ## publish figures/ as the reference results (after make reproduce; then commit reference/)
 	$(VPY) tools/compare_results.py --write-reference
 
-readme: $(VENV_STAMP)  ## fill the README's headline, docs/results.md and docs/performance.md (after make reproduce and make bench)
-	$(VPY) tools/update_readme.py
+readme: $(VENV_STAMP)  ## fill the README's headline, docs/results.md, docs/performance.md and ARTIFACT.md (after make reproduce and make bench)
+	$(VPY) tools/update_readme.py --artifact ARTIFACT.md
 
 # --- tests ---------------------------------------------------------------------------------
 # The notebooks run through nbmake on copies (nbmake --overwrite keeps their outputs there, and

@@ -46,6 +46,8 @@ def test_quick_profile_equals_notebook_defaults(nb):
     defaults = {k: eval(v["default"]) for k, v in declared.items()}
     wanted = notebook_parameters(nb, "quick")
     for k, v in wanted.items():
+        if nb.stem == "00-overview" and k == "profile" and defaults[k] == "":
+            continue  # the overview shows whichever results exist (sfaloc.paths.results_profile): quick until make reproduce
         assert defaults[k] == v, f"{nb.name}: default {k}={defaults[k]!r} but params/quick.yaml says {v!r}"
 
 
@@ -155,3 +157,15 @@ def test_the_readme_is_a_short_front_door_whose_links_resolve():
     assert not missing, f"README links to missing files: {missing}"
     typed = text.split("<!-- results:start -->")[0] + text.split("<!-- results:end -->")[-1]
     assert not re.search(r"\b[0-9a-f]{7,40}\b", typed), "a commit hash in the README's typed prose"
+
+
+def test_the_overview_shows_the_paper_results_once_they_exist(tmp_path, monkeypatch):
+    # opened in Lab after make reproduce (no profile passed), the overview reads the paper's results
+    from sfaloc import paths
+
+    monkeypatch.setattr(paths, "FIGURES", tmp_path / "figures", raising=False)
+    monkeypatch.setattr(paths, "figures_dir", lambda p: tmp_path / ("figures" if p == "paper" else p))
+    assert paths.results_profile() == "quick"
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "claims.md").write_text("# claims\n")
+    assert paths.results_profile() == "paper"

@@ -251,8 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--readme", type=Path, default=ROOT / "README.md", help="the README to fill (default README.md)")
     ap.add_argument("--docs", type=Path, default=DOCS,
                     help="where results.md and performance.md are and the figures are copied (default docs/)")
-    ap.add_argument("--artifact", type=Path, default=ROOT / "ARTIFACT.md",
-                    help="the evaluator's page to fill (default ARTIFACT.md)")
+    ap.add_argument("--artifact", type=Path, default=None,
+                    help="the evaluator's page to fill as well (make readme: ARTIFACT.md; default: none)")
     ap.add_argument("--steps", type=Path, default=ROOT / "build",
                     help="the build folder whose paper/steps/ records say what each step cost (default build/)")
     ap.add_argument("--results-only", action="store_true",

@@ -67,6 +67,12 @@ def cache_dir(profile: str) -> Path:
     return DATA / "cache" / check_profile(profile)
 
 
+def results_profile() -> str:
+    """The profile whose results a reader most likely wants: ``"paper"`` once ``make reproduce``
+    has written its claims (``figures/claims.md``), else ``"quick"`` (the overview's default)."""
+    return "paper" if (figures_dir("paper") / "claims.md").is_file() else "quick"
+
+
 def figures_dir(profile: str) -> Path:
     """Where figures and tables of a profile go.
 
