@@ -134,7 +134,7 @@ quick: $(VENV_STAMP)  ## the whole chain on the quick profile
 	@echo "done: build/quick/figures/, build/quick/report/index.html"
 
 run:  ## the whole chain on params/$(PROFILE).yaml
-	@test -f params/$(PROFILE).yaml || { echo "error: no params/$(PROFILE).yaml; profiles: $(PROFILES) (copy params/quick.yaml to add one)"; exit 2; }
+	$(if $(and $(filter 1,$(words $(PROFILE))),$(filter $(PROFILE),$(PROFILES))),,$(error PROFILE '$(PROFILE)' is not a profile; profiles: $(PROFILES) (copy params/quick.yaml to params/<name>.yaml to add one)))
 	@$(call CHAIN_START,$(PROFILE))
 	+@$(CHAIN) build/$(PROFILE)/report/index.html
 	@$(call CHAIN_END,$(PROFILE))

@@ -169,3 +169,10 @@ def test_the_overview_shows_the_paper_results_once_they_exist(tmp_path, monkeypa
     (tmp_path / "figures").mkdir()
     (tmp_path / "figures" / "claims.md").write_text("# claims\n")
     assert paths.results_profile() == "paper"
+
+
+@pytest.mark.parametrize("profile", ["quick;touch INJECTED;", "quick;echo X", "../params/quick", "nosuch", "quick paper"])
+def test_make_run_refuses_what_is_not_a_profile_before_any_shell_line(profile, tmp_path):
+    plan = subprocess.run(["make", "-n", "run", f"PROFILE={profile}"], cwd=ROOT, capture_output=True, text=True)
+    assert plan.returncode == 2 and "is not a profile; profiles: " in plan.stderr
+    assert "mkdir" not in plan.stdout and not (ROOT / "INJECTED").exists()

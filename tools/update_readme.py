@@ -320,6 +320,8 @@ def headline_parts(claims: list[str], provenance: str) -> list[str]:
 
 
 ARTIFACT_START, ARTIFACT_END = "<!-- artifact:start -->", "<!-- artifact:end -->"
+#: The README's sentence on the last run's time, inline in its paragraph.
+RUNTIME_START, RUNTIME_END = "<!-- runtime:start -->", "<!-- runtime:end -->"
 
 
 def artifact_parts(fig: Path, build: Path | None, claims: str) -> list[str]:
@@ -374,6 +376,14 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
     texts = {readme_path: _replace(readme, START, END, headline_parts(claims, provenance), readme_path),
              results_path: _replace(results_doc, START, END, [provenance, ""] + results_parts(tables, claims, ""),
                                     results_path)}
+    if build is not None and RUNTIME_START in readme:
+        from sfaloc.artefact.evaluation import runtime_sentence
+        from sfaloc.artefact.steps import read_records
+
+        sentence = runtime_sentence(read_records("paper", build))
+        if sentence:
+            head, rest = texts[readme_path].split(RUNTIME_START, 1)
+            texts[readme_path] = head + RUNTIME_START + sentence + RUNTIME_END + rest.split(RUNTIME_END, 1)[1]
     if artifact is not None:
         atomic.check_target(artifact, "--artifact")
         page = _read_text(artifact, "restore it (git checkout ARTIFACT.md)")

@@ -48,12 +48,19 @@ def shown(path) -> str:
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
+#: Names under data/ that are not datasets, and what they hold.
+RESERVED_NAMES = {"cache": "every profile's experiment cache", "readme.md": "the data folder's README"}
+
+
 def check_dataset_name(name) -> str:
     """Return ``name`` if it is a plain folder name for ``data/<name>/`` (letters, digits, ``-``,
     ``_``, ``.``; not starting with ``.``), else raise ValueError saying so."""
     if not isinstance(name, str) or not _DATASET_NAME.match(name):
         raise ValueError(f"a dataset name must be a plain folder name (letters, digits, '-', '_' or '.', "
                          f"not starting with '.'), got {name!r}")
+    if name.lower() in RESERVED_NAMES:
+        raise ValueError(f"{name!r} cannot name a dataset: data/{name}/ holds {RESERVED_NAMES[name.lower()]}; "
+                         "choose another name in the profile")
     return name
 
 

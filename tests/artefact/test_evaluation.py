@@ -76,3 +76,13 @@ def test_verdicts_are_read_per_experiment():
     md = ("| claim | verdict | evidence |\n|---|---|---|\n| C1: x | **supported** | e |\n\n"
           "### The same claims on the year outdoors (notebook 09)\n\n| C1: x | **partly supported** | e |\n")
     assert evaluation.verdicts(md) == {("C1", "lighting"): "supported", ("C1", "year"): "partly supported"}
+
+
+def test_the_readmes_runtime_sentence_is_the_measured_chain(tmp_path, monkeypatch):
+    monkeypatch.setattr(steps, "BUILD", tmp_path)
+    assert evaluation.runtime_sentence({}) == ""
+    steps.write_record("paper", "dataset", 900.0, 3000.0)
+    steps.write_record("paper", "chain", 2700.0, 3000.0)
+    text = evaluation.runtime_sentence(steps.read_records("paper"))
+    assert text.startswith("Its last run took 45 min on ") and "15 min of it the dataset step" in text
+    assert "2.9 GB" in text

@@ -211,3 +211,30 @@ def test_progress_goes_to_the_console_and_results_stay_on_the_page(tmp_path, mon
     page = "".join(o.get("text", "") for c in nbformat.read(out, as_version=4).cells for o in c.get("outputs", []))
     assert "the result is 42" in page and "halfway" not in page
     assert not list(out.parent.glob(".*progress"))  # the channel is removed
+
+
+def test_a_profile_value_of_the_wrong_type_or_an_out_is_refused_by_name(tmp_path, monkeypatch):
+    import shutil
+
+    from sfaloc import paths
+
+    params = tmp_path / "params"
+    params.mkdir()
+    quick = (paths.PARAMS / "quick.yaml").read_text()
+    monkeypatch.setattr(paths, "PARAMS", params)
+    nb = paths.NOTEBOOKS / "04-fourier.ipynb"  # declares `place: int` and `out: str`
+
+    def profile_with(section: str):
+        (params / "mine.yaml").write_text(quick + "\n04-fourier:\n" + section)
+
+    profile_with("  place: abc\n")
+    with pytest.raises(ValueError, match=r"place must be int .*got 'abc'"):
+        runbook.notebook_parameters(nb, "mine")
+    profile_with("  place: true\n")
+    with pytest.raises(ValueError, match=r"place must be int"):
+        runbook.notebook_parameters(nb, "mine")
+    profile_with("  out: /etc\n")
+    with pytest.raises(ValueError, match="sets out; a profile's files go to its own folder"):
+        runbook.notebook_parameters(nb, "mine")
+    profile_with("  place: 4\n")
+    assert runbook.notebook_parameters(nb, "mine")["place"] == 4

@@ -89,6 +89,19 @@ def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
     assert _files(data_root / "tiny") == before
 
 
+def test_overwrite_never_deletes_what_is_not_a_dataset(data_root):
+    # a folder of the dataset's name that holds no dataset record (someone's own files, the
+    # experiment cache) is refused with --overwrite too, and left as it was; "cache" names no dataset
+    foreign = data_root / "tiny"
+    (foreign / "models").mkdir(parents=True)
+    (foreign / "models" / "mine.npz").write_bytes(b"keep me")
+    with pytest.raises(DatasetError, match="holds no dataset.*not replaced even with --overwrite"):
+        generate_dataset("tiny", TINY, overwrite=True, show_progress=False, root=data_root)
+    assert (foreign / "models" / "mine.npz").read_bytes() == b"keep me"
+    with pytest.raises(ValueError, match="'cache' cannot name a dataset.*experiment cache"):
+        generate_dataset("cache", TINY, overwrite=True, show_progress=False, root=data_root)
+
+
 @pytest.mark.parametrize("change, match", [
     ({"n_conditions": 0}, "n_conditions"), ({"n_poses": -1}, "n_poses"), ({"spp": 0}, "spp"),
     ({"resolution": 40}, "too small"), ({"shape": "spiral"}, "shape"), ({"odometry_noise": -1.0}, "odometry_noise"),

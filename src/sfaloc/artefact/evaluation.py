@@ -173,6 +173,18 @@ def whole_run(records: dict) -> str:
             f"to end, peak memory of one step {chain['peak_memory_mb'] / 1024:.1f} GB{render}.")
 
 
+def runtime_sentence(records: dict) -> str:
+    """The README's sentence on what ``make reproduce`` took here (its ``chain`` and ``dataset``
+    records); empty without a measured chain."""
+    chain, data = records.get("chain"), records.get("dataset")
+    if chain is None:
+        return ""
+    cpu = chain.get("cpu") or "this machine"
+    render = f", {data['wall_s'] / 60:.0f} min of it the dataset step" if data and data["wall_s"] >= 60 else ""
+    return (f"Its last run took {chain['wall_s'] / 60:.0f} min on {cpu}{render}, at most "
+            f"{chain['peak_memory_mb'] / 1024:.1f} GB of memory per step (`build/paper/steps/`).")
+
+
 def claim_ids() -> list[str]:
     """Every claim of the report (:data:`sfaloc.artefact.report.CLAIMS`)."""
     return [cid for cid, _ in CLAIMS]

@@ -66,6 +66,22 @@ def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give a
         raise ValueError(f"{where} is not a valid Jupyter notebook ({atomic.one_line(err)}); {remedy}") from None
 
 
+_TYPES = {"int": (int,), "float": (int, float), "str": (str,), "bool": (bool,), "list": (list,), "dict": (dict,)}
+
+
+def _check_types(notebook: Path, declared: dict, section: dict, profile: str) -> None:
+    """Each value of a profile's section has its parameter's declared type (``name: int = 3``), or
+    a ValueError names the parameter, what it got and what it needs."""
+    for name, value in section.items():
+        want = str(declared[name].get("inferred_type_name", "")).strip()
+        ok = _TYPES.get(want)
+        if ok is None:
+            continue  # no annotation, or one we do not check (None, unions)
+        if (isinstance(value, bool) and bool not in ok) or not isinstance(value, ok):
+            raise ValueError(f"params/{profile}.yaml section {notebook.stem!r}: {name} must be {want} "
+                             f"({notebook.name} declares `{name}: {want}`), got {value!r}")
+
+
 def notebook_parameters(notebook: Path, profile: str) -> dict:
     """The parameters ``profile`` passes to ``notebook``: ``profile`` and ``dataset`` where declared,
     the profile's ``model:`` sizes the notebook declares, and the profile's section for the notebook
@@ -86,12 +102,17 @@ def notebook_parameters(notebook: Path, profile: str) -> dict:
         if given in section:
             raise ValueError(f"params/{profile}.yaml section {notebook.stem!r} sets {given}; a profile's name is "
                              "its file name and its dataset is `dataset: name:`; remove that line")
+    if "out" in section:  # where files go is the user's to say, on the command line, not a profile's
+        raise ValueError(f"params/{profile}.yaml section {notebook.stem!r} sets out; a profile's files go to its own "
+                         "folder (figures/ or build/<profile>/figures/); pass another folder on the command line "
+                         "(papermill -p out DIR) and remove that line")
     unknown = sorted(set(section) - set(declared))
     if unknown:
         raise ValueError(
             f"params/{profile}.yaml section {notebook.stem!r} sets {', '.join(unknown)}, which "
             f"{notebook.name} does not declare; declared: {', '.join(sorted(declared))}"
         )
+    _check_types(notebook, declared, section, profile)
     params.update({k: v for k, v in model_section(profile).items() if k in declared})
     params.update(section)
     return params

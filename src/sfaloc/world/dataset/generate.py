@@ -39,10 +39,14 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
         recorded = recorded_identity(old)
         if recorded != ident:
             stale = recorded is not None and recorded.get("spec") == ident["spec"]
+            if recorded is None:  # no dataset's record: not ours to delete, --overwrite or not
+                raise DatasetError(
+                    f"{path} is not empty and holds no dataset (no readable spec.json), so it is not replaced "
+                    f"even with --overwrite; move it away, or give the dataset another name in the profile.")
             if stale:
                 print(f"{path.name}: {_describe_difference(old, ident)}: rendering it again", flush=True)
             elif not overwrite:
-                what = "an unreadable or foreign folder" if old is None else _describe_difference(old, ident)
+                what = _describe_difference(old, ident)
                 raise DatasetError(
                     f"{path} already holds a different dataset ({what}). Pass --overwrite "
                     f"(overwrite=True) to replace it, or give this one another name in the profile.")
