@@ -112,9 +112,10 @@ $(foreach p,$(PROFILES),$(eval $(call PROFILE_RULES,$(p))))
 
 # The notebooks of a chain run JOBS at a time once the dataset is there (each computes on one
 # core: the numeric pins fix one BLAS thread, so JOBS changes no number, only the wall time;
-# sfaloc.numerics). Every line a notebook prints carries its number. JOBS=1: one at a time.
+# sfaloc.numerics). Every progress line of a notebook carries its number (lines of two notebooks interleave; make's
+# --output-sync would hold each step's lines until it ends). JOBS=1: one at a time.
 JOBS ?= 2
-CHAIN = $(MAKE) --no-print-directory -j$(JOBS) --output-sync=line
+CHAIN = $(MAKE) --no-print-directory -j$(JOBS)
 
 # A chain as one step: its wall time, start to end, kept beside its steps' (sfaloc.artefact.steps).
 # (Three recipe lines each, not a macro: under make -n only the $(MAKE) line may run.)

@@ -176,3 +176,30 @@ def test_make_run_refuses_what_is_not_a_profile_before_any_shell_line(profile, t
     plan = subprocess.run(["make", "-n", "run", f"PROFILE={profile}"], cwd=ROOT, capture_output=True, text=True)
     assert plan.returncode == 2 and "is not a profile; profiles: " in plan.stderr
     assert "mkdir" not in plan.stdout and not (ROOT / "INJECTED").exists()
+
+
+#: The documents that report results: every number with a unit in their prose carries its source
+#: (sfaloc.artefact.prose), checked here against the published reference results. (docs/choices.md
+#: and docs/paper-notes.md state inputs, the settings we chose, not results.)
+RESULT_DOCS = ("README.md", "docs/discussion.md", "docs/evidence.md")
+
+
+@pytest.mark.parametrize("doc", RESULT_DOCS)
+def test_no_typed_number_in_the_prose_of_a_result_document(doc):
+    from sfaloc.artefact.prose import problems
+
+    found = problems((ROOT / doc).read_text(encoding="utf-8"), ROOT / "reference" / "paper", ROOT, doc)
+    assert not found, "\n".join(found)
+
+
+def test_the_prose_check_catches_a_typed_and_a_stale_number(tmp_path):
+    from sfaloc.artefact.prose import problems, refresh
+
+    (tmp_path / "t.csv").write_text("n,mean_m\n1,5.71\n9,0.87\n")
+    good = "falls to <!--=t:n=9:mean_m-->0.87 m"
+    assert problems(good, tmp_path, ROOT) == []
+    assert "0.93 but t:n=9:mean_m says 0.87" in problems(good.replace("0.87", "0.93"), tmp_path, ROOT)[0]
+    assert "0.55 m has no source" in problems("the map errs 0.55 m here", tmp_path, ROOT)[0]
+    assert "has no row" in problems("<!--=t:n=4:mean_m-->1.00 m", tmp_path, ROOT)[0]
+    assert refresh("<!--=t:n=1:mean_m-->9.9 m and `0.5 m` in code", tmp_path, ROOT) == \
+        "<!--=t:n=1:mean_m-->5.7 m and `0.5 m` in code"

@@ -384,6 +384,19 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
         if sentence:
             head, rest = texts[readme_path].split(RUNTIME_START, 1)
             texts[readme_path] = head + RUNTIME_START + sentence + RUNTIME_END + rest.split(RUNTIME_END, 1)[1]
+    # every sourced number of the prose refreshed from the run's tables (sfaloc.artefact.prose)
+    from sfaloc.artefact.prose import refresh
+
+    for doc in (docs / "discussion.md", docs / "evidence.md"):
+        if doc.is_file():
+            atomic.check_target(doc, "--docs")
+            texts[doc] = _read_text(doc, f"restore it (git checkout docs/{doc.name})")
+    try:
+        for path in list(texts):
+            texts[path] = refresh(texts[path], fig, ROOT)
+    except (ValueError, OSError) as err:
+        raise ValueError(f"a sourced number cannot be refreshed from {shown(fig)}: {atomic.one_line(err)}; "
+                         "run `make reproduce` again, or correct its source comment") from None
     if artifact is not None:
         atomic.check_target(artifact, "--artifact")
         page = _read_text(artifact, "restore it (git checkout ARTIFACT.md)")
