@@ -134,6 +134,7 @@ dependencies:
       - tqdm==4.70.1
       - traitlets==5.16.1
       - turbohtml==1.16.5
+      - typst==0.15.2
       - typing_extensions==4.16.0
       - tzdata==2026.6
       - uri-template==1.3.0

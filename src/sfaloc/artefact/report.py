@@ -587,22 +587,38 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
     claims_body = claims.split("\n", 1)[1]  # without its "# ..." title: the page has its own
     claims_html = _md_to_html(claims_body).replace("<table>", '<table class="claims">')  # both tables
     title = f"Robust outdoor self-localization with SFA — reproduction report ({profile} profile)"
-    context = {"profile": profile, "build": shown(build), "figures": shown(figures)}
+    context = {"profile": profile, "build": shown(build), "figures": shown(figures), "pdf": "report.pdf"}
     atomic.write_text(report / "index.html", render_page(
         INDEX, title=title, intro=INTRO, notebooks=pages, claims=claims_html, key_figures=key, **context))
     atomic.write_text(report / "figures.html", render_page(
         FIGURES, title=f"Figures and tables ({profile} profile)", groups=_groups(listing, pages),
         files=listing["files"], **context))
-    keep = {f"{p['stem']}.html" for p in pages} | {"index.html", "figures.html"}
+    keep = {f"{p['stem']}.html" for p in pages} | {"index.html", "figures.html", "report.pdf", "report.typ"}
     keep_figs = {Path(f[k]).name for group in listing.values() for f in group for k in ("src", "pdf", "csv") if f.get(k)}
     keep_figs.add("claims.md")
     carried = {report / "mathjax" / rel for _, rel in mathjax}
-    for stale in [p for p in report.glob("*.html") if p.name not in keep] + \
+    for stale in [p for p in list(report.glob("*.html")) + list(report.glob("report.*")) if p.name not in keep] + \
                  [p for p in (report / "figures").iterdir() if p.is_file() and p.name not in keep_figs] + \
                  [p for p in (report / "mathjax").rglob("*") if p.is_file() and p not in carried]:
         stale.unlink()  # left by an earlier build (a renamed notebook or figure, another MathJax)
+    _write_pdf(report, claims, title, pages, figures)  # from report/figures/, now without stale files
     print(f"report: {shown(report / 'index.html')}, claims: {shown(claims_path)}")
     return report / "index.html"
+
+
+def _write_pdf(report: Path, claims: str, title: str, pages: list[dict], figures: Path) -> Path:
+    """``report/report.pdf`` (:mod:`sfaloc.artefact.pdf`): the claims, every figure and the key
+    tables, numbered, each caption naming its notebook; the provenance line says which run."""
+    from sfaloc.artefact.pdf import build_pdf
+    from sfaloc.artefact.plotting import provenance_record
+
+    record = provenance_record(figures)
+    src, machine = record["source"] or {}, record["machine"] or {}
+    provenance = ("From the run of commit " + src["commit"][:10] + (" (uncommitted changes)" if src.get("dirty") else "")
+                  if src.get("commit") else "From notebooks run at more than one commit")
+    provenance += f" on {machine['cpu']}." if machine.get("cpu") else "."
+    notebooks = {p["stem"][:2]: p["title"] for p in pages}
+    return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks)
 
 
 def check_report(folder: str | Path) -> list[str]:

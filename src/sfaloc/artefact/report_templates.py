@@ -118,7 +118,8 @@ INDEX = """{% extends "page" %}{% block body %}
 <h1>{{ title }}</h1>
 <p class="lead">{{ intro }}</p>
 <p class="meta">Profile <code>{{ profile }}</code>: parameters from <code>params/{{ profile }}.yaml</code>;
-executed notebooks from <code>{{ build }}</code>, figures and tables from <code>{{ figures }}</code>.</p>
+executed notebooks from <code>{{ build }}</code>, figures and tables from <code>{{ figures }}</code>.
+{%- if pdf %} The claims, every figure and the key tables, numbered, as one PDF: <a href="{{ pdf }}">{{ pdf }}</a>.{% endif %}</p>
 
 <h2 id="contents">Contents</h2>
 <ol class="toc">

@@ -1,0 +1,143 @@
+"""The report as a PDF: the claims with links to their evidence, then every figure and the key
+tables, numbered, with captions that name the notebook that made them.
+
+Built offline with Typst (the ``typst`` package from the lock: a self-contained compiler with its
+own fonts, no TeX installation and no network), which is why it was chosen over nbconvert's LaTeX
+route (a TeX distribution is not a Python package the project's files can install). The Typst
+source is written beside the PDF (``report/report.typ``) so that a reader can see what it is made of.
+
+Text goes into Typst as string literals (``#"..."``), never as markup, so that a method name with
+an underscore or a ``*`` in a caption cannot change the typesetting.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from sfaloc import atomic
+
+#: Tables printed in the PDF (in this order) when the run made them: narrow enough for a page; the
+#: others are named, with their file, at the end.
+KEY_TABLES = ("table-06-comparisons", "table-06-same-condition-control", "table-07-timing-ratios",
+              "table-09-error-summary", "table-09-comparisons", "table-10-readouts", "table-11-error-by-test-set")
+#: At most this many columns in a printed table (the key columns first; the file has them all).
+MAX_COLUMNS = 8
+#: The evidence of each claim: the figures and tables the PDF's claims table refers to by number.
+EVIDENCE = {
+    "C1": ("fig-06-error-vs-conditions", "table-06-comparisons"),
+    "C2": ("table-06-same-condition-control",),
+    "C3": ("fig-06-error-vs-conditions", "table-06-comparisons", "fig-09-error-in-date-order"),
+    "C4": ("fig-06-error-vs-conditions", "table-10-readouts"),
+    "C5": ("table-07-timing-ratios",),
+}
+
+
+def _s(text: str) -> str:
+    """A Typst string literal of ``text``: shown as it is, never read as markup."""
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ") + '"'
+
+
+def _label(name: str) -> str:
+    """A Typst label for a figure or table name (letters, digits, ``-``, ``_``, ``.``, ``:``)."""
+    return re.sub(r"[^A-Za-z0-9_.:-]", "-", name)
+
+
+def _md_table(text: str) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of the first Markdown table in ``text``."""
+    lines = [l.strip() for l in text.splitlines() if l.strip().startswith("|")]
+    cells = [[c.strip() for c in l.strip("|").split("|")] for l in lines]
+    if len(cells) < 2:
+        raise ValueError("no Markdown table")
+    return cells[0], [r for r in cells[2:]]
+
+
+def _table(name: str, text: str, caption: str) -> str:
+    header, rows = _md_table(text)
+    cut = len(header) > MAX_COLUMNS
+    header, rows = header[:MAX_COLUMNS], [r[:MAX_COLUMNS] for r in rows]
+    note = f" (the first {MAX_COLUMNS} columns; all of them in figures/{name}.csv)" if cut else ""
+    cells = ", ".join(f"strong({_s(h)})" for h in header) + ", " + ", ".join(_s(c) for r in rows for c in r)
+    return (f"#figure(text(size: 7pt, table(columns: {len(header)}, inset: 3pt, {cells})),\n"
+            f"  caption: [#{_s(caption + note)}], kind: table) <{_label(name)}>\n")
+
+
+def _claims(claims_md: str) -> str:
+    """The claims tables of ``claims.md``, each claim with references to its evidence."""
+    out = []
+    for block in re.split(r"\n(?=### )", claims_md):
+        heading = re.match(r"### (.+)", block)
+        if heading:
+            out.append(f"== #{_s(heading.group(1))}\n")
+        rows = [l for l in block.splitlines() if re.match(r"\|\s*C\d:", l)]
+        if not rows:
+            continue
+        cells = []
+        for line in rows:
+            claim, verdict, evidence = [c.strip() for c in line.strip().strip("|").split("|")[:3]]
+            cid = claim.split(":")[0]
+            refs = " ".join(f"@{_label(ref)}" for ref in EVIDENCE.get(cid, ()))
+            cells += [_s(claim), f"strong({_s(verdict.strip('*'))})", f"[#{_s(evidence)} {refs}]"]
+        out.append(f"#text(size: 8pt, table(columns: (3fr, 1.3fr, 6fr), inset: 4pt, "
+                   f"strong(\"claim\"), strong(\"verdict\"), strong(\"evidence\"), {', '.join(cells)}))\n")
+    return "\n".join(out)
+
+
+def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenance: str,
+                 captions: dict[str, str], notebooks: dict[str, str]) -> tuple[str, list[Path]]:
+    """The Typst document of the report and the figure files it shows.
+
+    ``figures``: the profile's figures folder (``fig-*.png``, ``table-*.md``); ``captions``:
+    caption per figure name (others get their notebook's title); ``notebooks``: title per
+    notebook number (``"06"``), named in every caption."""
+    pngs = sorted(figures.glob("fig-*.png"))
+    # no date and Typst's own fonts only: the same inputs give the same bytes on every machine
+    parts = [f"#set document(title: {_s(title)}, date: none)",
+             '#set page(paper: "a4", margin: 1.8cm, numbering: "1")', '#set text(size: 10pt, font: "Libertinus Serif")',
+             '#show raw: set text(font: "DejaVu Sans Mono")',
+             '#set heading(numbering: "1.")', "#show link: underline",
+             f"#align(center, text(size: 16pt, strong({_s(title)})))", f"#par(justify: true)[#{_s(intro)}]",
+             f"#text(size: 8pt)[#{_s(provenance)}]", "#outline(depth: 1)", "= #\"The claims and their verdicts\"",
+             f"#par[#{_s('Each claim is followed by its evidence: the figures and tables it rests on are referred to by number.')}]",
+             _claims(claims_md), "= #\"Figures\""]
+    refs = {r for refs in EVIDENCE.values() for r in refs}
+    for png in pngs:
+        nb = png.stem[4:6]
+        lead = f"{captions[png.stem]}. " if png.stem in captions else ""
+        text = f"{lead}Notebook {notebooks.get(nb, nb)}; file figures/{png.name}"
+        # at most ~40 % of a page high, so that two figures share a page
+        parts.append(f"#figure(image({_s('figures/' + png.name)}, width: 100%, height: 38%, fit: \"contain\"),\n"
+                     f"  caption: [#{_s(text)}]) <{_label(png.stem)}>\n")
+    parts.append("= #\"Key tables\"")
+    shown = []
+    for name in KEY_TABLES:
+        md = figures / f"{name}.md"
+        if md.is_file():
+            nb = name[6:8]
+            parts.append(_table(name, md.read_text(encoding="utf-8"),
+                                f"Notebook {notebooks.get(nb, nb)}; file figures/{name}.md"))
+            shown.append(name)
+    missing = sorted(r for r in refs if r not in shown and not (figures / f"{r}.png").is_file())
+    for name in missing:  # a claim refers to it: it must exist as a label
+        parts.append(f"#figure([#{_s(f'{name}: not made by this run')}], kind: table, "
+                     f"caption: [#{_s(name)}]) <{_label(name)}>")
+    others = sorted(p.stem for p in figures.glob("table-*.md") if p.stem not in shown)
+    if others:
+        parts.append(f"#par[#{_s('Every other table is a file in figures/ (CSV and Markdown): ' + ', '.join(others) + '.')}]")
+    return "\n".join(parts) + "\n", pngs
+
+
+def build_pdf(report: Path, claims_md: str, title: str, intro: str, provenance: str,
+              captions: dict[str, str], notebooks: dict[str, str]) -> Path:
+    """Write ``report/report.pdf`` (and its source, ``report/report.typ``) from the figures and
+    tables the report has copied into ``report/figures/``; returns the PDF's path."""
+    import typst
+
+    source, _ = typst_source(report / "figures", claims_md, title, intro, provenance, captions, notebooks)
+    typ, pdf = report / "report.typ", report / "report.pdf"
+    atomic.write_text(typ, source)
+    with atomic.atomic_path(pdf) as tmp:
+        try:
+            typst.compile(str(typ), output=str(tmp), root=str(report), ignore_system_fonts=True)
+        except typst.TypstError as err:
+            raise ValueError(f"the report's PDF could not be typeset: {atomic.one_line(err)}") from None
+    return pdf

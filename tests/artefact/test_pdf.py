@@ -1,0 +1,54 @@
+"""The report's PDF (sfaloc.artefact.pdf): built offline by Typst, every figure in it, numbered,
+the claims referring to their evidence, and text never read as markup."""
+import re
+
+import numpy as np
+import pytest
+
+from sfaloc.artefact import pdf
+
+
+@pytest.fixture
+def report(tmp_path):
+    """A report folder with two figures of known sizes, a table and a claims file."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = tmp_path / "figures"
+    figs.mkdir()
+    sizes = {}
+    for name, (w, h) in (("fig-06-error-vs-conditions", (5, 3)), ("fig-09-error_in *date* order", (4, 4))):
+        fig, ax = plt.subplots(figsize=(w, h))
+        ax.plot(np.arange(3))
+        fig.savefig(figs / f"{name}.png", dpi=50)
+        plt.close(fig)
+        sizes[name] = (w * 50, h * 50)
+    (figs / "table-06-comparisons.md").write_text("| a | b | diff_m |\n|---|---|---|\n| x_1 | #y | -0.73 |\n")
+    claims = ("# Claims\n\n| claim | verdict | evidence |\n|---|---|---|\n"
+              "| C1: Localization from a single image. | **supported** | 0.87 m [a_b] $x$ |\n")
+    return tmp_path, sizes, claims
+
+
+def test_every_figure_is_in_the_pdf_and_the_claims_refer_to_their_evidence(report):
+    folder, sizes, claims = report
+    out = pdf.build_pdf(folder, claims, "A title with * and _", "An intro #not-code", "From a run.",
+                        {"fig-06-error-vs-conditions": "Error against n"}, {"06": "06 - The experiment"})
+    data = out.read_bytes()
+    assert data.startswith(b"%PDF")
+    for name, (w, h) in sizes.items():  # each figure's image, by its pixel size
+        assert re.search(rb"/Width\s*%d\s*/Height\s*%d" % (w, h), data), f"{name} is not in the PDF"
+    source = (folder / "report.typ").read_text()
+    assert "@fig-06-error-vs-conditions" in source and "<fig-06-error-vs-conditions>" in source
+    assert "<table-06-comparisons>" in source  # C1's table, printed and labelled
+    assert '"Error against n. Notebook 06 - The experiment; file figures/fig-06-error-vs-conditions.png"' in source
+
+
+def test_a_wide_table_shows_its_first_columns_and_says_so(report):
+    folder, _, claims = report
+    wide = "| " + " | ".join(f"c{i}" for i in range(12)) + " |\n|" + "---|" * 12 + "\n| " + " | ".join("1" * 12) + " |\n"
+    (folder / "figures" / "table-06-comparisons.md").write_text(wide)
+    pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
+    source = (folder / "report.typ").read_text()
+    assert f"the first {pdf.MAX_COLUMNS} columns; all of them in figures/table-06-comparisons.csv" in source
