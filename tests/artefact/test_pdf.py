@@ -52,3 +52,15 @@ def test_a_wide_table_shows_its_first_columns_and_says_so(report):
     pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
     source = (folder / "report.typ").read_text()
     assert f"the first {pdf.MAX_COLUMNS} columns; all of them in figures/table-06-comparisons.csv" in source
+
+
+def test_every_method_and_readout_name_is_glossed_in_the_report_and_the_pdf(report):
+    from sfaloc.artefact import glossary
+    from sfaloc.localization.experiment import METHODS
+    from sfaloc.localization.readout import READOUTS
+
+    assert set(glossary.METHODS) == set(METHODS)
+    assert set(glossary.READOUTS) == set(READOUTS) - {"linear"}  # linear: the paper's, the default
+    folder, _, claims = report
+    pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
+    assert 'raw("nn-fourier-selected")' in (folder / "report.typ").read_text()

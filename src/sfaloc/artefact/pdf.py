@@ -82,6 +82,15 @@ def _claims(claims_md: str) -> str:
     return "\n".join(out)
 
 
+def _glossary() -> str:
+    """The method names once in words (:mod:`sfaloc.artefact.glossary`)."""
+    from sfaloc.artefact.glossary import legend_rows
+
+    cells = ", ".join(f"raw({_s(n)}), {_s(m)}" for n, m in legend_rows())
+    return ("= #\"Method names\"\n#text(size: 8pt, table(columns: (1.6fr, 5fr), inset: 3pt, stroke: none, "
+            f"{cells}))\n")
+
+
 def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenance: str,
                  captions: dict[str, str], notebooks: dict[str, str]) -> tuple[str, list[Path]]:
     """The Typst document of the report and the figure files it shows.
@@ -98,7 +107,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
              f"#align(center, text(size: 16pt, strong({_s(title)})))", f"#par(justify: true)[#{_s(intro)}]",
              f"#text(size: 8pt)[#{_s(provenance)}]", "#outline(depth: 1)", "= #\"The claims and their verdicts\"",
              f"#par[#{_s('Each claim is followed by its evidence: the figures and tables it rests on are referred to by number.')}]",
-             _claims(claims_md), "= #\"Figures\""]
+             _claims(claims_md), _glossary(), "= #\"Figures\""]
     refs = {r for refs in EVIDENCE.values() for r in refs}
     for png in pngs:
         nb = png.stem[4:6]

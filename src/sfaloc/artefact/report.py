@@ -588,8 +588,11 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
     claims_html = _md_to_html(claims_body).replace("<table>", '<table class="claims">')  # both tables
     title = f"Robust outdoor self-localization with SFA — reproduction report ({profile} profile)"
     context = {"profile": profile, "build": shown(build), "figures": shown(figures), "pdf": "report.pdf"}
+    from sfaloc.artefact.glossary import legend_rows
+
     atomic.write_text(report / "index.html", render_page(
-        INDEX, title=title, intro=INTRO, notebooks=pages, claims=claims_html, key_figures=key, **context))
+        INDEX, title=title, intro=INTRO, notebooks=pages, claims=claims_html, key_figures=key,
+        glossary=legend_rows(), **context))
     atomic.write_text(report / "figures.html", render_page(
         FIGURES, title=f"Figures and tables ({profile} profile)", groups=_groups(listing, pages),
         files=listing["files"], **context))

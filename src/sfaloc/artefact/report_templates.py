@@ -143,6 +143,14 @@ executed notebooks from <code>{{ build }}</code>, figures and tables from <code>
 </div>
 <p class="meta">Also as Markdown: <a href="figures/claims.md">figures/claims.md</a>.</p>
 
+<h2 id="method-names">Method names</h2>
+<p>The names in the tables and figures, once in words (a <code>+readout</code> after a name is ours, beyond the paper).</p>
+<table class="glossary">
+{%- for name, meaning in glossary %}
+<tr><td><code>{{ name }}</code></td><td>{{ meaning }}</td></tr>
+{%- endfor %}
+</table>
+
 <h2 id="key-figures">Key figures</h2>
 {%- for f in key_figures %}
 <figure>
