@@ -20,7 +20,7 @@ export SOURCE_DATE_EPOCH := 1572825600
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
 
-.PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student lock readme release clean distclean
+.PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student lock readme release prune-cache clean distclean
 
 help:  ## list the verbs
 	@echo "make reproduce  the whole paper (paper profile): dataset, notebooks, figures, tables, report"
@@ -34,6 +34,7 @@ help:  ## list the verbs
 	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
 	@echo "make reference  publish figures/ as the reference results (after make reproduce)"
 	@echo "make readme     fill the README's headline, docs/results.md and docs/performance.md (after make reproduce, make bench)"
+	@echo "make prune-cache remove the experiment cache's entries that today's code cannot reach"
 	@echo "make release    source archive, SHA256SUMS and .zenodo.json in build/release/ (for a DOI deposit)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
 	@echo "make clean      remove build/ (executed notebooks, report); keeps data/ and figures/"
@@ -193,6 +194,9 @@ test-notebooks: $(VENV_STAMP)
 	$(VPY) -m sfaloc.artefact.student --out $(NBTEST)/student >/dev/null
 	$(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(NBTEST)/*.ipynb $(NBTEST)/student/*.ipynb
 	$(VPY) -m pytest tests/executed -p no:cacheprovider --executed=$(NBTEST)
+
+prune-cache: $(VENV_STAMP)  ## remove experiment cache entries that today's code cannot reach (says the bytes freed)
+	$(VPY) -m sfaloc.localization.prune
 
 # An archive-ready release of the committed tree (tools/release.py): archive, SHA256SUMS, .zenodo.json.
 release: $(VENV_STAMP)  ## source archive + SHA256SUMS + .zenodo.json in build/release/ (a clean, committed tree)

@@ -12,6 +12,7 @@ the capabilities that override them (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH).
 """
 from __future__ import annotations
 
+import base64
 import ctypes
 import hashlib
 import json
@@ -37,8 +38,7 @@ COMMANDS = {
     "compare": [str(ROOT / "tools" / "compare_results.py")],
     "readme": [str(ROOT / "tools" / "update_readme.py")],
 }
-PNG = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
-                    "1f15c4890000000d49444154789c6360000002000001e221bc330000000049454e44ae426082")
+PNG = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAFklEQVR4nGP8z8DAwMDAxMDAwMDAAAANHQEDasKb6QAAAABJRU5ErkJggg==")  # 2 x 2, valid
 
 
 def _without_root_override():

@@ -42,3 +42,52 @@ def test_digest_is_canonical_and_refuses_what_json_cannot_hold():
         cache.digest({"a": float("nan")})
     with pytest.raises(ValueError, match="not an importable module"):
         cache.module_files("sfaloc.nowhere")
+
+
+def test_the_import_closure_follows_imports_inside_functions_and_packages():
+    from sfaloc.localization import experiment
+
+    closure = cache.import_closure(*experiment._RESULT_ENTRIES)
+    # the drift sweep's odometry (the module the hand-kept list missed), the hierarchy (imported
+    # inside a function), the readouts and the selection
+    for m in ("sfaloc.world.dataset.spec", "sfaloc.world.trajectory", "sfaloc.sfa.hierarchy",
+              "sfaloc.localization.readout", "sfaloc.localization.selection"):
+        assert m in closure
+    model = cache.import_closure(*experiment._MODEL_ENTRIES)
+    assert "sfaloc.localization.readout" not in model and "sfaloc.localization.selection" not in model
+
+
+def test_an_edit_to_any_module_a_result_imports_changes_its_key(monkeypatch):
+    # each module of the closure in turn gets another syntax tree (as a code edit would): the
+    # result's code identity must change every time, the model's only for the model's modules
+    from sfaloc.localization import experiment
+
+    before, model_before = experiment.code_hash("fourier-position"), experiment.code_hash("fourier-position", False)
+    model_mods = set(cache.import_closure(*experiment._MODEL_ENTRIES)) | {"sfaloc.localization.experiment"}
+    real = cache._tree_identity
+    for name in cache.import_closure(*experiment._RESULT_ENTRIES):
+        target = cache._module_file(name).read_bytes()
+        monkeypatch.setattr(cache, "_tree_identity", lambda b, t=target: "edited" if b == t else real(b))
+        assert experiment.code_hash("fourier-position") != before, f"an edit to {name} keeps the cached results"
+        assert (experiment.code_hash("fourier-position", False) != model_before) == (name in model_mods), name
+    monkeypatch.setattr(cache, "_tree_identity", real)
+    assert experiment.code_hash("fourier-position") == before
+
+
+def test_prune_keeps_what_todays_code_reaches_and_says_the_bytes(tmp_path, monkeypatch):
+    from sfaloc import paths
+    from sfaloc.localization import experiment
+
+    monkeypatch.setattr(paths, "DATA", tmp_path)
+    folder = tmp_path / "cache" / "quick"
+    folder.mkdir(parents=True)
+    code, model = experiment.code_hash("nn-fourier")[:10], experiment.code_hash("fourier-position", False)[:10]
+    keep = [f"nn-fourier-{code}-{'a' * 20}.npz", f"fourier-position-{model}-{'b' * 20}.model.npz",
+            f"nn-fourier-choice-{code}-{'c' * 20}.json", ".fourier-position-x.tmp-123"]
+    drop = [f"nn-fourier-{'0' * 10}-{'a' * 20}.npz", f"fourier-position-{'d' * 20}.npz", "stray.txt"]
+    for name in keep + drop:
+        (folder / name).write_bytes(b"x" * 10)
+    assert experiment.prune_cache(["quick"], dry_run=True) == (3, 30)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(keep + drop)
+    assert experiment.prune_cache(["quick"]) == (3, 30)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(keep)

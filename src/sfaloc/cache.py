@@ -85,6 +85,62 @@ def _hash_modules(modules: tuple[str, ...], content) -> str:
     return h.hexdigest()
 
 
+def _module_file(name: str) -> Path | None:
+    """The file that runs when ``name`` is imported: a module's ``.py``, a package's ``__init__.py``;
+    None for a name that is not a module (an attribute imported from one)."""
+    try:
+        spec = importlib.util.find_spec(name)
+    except (ImportError, ValueError):
+        return None
+    return Path(spec.origin) if spec is not None and spec.origin and spec.origin.endswith(".py") else None
+
+
+@lru_cache(maxsize=None)
+def _imports(path: Path, source: bytes) -> tuple[str, ...]:
+    """The absolute module names a file imports, anywhere in it (also inside functions), and for
+    ``from a import b`` both ``a`` and ``a.b`` (which may be a submodule)."""
+    names = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+            names.update(f"{node.module}.{a.name}" for a in node.names)
+    return tuple(sorted(names))
+
+
+def import_closure(*modules: str, package: str = "sfaloc") -> tuple[str, ...]:
+    """Every module of ``package`` that importing ``modules`` runs: the modules, and transitively
+    each module of the package that one of them imports (a package stands for its ``__init__``).
+    Derived from the source, not kept by hand: a new import is seen at once."""
+    seen: dict[str, Path] = {}
+    todo = list(modules)
+    while todo:
+        name = todo.pop()
+        if name in seen or not (name == package or name.startswith(package + ".")):
+            continue
+        path = _module_file(name)
+        if path is None:
+            continue
+        seen[name] = path
+        parts = name.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]  # importing a.b.c runs a and a.b
+        todo += _imports(path, path.read_bytes())
+    return tuple(sorted(seen))
+
+
+def closure_identity(*modules: str) -> str:
+    """:func:`code_identity` of :func:`import_closure` ``(*modules)``, file by file (a package
+    counts with its ``__init__`` only: its other modules count where they are imported)."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent.parent
+    for name in import_closure(*modules):
+        f = _module_file(name).resolve()
+        rel = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
+        h.update(rel.encode() + b"\0" + _tree_identity(f.read_bytes()).encode())
+    return h.hexdigest()
+
+
 def code_identity(*modules: str) -> str:
     """SHA-256 over what the given modules do: their syntax trees without docstrings.
 

@@ -64,3 +64,11 @@ def test_every_method_and_readout_name_is_glossed_in_the_report_and_the_pdf(repo
     folder, _, claims = report
     pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
     assert 'raw("nn-fourier-selected")' in (folder / "report.typ").read_text()
+
+
+def test_a_damaged_figure_is_named(report):
+    folder, _, claims = report
+    (folder / "figures" / "fig-06-error-vs-conditions.png").write_bytes(b"\x89PNG\r\n\x1a\nbroken")
+    with pytest.raises(ValueError, match="fig-06-error-vs-conditions.png is not a readable PNG.*notebook 06"):
+        pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
+    assert not (folder / "report.pdf").exists()

@@ -141,7 +141,15 @@ def build_pdf(report: Path, claims_md: str, title: str, intro: str, provenance: 
     tables the report has copied into ``report/figures/``; returns the PDF's path."""
     import typst
 
-    source, _ = typst_source(report / "figures", claims_md, title, intro, provenance, captions, notebooks)
+    source, pngs = typst_source(report / "figures", claims_md, title, intro, provenance, captions, notebooks)
+    for png in pngs:  # name a damaged figure, rather than leave it to the typesetter's message
+        try:
+            import matplotlib.image
+
+            matplotlib.image.imread(png)
+        except (OSError, ValueError, SyntaxError) as err:
+            raise ValueError(f"{png.name} is not a readable PNG ({atomic.one_line(err)}); run notebook "
+                             f"{png.stem[4:6]} again to write it") from None
     typ, pdf = report / "report.typ", report / "report.pdf"
     atomic.write_text(typ, source)
     with atomic.atomic_path(pdf) as tmp:

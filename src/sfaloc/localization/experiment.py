@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from sfaloc import atomic
-from sfaloc.cache import DAMAGED, code_identity, digest, discard_damaged
+from sfaloc.cache import DAMAGED, closure_identity, code_identity, digest, discard_damaged
 from sfaloc.numerics import configuration_key
 from sfaloc.localization.analysis import incremental_splits
 from sfaloc.localization.readout import bounded_answers
@@ -44,19 +44,18 @@ from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
            "hierarchical-concatenated", "nn-fourier", "nn-fourier-selected", "pca-fourier")
-# The modules each method's path runs: their code identity (comments and docstrings aside) is
-# part of the method's cache key, so an edit to the hierarchy leaves the Fourier results valid.
-# the odometry of a drift sweep (ModelParams.odometry_level) is drawn by the trajectory module
-_SHARED = ("sfaloc.localization.experiment", "sfaloc.localization.reorder", "sfaloc.localization.regression",
-           "sfaloc.localization.readout", "sfaloc.localization.selection", "sfaloc.world.trajectory")
-_CODE = {"fourier": _SHARED + ("sfaloc.localization.fourier", "sfaloc.sfa"),
-         "hierarchical": _SHARED + ("sfaloc.sfa",),
-         "nn": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines", "sfaloc.localization.selection"),
-         "pca": _SHARED + ("sfaloc.localization.fourier", "sfaloc.localization.baselines")}
+# What a cached result depends on in code is derived from the import graph (sfaloc.cache.import_closure),
+# not kept by hand: everything this module imports, and the dataset's own code (Dataset.odometry, whose
+# drift sweep draws through world/dataset/spec.py and world/trajectory.py). A trained model and its
+# outputs depend on less: the model path's modules, without the readouts and the selection.
+_RESULT_ENTRIES = ("sfaloc.localization.experiment", "sfaloc.world.dataset.store")
+_MODEL_ENTRIES = ("sfaloc.localization.reorder", "sfaloc.localization.fourier", "sfaloc.sfa", "sfaloc.sfa.hierarchy",
+                  "sfaloc.world.dataset.store")
 
 
-#: The modules that act only after a model is trained (its readout, and the choice of its setting).
-_AFTER_MODEL = ("sfaloc.localization.readout", "sfaloc.localization.selection")
+#: Characters of a code identity at the start of a cache file's name (after the method): what
+#: :func:`prune_cache` reads to tell the entries today's code can reach from the others.
+CODE_PREFIX = 10
 
 #: The Fourier model's second step (:attr:`ModelParams.expansion`).
 EXPANSIONS = ("quadratic", "none")
@@ -225,14 +224,16 @@ class RunResult:
 
 
 def code_hash(method: str, readout: bool = True) -> str:
-    """Code identity of the modules ``method``'s path runs (see :func:`sfaloc.cache.code_identity`).
+    """Code identity of what ``method``'s result depends on (:func:`sfaloc.cache.closure_identity`:
+    every module its path imports, comments and docstrings aside).
 
-    ``readout=False``: without the readout and selection modules, for the cached model and its
-    outputs, which depend on neither (a change of a readout or of how settings are chosen re-reads
-    the stored outputs; it trains nothing again).
+    ``readout=False``: of the cached model and its outputs, which depend on neither the readouts
+    nor the selection (a change of a readout or of how settings are chosen re-reads the stored
+    outputs; it trains nothing again): the model path's import closure and this module.
     """
-    mods = _CODE[method.split("-")[0]]
-    return code_identity(*(m for m in mods if readout or m not in _AFTER_MODEL))
+    if readout:
+        return closure_identity(*_RESULT_ENTRIES)
+    return digest([closure_identity(*_MODEL_ENTRIES), code_identity("sfaloc.localization.experiment")])
 
 
 def dataset_checksum(ds) -> str:
@@ -521,7 +522,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         return res
     key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
-    path = cache_dir(profile) / f"{method}-{digest(key, 20)}.npz"
+    path = cache_dir(profile) / f"{method}-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.npz"
     if use_cache and path.exists():
         try:
             return _load_result(path)
@@ -532,7 +533,7 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         # the model and its outputs, shared by every readout of it (see _model_outputs)
         model_key = {**key, "params": {**params.to_dict(), "readout": None, "readout_options": None, "select": None},
                      "code": code_hash(method, readout=False)}
-        stem = f"{method}-{digest(model_key, 20)}"
+        stem = f"{method}-{model_key['code'][:CODE_PREFIX]}-{digest(model_key, 20)}"
         stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
     slow = method.startswith("hierarchical") and not (stored and stored[0].exists() and stored[1].exists())
     res = _fit_predict(method, ds, train, test, params, seed, stored)
@@ -562,7 +563,7 @@ def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams
 
     key = {"choice": method, "train": list(train), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
-    path = cache_dir(profile) / f"{method}-choice-{digest(key, 20)}.json"
+    path = cache_dir(profile) / f"{method}-choice-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.json"
     if use_cache and path.exists():
         try:
             choice = json.loads(path.read_text())
@@ -575,6 +576,33 @@ def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams
         atomic.write_json(path, choice)
         choice = json.loads(path.read_text())  # one form whether read or made (tuples as lists)
     return choice
+
+
+def prune_cache(profiles=None, dry_run: bool = False) -> tuple[int, int]:
+    """Delete the experiment cache's entries that today's code cannot reach: every file of
+    ``data/cache/<profile>/`` (every profile by default) whose name does not carry today's code
+    identity of its method (a result, a choice, or a trained model and its outputs; a file of an
+    older naming too). Returns ``(files, bytes)`` removed (or, with ``dry_run``, that would be)."""
+    from sfaloc.paths import DATA, check_profile
+
+    root = DATA / "cache"
+    folders = [root / check_profile(p) for p in profiles] if profiles else sorted(p for p in root.glob("*") if p.is_dir())
+    today = {m: {code_hash(m)[:CODE_PREFIX], code_hash(m, readout=False)[:CODE_PREFIX]} for m in METHODS}
+    by_length = sorted(METHODS, key=len, reverse=True)  # "fourier-position" before "fourier"
+    files = size = 0
+    for folder in folders:
+        for f in sorted(folder.glob("*")):
+            if not f.is_file() or f.name.startswith("."):  # a run's temporary file: not ours to remove
+                continue
+            method = next((m for m in by_length if f.name.startswith(m + "-")), None)
+            rest = f.name[len(method) + 1:] if method else ""
+            rest = rest[len("choice-"):] if rest.startswith("choice-") else rest
+            if method and rest[:CODE_PREFIX] in today[method] and rest[CODE_PREFIX:CODE_PREFIX + 1] == "-":
+                continue
+            files, size = files + 1, size + f.stat().st_size
+            if not dry_run:
+                f.unlink(missing_ok=True)
+    return files, size
 
 
 _ARRAYS = ("pred", "true", "errors", "train_outputs", "test_outputs", "train_positions", "delta",
