@@ -4,9 +4,11 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
+from sfaloc import process
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, pid_alive, sigterm_deferred
 
 
@@ -57,3 +59,23 @@ def test_pid_alive():
     proc.wait()
     assert not pid_alive(proc.pid)
     assert not pid_alive(2 ** 40)
+
+
+def test_ctrl_c_is_a_clean_stop_like_sigterm_and_the_handlers_are_put_back():
+    before_int, before_term = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    previous = process.exit_on_sigterm()
+    try:
+        with pytest.raises(process.Terminated) as stop:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)
+        assert stop.value.code == 130 and stop.value.how == "interrupted (Ctrl-C)"
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_DFL  # a second Ctrl-C would kill at once
+        signal.signal(signal.SIGINT, process.on_sigterm)
+        with pytest.raises(process.Terminated) as stop:
+            with process.sigterm_deferred():  # inside a library call: raised as the section ends
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.2)
+        assert stop.value.code == 130
+    finally:
+        process.restore_signals(previous)
+    assert signal.getsignal(signal.SIGINT) == before_int and signal.getsignal(signal.SIGTERM) == before_term

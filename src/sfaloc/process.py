@@ -24,14 +24,21 @@ class ArgumentParser(argparse.ArgumentParser):
 
 
 class Terminated(SystemExit):
-    """Raised by :func:`on_sigterm`: the process was asked to stop; exit status 143 (128 + 15)."""
+    """Raised by :func:`on_sigterm`: the process was asked to stop; exit status 143 (128 + 15),
+    or 130 (128 + 2) for Ctrl-C (SIGINT, handled the same way: :func:`exit_on_sigterm`)."""
 
-    def __init__(self):
-        super().__init__(128 + signal.SIGTERM)
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(128 + int(signum))
+        self.signum = int(signum)
+
+    @property
+    def how(self) -> str:
+        """The stop in words, for the one line a command prints: ``"stopped by SIGTERM"``, ``"interrupted (Ctrl-C)"``."""
+        return "interrupted (Ctrl-C)" if self.signum == signal.SIGINT else "stopped by SIGTERM"
 
 
 _deferred = 0  # depth of sigterm_deferred() sections
-_pending = False  # a SIGTERM came during one
+_pending = 0  # the signal (SIGTERM or SIGINT) that came during one, 0: none
 
 
 def on_sigterm(signum, frame):
@@ -39,11 +46,11 @@ def on_sigterm(signum, frame):
     :func:`sigterm_deferred` section: as the section ends); a second SIGTERM during the clean-up
     kills at once (the default action is put back first)."""
     global _pending
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signum, signal.SIG_DFL)
     if _deferred:
-        _pending = True
+        _pending = signum
         return
-    raise Terminated()
+    raise Terminated(signum)
 
 
 @contextlib.contextmanager
@@ -61,14 +68,26 @@ def sigterm_deferred() -> Iterator[None]:
     finally:
         _deferred -= 1
         if not _deferred and _pending:
-            _pending = False
-            raise Terminated()
+            signum, _pending = _pending, False
+            raise Terminated(signum)
+
+
+_saved_sigint: list = []  # the SIGINT handlers exit_on_sigterm replaced, innermost last
 
 
 def exit_on_sigterm():
-    """Install :func:`on_sigterm` for SIGTERM (only possible in the main thread) and return the
-    handler it replaced, for ``signal.signal(signal.SIGTERM, old)``."""
+    """Install :func:`on_sigterm` for SIGTERM and for SIGINT (Ctrl-C: the same clean stop, status
+    130, instead of a traceback or a signal a library swallows; only possible in the main thread)
+    and return the SIGTERM handler it replaced, for :func:`restore_signals`."""
+    _saved_sigint.append(signal.signal(signal.SIGINT, on_sigterm))
     return signal.signal(signal.SIGTERM, on_sigterm)
+
+
+def restore_signals(previous) -> None:
+    """Put back the handlers :func:`exit_on_sigterm` replaced (``previous``: what it returned)."""
+    signal.signal(signal.SIGTERM, previous)
+    if _saved_sigint:
+        signal.signal(signal.SIGINT, _saved_sigint.pop())
 
 
 def pid_alive(pid: int) -> bool:

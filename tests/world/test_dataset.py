@@ -468,10 +468,12 @@ def test_cli_verify_of_a_missing_dataset(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.blender
-def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path):
-    """A CI cancel or `timeout` sends SIGTERM: the CLI stops with 143 and one line, the renderer's
-    and Blender's temporary folders are gone, the finished views stay journalled, and the next
-    run completes the dataset byte-identical to an uninterrupted one."""
+@pytest.mark.parametrize("sig, status, words", [(signal.SIGTERM, 143, "stopped by SIGTERM"),
+                                                (signal.SIGINT, 130, "interrupted (Ctrl-C)")])
+def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path, sig, status, words):
+    """A CI cancel or `timeout` sends SIGTERM, a user Ctrl-C (SIGINT): the CLI stops with 143 or
+    130 and one line, the renderer's and Blender's temporary folders are gone, the finished views
+    stay journalled, and the next run completes the dataset byte-identical to an uninterrupted one."""
     spec = "dataset: {name: t, seed: 3, n_conditions: 2, n_poses: 12, resolution: 96, spp: 1}\n"
     env = {**_profile(tmp_path, spec), "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()
@@ -483,9 +485,9 @@ def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and not (journal.exists() and len(json.loads(journal.read_text() or "{}")) >= 2):
         time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143 and "stopped by SIGTERM" in err and "Traceback" not in err, err
+    assert proc.returncode == status and words in err and "Traceback" not in err, err
     assert list((tmp_path / "tmp").iterdir()) == []  # no sfaloc-render-*, no Blender folder inside
     assert not (folder / "manifest.json").exists()
     assert [p.name for p in folder.rglob(".*")] == []  # no temp file of an interrupted write

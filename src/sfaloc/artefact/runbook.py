@@ -32,7 +32,7 @@ from pathlib import Path
 
 from sfaloc import atomic
 from sfaloc.artefact.steps import done_line, peak_memory_mb, write_record
-from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
+from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, restore_signals
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 from sfaloc.profiles import dataset_names, model_section, notebook_section
 
@@ -265,15 +265,14 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # a write that failed after the checks (disk full, a folder removed)
         print(f"error: {atomic.one_line(err)}; nothing was written to {shown(args.out)}", file=sys.stderr)
         return 1
-    except Terminated:
-        print(f"error: {shown(args.notebook)} stopped by SIGTERM; nothing was written to {shown(args.out)}",
-              file=sys.stderr)
-        return 143
+    except Terminated as stop:
+        print(f"error: {shown(args.notebook)} {stop.how}; nothing was written to {shown(args.out)}", file=sys.stderr)
+        return stop.code
     except KeyboardInterrupt:
         print(f"error: {shown(args.notebook)} interrupted; nothing was written to {shown(args.out)}", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        restore_signals(previous)
 
 
 if __name__ == "__main__":

@@ -111,9 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
-    from sfaloc.process import Terminated, exit_on_sigterm
-
-    import signal
+    from sfaloc.process import Terminated, exit_on_sigterm, restore_signals
 
     previous = exit_on_sigterm()
     t0 = time.perf_counter()
@@ -123,9 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     except (Terminated, KeyboardInterrupt) as err:  # stop the command too (it cleans up after itself)
         child.terminate()
         child.wait()
-        return 143 if isinstance(err, Terminated) else 130
+        return err.code if isinstance(err, Terminated) else 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        restore_signals(previous)
     if rc != 0:
         return rc
     wall, peak = time.perf_counter() - t0, peak_memory_mb()

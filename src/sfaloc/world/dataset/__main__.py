@@ -14,7 +14,7 @@ import sys
 
 from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
-from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm
+from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, restore_signals
 from sfaloc.profiles import dataset_names
 from sfaloc.world.dataset.cluster import usable_cores
 from sfaloc.world.dataset.generate import generate_dataset
@@ -99,12 +99,11 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
-    except Terminated:
-        print("error: stopped by SIGTERM; every finished view is kept, the next run resumes from there",
-              file=sys.stderr)
-        return 143
+    except Terminated as stop:
+        print(f"error: {stop.how}; every finished view is kept, the next run resumes from there", file=sys.stderr)
+        return stop.code
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        restore_signals(previous)
     return status
 
 

@@ -39,7 +39,7 @@ from typing import Iterator
 import cv2
 import numpy as np
 
-from sfaloc.process import exit_on_sigterm, on_sigterm, pid_alive, sigterm_deferred
+from sfaloc.process import exit_on_sigterm, on_sigterm, pid_alive, restore_signals, sigterm_deferred
 
 TEMP_PREFIX = "sfaloc-render-"
 _PID_FOLDER = re.compile(re.escape(TEMP_PREFIX) + r"(\d+)-")
@@ -188,7 +188,7 @@ def remove_temp_folder(path: str) -> None:
         if (not _live and _saved_sigterm is not None
                 and threading.current_thread() is threading.main_thread()):
             if signal.getsignal(signal.SIGTERM) is on_sigterm:  # unless someone replaced ours
-                signal.signal(signal.SIGTERM, _saved_sigterm)
+                restore_signals(_saved_sigterm)
             _saved_sigterm = None
 
 
