@@ -348,3 +348,13 @@ def test_a_missing_mathjax_package_is_a_clear_error_and_nothing_is_written(tmp_p
     with pytest.raises(ValueError, match="jupyter-server-mathjax.*make venv"):
         build_report("quick", build=build, figures=figures)
     assert not (build / "report").exists() and not (figures / "claims.md").exists()
+
+
+def test_a_notebook_that_ran_without_its_results_file_is_named(tmp_path):
+    # notebook 09 ran (its executed copy is there) but left no results: its claims must not go
+    # quietly "not testable here"
+    build, figures = make_build(tmp_path)
+    nbformat.write(v4.new_notebook(cells=[v4.new_markdown_cell("# 09 — The year")]), build / "09-year.ipynb")
+    with pytest.raises(ValueError, match=r"notebook 09-year ran .* but its results file .*results-09-year.json is missing"):
+        build_report("quick", build=build, figures=figures)
+    assert not (build / "report").exists()

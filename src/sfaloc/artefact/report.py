@@ -303,14 +303,17 @@ def _year_intro(year: IncrementalSummary | None) -> str:
     return text + ". A condition in the claims is a visit here; the rules are the same."
 
 
+#: The notebooks whose result files the claims read.
+CLAIM_NOTEBOOKS = ("06-incremental", "07-timing", "08-dataset-seeds", "09-year")
+
+
 def claims_markdown(profile: str, figures: str | Path | None = None) -> str:
     """The claims table of ``profile`` as Markdown, from the result files in ``figures`` (by
     default the profile's figures folder), followed by C1-C4 on the year outdoors (notebook 09,
     under :data:`YEAR_HEADING`). A missing result file makes its claims "not testable here"; a
     damaged one, or one without the fields the verdicts read, raises ValueError naming it."""
     out = Path(figures) if figures is not None else figures_dir(profile)
-    files = {name: out / f"results-{name}.json"
-             for name in ("06-incremental", "07-timing", "08-dataset-seeds", "09-year")}
+    files = {name: out / f"results-{name}.json" for name in CLAIM_NOTEBOOKS}
     inc, tim, seeds, year = (read_results(path, profile) for path in files.values())
 
     def summary_of(name: str, data: dict | None) -> IncrementalSummary | None:
@@ -556,6 +559,11 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
     nbs = [read_notebook(path, remedy=f"delete it and run `{make}` to execute it again") for path in notebooks]
     figures = figures if figures is not None else figures_dir(profile)
     atomic.check_target(figures / "claims.md", "the figures folder's claims.md")
+    for nb in CLAIM_NOTEBOOKS:  # a notebook that ran but left no results would make its claims silently untested
+        if (build / f"{nb}.ipynb").is_file() and not (figures / f"results-{nb}.json").is_file():
+            raise ValueError(f"notebook {nb} ran ({shown(build / (nb + '.ipynb'))}) but its results file "
+                             f"{shown(figures / ('results-' + nb + '.json'))} is missing; "
+                             + _RERUN.format(nb=nb, profile=profile))
     claims = claims_markdown(profile, figures)
     pages = _notebook_pages(notebooks, nbs)
     mathjax = mathjax_files()
