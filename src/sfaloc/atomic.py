@@ -88,12 +88,15 @@ def copy_file(src: str | os.PathLike, dst: str | os.PathLike) -> Path:
     return dst
 
 
-def read_json(path: str | os.PathLike):
-    """The parsed JSON of ``path``, or ``None`` if it is missing, truncated or not JSON."""
+def read_json(path: str | os.PathLike, kind: type | None = None):
+    """The parsed JSON of ``path``, or ``None`` if it is missing, truncated or not JSON, or (with
+    ``kind``, e.g. ``dict``) valid JSON of another shape: a record that is not what its reader
+    expects is as unusable as a damaged one, and is made again like one."""
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        value = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+    return None if kind is not None and not isinstance(value, kind) else value
 
 
 def read_text(path: str | os.PathLike, remedy: str) -> str:

@@ -588,3 +588,21 @@ def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
         render_extra_views(world, rec.poses[frames], condition=3)
     with pytest.raises(ValueError, match="poses must be finite"):
         render_extra_views(world, np.full((1, 3), np.nan))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("manifest", ["[]", '{"spec": []}', '{"checksums": 5}', '"text"'])
+def test_verify_and_rerun_of_a_manifest_of_the_wrong_shape(reference, tmp_path, manifest):
+    # valid JSON, but not a manifest: --verify says NOT OK (no traceback), a rerun repairs it
+    import shutil
+
+    folder, files, _ = reference
+    shutil.copytree(folder, tmp_path / "data" / "tiny")
+    (tmp_path / "data" / "tiny" / "manifest.json").write_text(manifest)
+    text = "dataset: {name: tiny, seed: 3, n_conditions: 2, n_poses: 3, resolution: 96, spp: 1}\n"
+    env = _profile(tmp_path, text)
+    proc = _cli("--profile", "mine", "--verify", env=env)
+    assert proc.returncode == 1 and "NOT OK" in proc.stdout and "Traceback" not in proc.stderr, proc.stderr
+    proc = _cli("--profile", "mine", env=env)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert _files(tmp_path / "data" / "tiny") == files

@@ -19,12 +19,12 @@ from sfaloc.profiles import dataset_names
 from sfaloc.world.dataset.cluster import usable_cores
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
-from sfaloc.world.dataset.store import verify_dataset
+from sfaloc.world.dataset.store import read_manifest, verify_dataset
 from sfaloc.world.dataset.views import BLOCK
 
 
 def _note(name: str) -> None:
-    manifest = atomic.read_json(dataset_dir(name) / "manifest.json")
+    manifest = read_manifest(dataset_dir(name))
     note = provenance_note(manifest) if manifest else None
     if note:
         print(note, file=sys.stderr)

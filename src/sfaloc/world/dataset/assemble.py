@@ -41,7 +41,7 @@ def assemble(path: Path, spec: DatasetSpec, scene, routes, conditions, odometry)
                          condition=np.array(json.dumps(cond.to_dict(), sort_keys=True)))
         files[rec.name] = atomic.sha256(rec)
         files[f"omni/c{c:02d}/frames.json"] = atomic.sha256(folder / "frames.json")
-    top = atomic.read_json(path / "top_view.json")
+    top = atomic.read_json(path / "top_view.json", dict)
     files["top_view.png"] = atomic.sha256(path / "top_view.png")
     manifest = {
         **identity(spec),

@@ -16,7 +16,7 @@ from sfaloc.cache import DAMAGED, digest, discard_damaged
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
-from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, valid_frames,
+from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, read_manifest, valid_frames,
                                         verify_dataset, write_bytes)
 from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
 
@@ -35,7 +35,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
     except atomic.TargetError as err:
         raise DatasetError(str(err)) from None
     if path.exists() and any(path.iterdir()):
-        old = atomic.read_json(spec_file)
+        old = atomic.read_json(spec_file, dict)
         recorded = recorded_identity(old)
         if recorded != ident:
             stale = recorded is not None and recorded.get("spec") == ident["spec"]
@@ -53,7 +53,7 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
             shutil.rmtree(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
-        if atomic.read_json(spec_file) != ident:  # also turns a legacy record into today's form
+        if atomic.read_json(spec_file, dict) != ident:  # also turns a legacy record into today's form
             atomic.write_json(spec_file, ident)
     except PermissionError as err:  # what the check cannot foresee (e.g. run as root on a read-only disk)
         raise DatasetError(f"cannot write the dataset folder {path}: permission denied on {err.filename or path}; "
@@ -143,7 +143,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
     path = dataset_folder(name, root)
     local = workers is None and scheduler is None
     if local and not (path.is_dir() and is_complete(path)
-                      and recorded_identity(atomic.read_json(path / "spec.json")) == identity(spec)):
+                      and recorded_identity(atomic.read_json(path / "spec.json", dict)) == identity(spec)):
         import importlib.util
 
         if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
@@ -165,7 +165,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
         folder.mkdir(parents=True, exist_ok=True)
         valid = valid_frames(folder)
         todo += [(c, f) for f in range(len(routes[c])) if f"f{f:03d}.png" not in valid]
-    need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json") is None
+    need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json", dict) is None
     if todo:  # say so before a render that may take half an hour starts
         total = sum(len(r) for r in routes)
         state = "missing" if len(todo) == total else f"incomplete ({total - len(todo)} of {total} views on disk)"
@@ -210,7 +210,7 @@ def store_view(folder: Path, f: int, data: bytes) -> None:
     target = folder / name
     if not (target.exists() and target.read_bytes() == data):
         write_bytes(target, data)
-    journal = atomic.read_json(folder / "frames.json") or {}
+    journal = atomic.read_json(folder / "frames.json", dict) or {}
     journal[name] = hashlib.sha256(data).hexdigest()
     atomic.write_json(folder / "frames.json", journal)
 
@@ -263,7 +263,7 @@ def ensure_dataset(name: str, profile: str = "quick", threads: int = 2, root: Pa
     dataset already exists and this only loads it.
     """
     path = dataset_folder(name, root)
-    m = atomic.read_json(path / "manifest.json")
+    m = read_manifest(path)
     if m is None or verify_dataset(name, views=False, root=root):
         # An existing dataset is redone with its own spec (damaged: only the damaged files; made
         # by another renderer version: replaced whole); a missing one is made with the profile's.

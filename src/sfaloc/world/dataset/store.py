@@ -134,7 +134,7 @@ def read_png(path: Path) -> np.ndarray:
 
 def valid_frames(folder: Path) -> dict:
     """The journal of finished frames whose PNG still matches its checksum."""
-    journal = atomic.read_json(folder / "frames.json") or {}
+    journal = atomic.read_json(folder / "frames.json", dict) or {}
     valid = {}
     for name, digest in journal.items():
         f = folder / name
@@ -160,10 +160,21 @@ def view_problems(path: Path, manifest: dict) -> list[str]:
     return problems
 
 
+def read_manifest(path: Path) -> dict | None:
+    """``path/manifest.json`` when it has a manifest's shape (a ``spec`` mapping and ``checksums``
+    from file names to digests), else None: a record of another shape is as unusable as a damaged
+    one, and is made again like one."""
+    m = atomic.read_json(Path(path) / "manifest.json", dict)
+    if m is None or not isinstance(m.get("spec"), dict) or not isinstance(m.get("checksums"), dict) \
+            or not all(isinstance(k, str) and isinstance(v, str) for k, v in m["checksums"].items()):
+        return None
+    return m
+
+
 def is_complete(path: Path) -> bool:
     """True when ``path`` holds a finished dataset whose every file and view is intact and whose
     recordings were assembled by today's assembling code (the spec is not compared here)."""
-    m = atomic.read_json(path / "manifest.json")
+    m = read_manifest(path)
     return (bool(m) and m.get("assembly_hash") == assembly_identity()
             and all((path / f).exists() and atomic.sha256(path / f) == d for f, d in m["checksums"].items())
             and not view_problems(path, m))
@@ -199,7 +210,7 @@ def verify_dataset(name: str, views: bool = True, root: Path | str | None = None
     path = dataset_folder(name, root)
     if path.exists() and not path.is_dir():
         return [f"{path} is a file, not a dataset folder; move it away"]
-    m = atomic.read_json(path / "manifest.json")
+    m = read_manifest(path)
     if m is None:
         return [f"{path}/manifest.json missing or unreadable: the dataset is incomplete"]
     problems = identity_problems(m)
@@ -230,7 +241,7 @@ def load_dataset(name: str, check: bool = True, root: Path | str | None = None) 
             raise DatasetError(f"dataset {name!r} in {path} is not usable: " + "; ".join(problems)
                                + f". Regenerate it: python -m sfaloc.world.dataset --profile <profile> --dataset {name} "
                                  "(or run notebook 01)")
-    m = atomic.read_json(path / "manifest.json")
+    m = read_manifest(path)
     if m is None:
         raise DatasetError(f"dataset {name!r} in {path} has no manifest; generate it first")
     recs = []
