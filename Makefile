@@ -98,7 +98,7 @@ build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).
 build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) build/$(1)/dataset.stamp
-	$(VPY) -m sfaloc.artefact.runbook $$< --profile $(1) --out $$@
+	@$(VPY) -m sfaloc.artefact.runbook $$< --profile $(1) --out $$@
 
 # The overview reads the results of every other notebook.
 build/$(1)/00-overview.ipynb: $(filter-out build/$(1)/00-overview.ipynb,$(addprefix build/$(1)/,$(NB_NAMES)))

@@ -24,7 +24,9 @@ def install(prefix: str = sys.prefix, name: str = "python3", display_name: str =
     spec_path = folder / "kernel.json"
     spec = json.loads(spec_path.read_text())
     # ipykernel writes [python, -m, ipykernel_launcher, -f, {connection_file}]
-    spec["argv"] = [sys.executable, "-m", "sfaloc.kernel", "-f", "{connection_file}"]
+    # The kernel's own log (not the notebook's output) at errors only: its start-up notice about TCP
+    # transport on the local machine is no news in every step of make reproduce.
+    spec["argv"] = [sys.executable, "-m", "sfaloc.kernel", "-f", "{connection_file}", "--IPKernelApp.log_level=ERROR"]
     tmp = spec_path.with_name(spec_path.name + ".tmp")
     tmp.write_text(json.dumps(spec, indent=1) + "\n")
     tmp.replace(spec_path)
