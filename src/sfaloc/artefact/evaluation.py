@@ -58,7 +58,7 @@ ROWS = [
         "hierarchical network's mean error at the largest n, the paper's readout (m)",
         "report: Claims; notebook 06, Table table-06-error-per-n; notebook 10, Table table-10-readouts"),
     Row("C5", "lighting", ("07-timing",), "table-07-timing-ratios.csv", {"threads": "1"}, "train_ratio", None,
-        "training time, hierarchical / Fourier (a measured time: informational)",
+        "training time, hierarchical / Fourier (ratio)",
         "report: Claims; notebook 07, Table table-07-timing-ratios"),
     Row("C1", "year", ("09-year",), "table-09-error-per-n.csv", {"n_train_visits": "max"},
         "fourier-position mean_m", "fourier-position std_m", "Fourier model's mean error after every visit but one (m)",
@@ -75,6 +75,8 @@ ROWS = [
         "report: Claims (year); notebook 09, Table table-09-error-summary"),
 ]
 
+#: Tables of measured times: reported, never compared (``make compare``'s "timing: informational").
+TIMED = ("table-07-", "table-10-cost")
 #: How a row's evidence is regenerated: the executed notebooks of its step (the dataset first, by
 #: make), then the claims (the report's step).
 COMMAND = "make build/paper/{nb}.ipynb"
@@ -155,8 +157,10 @@ def artifact_rows(figures: Path, records: dict, claims_md: str, abs_tol: float =
         if verdict is None:
             raise ValueError(f"claims.md has no verdict for {row.claim} ({row.experiment}); run `make reproduce` again")
         command = " && ".join(f"`{COMMAND.format(nb=nb)}`" for nb in row.notebooks)
+        want = (f"{value:.2f} here (a measured time: differs per machine, not compared)" if row.table.startswith(TIMED)
+                else f"{value:.2f} (exact; else +-{tol:.2f})")
         lines.append(f"| {row.claim} | {row.experiment} | {verdict} | {command} | {_cost(row.notebooks, records)} | "
-                     f"{row.what} (`figures/{row.table}`) | {value:.2f} (exact; else +-{tol:.2f}) | {row.evidence} |")
+                     f"{row.what} (`figures/{row.table}`) | {want} | {row.evidence} |")
     return lines
 
 
