@@ -33,7 +33,7 @@ help:  ## list the verbs
 	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
 	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
 	@echo "make reference  publish figures/ as the reference results (after make reproduce)"
-	@echo "make readme     fill the README's headline, docs/results.md and docs/performance.md (after make reproduce, make bench)"
+	@echo "make readme     fill the README's headline, docs/results.md, docs/performance.md and ARTIFACT.md (after make reproduce, make bench)"
 	@echo "make prune-cache remove the experiment cache's entries that today's code cannot reach"
 	@echo "make release    source archive, SHA256SUMS and .zenodo.json in build/release/ (for a DOI deposit)"
 	@echo "make lock       re-pin requirements.lock and environment.yml from requirements.in"
