@@ -358,3 +358,15 @@ def test_a_notebook_that_ran_without_its_results_file_is_named(tmp_path):
     with pytest.raises(ValueError, match=r"notebook 09-year ran .* but its results file .*results-09-year.json is missing"):
         build_report("quick", build=build, figures=figures)
     assert not (build / "report").exists()
+
+
+def test_each_page_names_its_profile_commit_and_machine(tmp_path):
+    build, figures = make_build(tmp_path)
+    (figures / "provenance-00-first.json").write_text(json.dumps(
+        {"notebook": "00-first", "source": {"commit": "0123456789abcdef", "dirty": False},
+         "machine": {"cpu": "AMD EPYC"}}))
+    folder = build_report("quick", build=build, figures=figures).parent
+    first, second = (folder / "00-first.html").read_text(), (folder / "01-data.html").read_text()
+    assert "Profile quick; executed at commit 0123456789 on AMD EPYC." in first
+    assert "Profile quick; this notebook&#39;s provenance file is missing" in second or \
+        "Profile quick; this notebook's provenance file is missing" in second

@@ -418,7 +418,24 @@ def mathjax_files() -> list[tuple[Path, str]]:
 _NB_LINK = re.compile(r'(href=")(\d\d-[^"#/]*)\.ipynb((?:#[^"]*)?")')
 
 
-def _notebook_pages(notebooks: list[Path], nbs: list) -> list[dict]:
+def page_meta(figures: Path, stem: str, profile: str) -> str:
+    """One line for a notebook's page: the profile, and the commit and machine its provenance
+    file (``figures/provenance-<stem>.json``) records; what is not recorded is said so."""
+    try:
+        prov = json.loads((figures / f"provenance-{stem}.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        prov = None
+    if not isinstance(prov, dict):
+        return f"Profile {profile}; this notebook's provenance file is missing (run it again to record it)."
+    src = prov.get("source") if isinstance(prov.get("source"), dict) else {}
+    machine = prov.get("machine") if isinstance(prov.get("machine"), dict) else {}
+    commit = src.get("commit")
+    commit = (f"commit {commit[:10]}" + (" with uncommitted changes" if src.get("dirty") else "")) if commit \
+        else "no recorded commit"
+    return f"Profile {profile}; executed at {commit} on {machine.get('cpu') or 'an unrecorded machine'}."
+
+
+def _notebook_pages(notebooks: list[Path], nbs: list, figures: Path | None = None, profile: str = "") -> list[dict]:
     """Render every executed notebook (``nbs``, read from ``notebooks``) as the HTML of
     ``report/NN-name.html``; returns, in order, each page's href, title, second-level sections
     and ``html`` (written by :func:`build_report`). ValueError names a notebook nbconvert cannot render."""
@@ -435,7 +452,8 @@ def _notebook_pages(notebooks: list[Path], nbs: list) -> list[dict]:
         link = lambda j: {"href": f"{notebooks[j].stem}.html", "title": titles[j]} if 0 <= j < len(nbs) else None
         resources = {"metadata": {"name": titles[i]},
                      "sfaloc": {"index": "index.html", "figures": "figures.html", "prev": link(i - 1),
-                                "next": link(i + 1), "css": NOTEBOOK_CSS}}
+                                "next": link(i + 1), "css": NOTEBOOK_CSS,
+                                "meta": page_meta(figures, path.stem, profile) if figures is not None else ""}}
         try:
             body, _ = exporter.from_notebook_node(nb, resources=resources)
         except Exception as err:  # nbconvert and its filters raise many kinds
@@ -565,7 +583,7 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
                              f"{shown(figures / ('results-' + nb + '.json'))} is missing; "
                              + _RERUN.format(nb=nb, profile=profile))
     claims = claims_markdown(profile, figures)
-    pages = _notebook_pages(notebooks, nbs)
+    pages = _notebook_pages(notebooks, nbs, figures, profile)
     mathjax = mathjax_files()
     # Everything is read and rendered: from here on only writes.
     made = atomic.make_dirs(report) + ([] if (report / "figures").exists() else [report / "figures"])

@@ -28,6 +28,8 @@ nav.sfaloc-nav > span:last-child { text-align: right; }
 nav.sfaloc-nav.bottom { border-bottom: none; border-top: 1px solid #d0d7de; margin: 24px 0 0; }
 nav.sfaloc-nav a { color: #0550ae; text-decoration: none; }
 nav.sfaloc-nav a:hover { text-decoration: underline; }
+p.sfaloc-meta { font: 13px/1.4 system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; color: #57606a;
+  margin: 0 0 12px; }
 nav.sfaloc-nav .disabled { color: #8c959f; }
 """
 
@@ -57,6 +59,7 @@ if (window.MathJax) { MathJax.Hub.Config({"HTML-CSS": {availableFonts: [], prefe
 {%- block body_header -%}
 {{ super() }}
 {{ nav("top") }}
+{%- if resources.sfaloc.meta %}<p class="sfaloc-meta">{{ resources.sfaloc.meta | escape }}</p>{% endif %}
 {%- endblock body_header -%}
 {% block body_footer %}
 {{ nav("bottom") }}
