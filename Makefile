@@ -127,6 +127,10 @@ reproduce: $(VENV_STAMP)  ## the whole paper, paper profile
 	@$(call CHAIN_START,paper)
 	+@$(CHAIN) build/paper/report/index.html
 	@$(call CHAIN_END,paper)
+	@# what a reader meets on the report's pages: a figure under every save, tables shown, no warning
+	@# box, machine path or progress log, the exercises' checks correct (tests/executed)
+	@$(VPY) -m pytest tests/executed -q -p no:cacheprovider --executed=build/paper -k "not student" \
+	  || { echo "error: the paper report's pages fail the reader checks above; see build/paper/"; exit 1; }
 	@echo "done: figures/ (figures and tables), build/paper/report/index.html (report)"
 
 quick: $(VENV_STAMP)  ## the whole chain on the quick profile
