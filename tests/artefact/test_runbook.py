@@ -238,3 +238,22 @@ def test_a_profile_value_of_the_wrong_type_or_an_out_is_refused_by_name(tmp_path
         runbook.notebook_parameters(nb, "mine")
     profile_with("  place: 4\n")
     assert runbook.notebook_parameters(nb, "mine")["place"] == 4
+
+
+def test_a_run_that_does_not_finish_leaves_the_last_complete_runs_provenance(tmp_path, monkeypatch):
+    from sfaloc import paths
+
+    monkeypatch.setattr(runbook, "BUILD", tmp_path / "build")
+    figs = tmp_path / "figs"
+    figs.mkdir()
+    monkeypatch.setattr(runbook, "figures_dir", lambda profile: figs)
+    prov = figs / "provenance-95-aborted.json"
+    prov.write_text('{"run": "the last complete one"}')
+    body = (f"import json\nopen({str(prov)!r}, 'w').write(json.dumps({{'run': 'this one, aborted'}}))\n"
+            "raise RuntimeError('stopped halfway')")
+    nb = _notebook(tmp_path / "95-aborted.ipynb", body)
+    assert runbook.run(nb, "quick", tmp_path / "out" / "95-aborted.ipynb") == 1
+    assert prov.read_text() == '{"run": "the last complete one"}'
+    prov.unlink()
+    assert runbook.run(nb, "quick", tmp_path / "out" / "95-aborted.ipynb") == 1
+    assert not prov.exists()  # none before: none after

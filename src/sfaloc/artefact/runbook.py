@@ -33,7 +33,7 @@ from pathlib import Path
 from sfaloc import atomic
 from sfaloc.artefact.steps import done_line, peak_memory_mb, write_record
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, restore_signals
-from sfaloc.paths import BUILD, NOTEBOOKS, shown
+from sfaloc.paths import BUILD, NOTEBOOKS, figures_dir, shown
 from sfaloc.profiles import dataset_names, model_section, notebook_section
 
 
@@ -193,6 +193,18 @@ def progress_console(path: Path, prefix: str, poll_s: float = 0.5):
         path.unlink(missing_ok=True)
 
 
+def _put_back(path: Path, kept: bytes | None) -> None:
+    """``path`` as it was before the run: its old bytes, or no file if there was none."""
+    try:
+        if kept is None:
+            path.unlink(missing_ok=True)
+        elif not path.is_file() or path.read_bytes() != kept:
+            with atomic.atomic_path(path) as tmp:
+                tmp.write_bytes(kept)
+    except OSError:
+        pass  # the folder is gone or read-only: nothing of the aborted run to take back
+
+
 class _CellFailed(Exception):
     """A cell raised; the partly executed notebook has been moved to ``failed``."""
 
@@ -217,6 +229,10 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     rel = shown(notebook)
     print(f"[run] {rel} ({profile}) ...", flush=True)
     t0 = time.perf_counter()
+    # The notebook records its provenance as it runs (plotting.set_context); a run that does not
+    # finish must not leave its record in place of the last complete run's.
+    provenance = figures_dir(profile) / f"provenance-{notebook.stem}.json"
+    kept = provenance.read_bytes() if provenance.is_file() else None
     try:
         with atomic.atomic_path(out) as tmp:  # renamed onto `out` only if every cell succeeded
             try:
@@ -237,10 +253,12 @@ def run(notebook: Path, profile: str, out: Path) -> int:
                     f"[FAILED] {rel} ({profile}): cell {err.exec_count} raised {err.ename}: {err.evalue}\n"
                     f"         the partly executed notebook is kept at {shown(failed)}") from None
     except _CellFailed as err:
+        _put_back(provenance, kept)
         atomic.remove_empty(made)
         print(err, file=sys.stderr, flush=True)
         return 1
     except BaseException:
+        _put_back(provenance, kept)
         atomic.remove_empty(made)
         raise
     wall, peak = time.perf_counter() - t0, peak_memory_mb()
