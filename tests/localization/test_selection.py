@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from altered_dataset import with_test_images  # tests/altered_dataset.py
 
-from sfaloc.localization.experiment import ModelParams, run_method
+from sfaloc.localization.experiment import ModelParams, run_method, validation_errors
 from sfaloc.localization.selection import MAP_GRID, choose, folds, grid
 
 
@@ -25,9 +25,9 @@ PARAMS = ModelParams(linear_dim=6, n_rows=4)
                                              ("pca-fourier", "knn"), ("hierarchical-position", "codebook")])
 def test_the_test_condition_changes_no_choice(world, cache, rng, method, readout):
     params = replace(PARAMS, readout=readout, n_rotations=1)
-    a = choose(method, world, (0, 1), params, run_method, profile="quick", test=2)
+    a = choose(method, world, (0, 1), params, run_method, validation_errors, profile="quick", test=2)
     noise = rng.integers(0, 256, world.recordings[2].panoramas.shape, dtype=np.uint8)
-    b = choose(method, with_test_images(world, 2, noise), (0, 1), params, run_method, profile="quick", test=2)
+    b = choose(method, with_test_images(world, 2, noise), (0, 1), params, run_method, validation_errors, profile="quick", test=2)
     assert a == b
     assert a["held_out"] == [0, 1] and len(a["scores"]) == len(grid(method, readout))
 
@@ -50,10 +50,10 @@ def test_the_choice_is_the_best_validation_score_and_the_run_records_it(world, c
 
 
 def test_one_training_condition_takes_the_declared_default(world, cache):
-    sel = choose("nn-fourier-selected", world, (0,), PARAMS, run_method, profile="quick", test=1)
+    sel = choose("nn-fourier-selected", world, (0,), PARAMS, run_method, validation_errors, profile="quick", test=1)
     assert sel["held_out"] == [] and sel["chosen"] == MAP_GRID[0] and "nothing to hold out" in sel["how"]
-    assert choose("nn-fourier", world, (0, 1), PARAMS, run_method, profile="quick") is None  # the raw map chooses nothing
-    assert choose("fourier-position", world, (0, 1), PARAMS, run_method, profile="quick") is None  # the paper's readout
+    assert choose("nn-fourier", world, (0, 1), PARAMS, run_method, validation_errors, profile="quick") is None  # the raw map chooses nothing
+    assert choose("fourier-position", world, (0, 1), PARAMS, run_method, validation_errors, profile="quick") is None  # the paper's readout
 
 
 def test_folds_spread_over_the_training_order():

@@ -571,7 +571,7 @@ def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams
                 return choice
         except DAMAGED as err:
             discard_damaged(path, err)  # choose again
-    choice = choose(method, ds, train, params, run_method, seed, profile, test, use_cache, validate=validation_errors)
+    choice = choose(method, ds, train, params, run_method, validation_errors, seed, profile, test, use_cache)
     if use_cache:
         atomic.write_json(path, choice)
         choice = json.loads(path.read_text())  # one form whether read or made (tuples as lists)

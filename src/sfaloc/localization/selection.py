@@ -81,16 +81,16 @@ def describe_candidate(c: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in items)
 
 
-def choose(method: str, ds, train, params, run, seed: int = 0, profile: str = "quick", test: int | None = None,
-           use_cache: bool = True, validate=None) -> dict | None:
+def choose(method: str, ds, train, params, run, validate, seed: int = 0, profile: str = "quick",
+           test: int | None = None, use_cache: bool = True) -> dict | None:
     """Choose ``method``'s setting (with ``params.readout``) on the training conditions ``train``.
 
     ``run``: ``run(method, ds, train, test, params, seed, profile, use_cache) -> RunResult``, as
-    :func:`sfaloc.localization.experiment.run_method`. ``validate``: ``validate(method, ds, train,
-    held, candidates, params, seed, profile, use_cache) -> [mean error per candidate]``, as
+    :func:`sfaloc.localization.experiment.run_method` (the hierarchical network's readout-only
+    folds read its outputs). ``validate``: ``validate(method, ds, train, held, candidates, params,
+    seed, profile, use_cache) -> [mean error per candidate]``, as
     :func:`sfaloc.localization.experiment.validation_errors`, which scores one fold's candidates
-    without making a whole run of each; ``None``: one run of ``run`` per candidate and fold (the
-    same scores, slower).
+    (each score the mean error of the whole run that candidate would make).
 
     ``test``: the split's test recording, used for one thing only: the hierarchical network's
     model trained on all of ``train`` is the split's own (cached) one, whose training outputs do
@@ -113,12 +113,9 @@ def choose(method: str, ds, train, params, run, seed: int = 0, profile: str = "q
     if kind == "hierarchical":
         errs = [_readout_only(method, ds, train, held, replace(base, **c), run, seed, profile, test, use_cache)
                 for c in cands]
-    elif validate is not None:  # errs[candidate][fold]
+    else:  # errs[candidate][fold]
         errs = np.array([validate(method, ds, tuple(t for t in train if t != v), v, cands, base, seed, profile,
                                   use_cache) for v in held]).T.tolist()
-    else:
-        errs = [[run(method, ds, tuple(t for t in train if t != v), v, replace(base, **c), seed, profile,
-                     use_cache).mean for v in held] for c in cands]
     scores = [{"candidate": describe_candidate(c), "validation_mean_m": float(np.mean(e))} for c, e in zip(cands, errs)]
     best = int(np.argmin([s["validation_mean_m"] for s in scores]))  # first of equals: the default
     how = ("held out of the readout only (the network trained on all n)" if kind == "hierarchical"
