@@ -422,15 +422,9 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
 def _provenance(fig: Path) -> str:
     """One generated line: which commit and machine the figures come from (their provenance files,
     :func:`sfaloc.artefact.plotting.provenance_record`; a commit only if every notebook ran at it)."""
-    from sfaloc.artefact.plotting import provenance_record
+    from sfaloc.artefact.plotting import provenance_record, provenance_sentence
 
-    record = provenance_record(fig)
-    src, machine = record["source"] or {}, record["machine"] or {}
-    if not src.get("commit"):
-        return "From the last `make reproduce` (`figures/`; its notebooks ran at more than one commit)."
-    cpu = f" on {machine['cpu']}" if machine.get("cpu") else ""
-    return (f"From the run of commit `{src['commit'][:10]}`{' (uncommitted changes)' if src.get('dirty') else ''}"
-            f"{cpu} (`figures/provenance-*.json`).")
+    return provenance_sentence(provenance_record(fig), code="`{}`")[:-1] + " (`figures/provenance-*.json`)."
 
 
 if __name__ == "__main__":

@@ -12,11 +12,11 @@ evaluator checks first (its table, row and column); nothing else here knows abou
 """
 from __future__ import annotations
 
-import csv
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from sfaloc.artefact.prose import read_csv
 from sfaloc.artefact.report import C2_CONTROL, CLAIMS, YEAR_HEADING
 
 
@@ -80,14 +80,6 @@ TIMED = ("table-07-", "table-10-cost")
 #: How a row's evidence is regenerated: the executed notebooks of its step (the dataset first, by
 #: make), then the claims (the report's step).
 COMMAND = "make build/paper/{nb}.ipynb"
-
-
-def read_csv(path: Path) -> list[dict]:
-    """The rows of a table's CSV; raises ValueError naming the file when it is missing."""
-    if not path.is_file():
-        raise ValueError(f"{path.name} is missing in {path.parent}; run `make reproduce` first")
-    with path.open(newline="", encoding="utf-8") as fh:
-        return list(csv.DictReader(fh))
 
 
 def _pick(rows: list[dict], match: dict, table: str) -> dict:

@@ -154,6 +154,18 @@ def provenance_record(figures_dir: Path) -> dict:
     return {"machine": machine, "source": source, "datasets": datasets, "notebooks": notebooks}
 
 
+def provenance_sentence(record: dict, code: str = "{}") -> str:
+    """Which run a figures folder comes from, in one sentence (``record``: :func:`provenance_record`):
+    its commit, if every notebook ran at the same one, and its CPU. ``code`` formats the commit
+    (``"`{}`"`` for Markdown)."""
+    src, machine = record.get("source") or {}, record.get("machine") or {}
+    cpu = f" on {machine['cpu']}" if machine.get("cpu") else ""
+    if not src.get("commit"):
+        return f"From notebooks run at more than one commit{cpu}."
+    dirty = " (uncommitted changes)" if src.get("dirty") else ""
+    return f"From the run of commit {code.format(src['commit'][:10])}{dirty}{cpu}."
+
+
 def _folder(profile: str) -> Path:
     """Where files of ``profile`` go now: the context's folder when one is set for it."""
     if _CONTEXT and _CONTEXT.get("_profile") == profile:

@@ -33,9 +33,10 @@ UNIT_NUMBER = re.compile(r"(?<![\w.=+-])[-+]?\d+\.\d+(?= ?m\b)")
 _NOT_PROSE = re.compile(r"<!-- (\w+):start -->.*?<!-- \1:end -->|`[^`\n]*`|<!--(?!=).*?-->|\]\([^)]*\)", re.S)
 
 
-def _read_csv(path: Path) -> list[dict]:
+def read_csv(path: Path) -> list[dict]:
+    """The rows of a results table's CSV (a dict per row); ValueError names a missing file."""
     if not path.is_file():
-        raise ValueError(f"{path.name} is missing in {path.parent}")
+        raise ValueError(f"{path.name} is missing in {path.parent}; run `make reproduce` first")
     with path.open(newline="", encoding="utf-8") as fh:
         return list(csv.DictReader(fh))
 
@@ -69,7 +70,7 @@ def lookup(source: str, results: Path, root: Path) -> float:
 
 @lru_cache(maxsize=64)
 def _cached_csv(path: str) -> list[dict]:
-    return _read_csv(Path(path))
+    return read_csv(Path(path))
 
 
 def _format(value: float, written: str) -> str:

@@ -639,13 +639,9 @@ def _write_pdf(report: Path, claims: str, title: str, pages: list[dict], figures
     """``report/report.pdf`` (:mod:`sfaloc.artefact.pdf`): the claims, every figure and the key
     tables, numbered, each caption naming its notebook; the provenance line says which run."""
     from sfaloc.artefact.pdf import build_pdf
-    from sfaloc.artefact.plotting import provenance_record
+    from sfaloc.artefact.plotting import provenance_record, provenance_sentence
 
-    record = provenance_record(figures)
-    src, machine = record["source"] or {}, record["machine"] or {}
-    provenance = ("From the run of commit " + src["commit"][:10] + (" (uncommitted changes)" if src.get("dirty") else "")
-                  if src.get("commit") else "From notebooks run at more than one commit")
-    provenance += f" on {machine['cpu']}." if machine.get("cpu") else "."
+    provenance = provenance_sentence(provenance_record(figures))
     notebooks = {p["stem"][:2]: p["title"] for p in pages}
     return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks)
 
