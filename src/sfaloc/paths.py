@@ -80,15 +80,17 @@ def results_profile() -> str:
     return "paper" if (figures_dir("paper") / "claims.md").is_file() else "quick"
 
 
-def figures_dir(profile: str) -> Path:
+def figures_dir(profile: str, create: bool = True) -> Path:
     """Where figures and tables of a profile go.
 
     The paper profile writes the artefact's figures to ``figures/``; every other profile to
     ``build/<profile>/figures/``, so that a quick run never overwrites the real results. A
     notebook run with parameters other than its profile's writes elsewhere
-    (:func:`sfaloc.artefact.plotting.set_context`).
+    (:func:`sfaloc.artefact.plotting.set_context`). ``create=False``: the path only, nothing made
+    (for a reader that must not leave a folder behind).
     """
     check_profile(profile)
     out = FIGURES if profile == "paper" else BUILD / profile / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    if create:
+        out.mkdir(parents=True, exist_ok=True)
     return out

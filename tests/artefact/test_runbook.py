@@ -246,7 +246,7 @@ def test_a_run_that_does_not_finish_leaves_the_last_complete_runs_provenance(tmp
     monkeypatch.setattr(runbook, "BUILD", tmp_path / "build")
     figs = tmp_path / "figs"
     figs.mkdir()
-    monkeypatch.setattr(runbook, "figures_dir", lambda profile: figs)
+    monkeypatch.setattr(runbook, "figures_dir", lambda profile, create=True: figs)
     prov = figs / "provenance-95-aborted.json"
     prov.write_text('{"run": "the last complete one"}')
     body = (f"import json\nopen({str(prov)!r}, 'w').write(json.dumps({{'run': 'this one, aborted'}}))\n"
@@ -257,3 +257,13 @@ def test_a_run_that_does_not_finish_leaves_the_last_complete_runs_provenance(tmp
     prov.unlink()
     assert runbook.run(nb, "quick", tmp_path / "out" / "95-aborted.ipynb") == 1
     assert not prov.exists()  # none before: none after
+
+
+def test_a_chain_steps_record_goes_to_the_build_folder_it_ran_in(tmp_path, monkeypatch):
+    from sfaloc import paths
+
+    monkeypatch.setattr(runbook, "BUILD", tmp_path / "build")
+    nb = _notebook(tmp_path / "94-recorded.ipynb", "x = 1")
+    assert runbook.run(nb, "quick", tmp_path / "build" / "quick" / "94-recorded.ipynb") == 0
+    assert (tmp_path / "build" / "quick" / "steps" / "94-recorded.json").is_file()
+    assert not (paths.BUILD / "quick" / "steps" / "94-recorded.json").exists()  # nothing in the checkout

@@ -231,7 +231,7 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     t0 = time.perf_counter()
     # The notebook records its provenance as it runs (plotting.set_context); a run that does not
     # finish must not leave its record in place of the last complete run's.
-    provenance = figures_dir(profile) / f"provenance-{notebook.stem}.json"
+    provenance = figures_dir(profile, create=False) / f"provenance-{notebook.stem}.json"
     kept = provenance.read_bytes() if provenance.is_file() else None
     try:
         with atomic.atomic_path(out) as tmp:  # renamed onto `out` only if every cell succeeded
@@ -263,7 +263,7 @@ def run(notebook: Path, profile: str, out: Path) -> int:
         raise
     wall, peak = time.perf_counter() - t0, peak_memory_mb()
     if out.parent == (BUILD / profile).resolve():  # a step of the profile's chain (not an ad-hoc --out)
-        write_record(profile, notebook.stem, wall, peak)
+        write_record(profile, notebook.stem, wall, peak, build=BUILD)
     print(f"{done_line(rel, profile, wall, peak)} -> {shown(out)}", flush=True)
     return 0
 

@@ -39,11 +39,12 @@ def steps_dir(profile: str, build: Path | None = None) -> Path:
     return (BUILD if build is None else Path(build)) / profile / "steps"
 
 
-def write_record(profile: str, step: str, wall_s: float, peak_mb: float) -> Path:
-    """Keep what ``step`` cost (atomically): ``{"step", "profile", "wall_s", "peak_memory_mb", "cpu"}``."""
+def write_record(profile: str, step: str, wall_s: float, peak_mb: float, build: Path | None = None) -> Path:
+    """Keep what ``step`` cost (atomically): ``{"step", "profile", "wall_s", "peak_memory_mb", "cpu"}``,
+    under ``build`` (default the checkout's build/)."""
     from sfaloc.numerics import cpu_model
 
-    return atomic.write_json(steps_dir(profile) / f"{step}.json",
+    return atomic.write_json(steps_dir(profile, build) / f"{step}.json",
                              {"step": step, "profile": profile, "wall_s": round(float(wall_s), 1),
                               "peak_memory_mb": int(round(peak_mb)), "cpu": cpu_model()})
 
