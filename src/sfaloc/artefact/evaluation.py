@@ -75,6 +75,17 @@ ROWS = [
         "report: Claims (year); notebook 09, Table table-09-error-summary"),
 ]
 
+def evidence_names(claim: str, experiment: str | None = None) -> tuple[str, ...]:
+    """The figures and tables (``fig-...``, ``table-...``, no extension) that the evidence of
+    ``claim`` names, in order, over the rows of ``experiment`` ("lighting", "year"; None: both).
+    The PDF refers to them by number (:mod:`sfaloc.artefact.pdf`)."""
+    import re
+
+    names = [n for r in ROWS if r.claim == claim and experiment in (None, r.experiment)
+             for n in re.findall(r"\b(?:fig|table)-[0-9][0-9]-[a-z0-9-]+", r.evidence)]
+    return tuple(dict.fromkeys(names))
+
+
 #: Tables of measured times: reported, never compared (``make compare``'s "timing: informational").
 TIMED = ("table-07-", "table-10-cost")
 #: How a row's evidence is regenerated: the executed notebooks of its step (the dataset first, by

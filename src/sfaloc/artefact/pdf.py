@@ -22,14 +22,12 @@ KEY_TABLES = ("table-06-comparisons", "table-06-same-condition-control", "table-
               "table-09-error-summary", "table-09-comparisons", "table-10-readouts", "table-11-error-by-test-set")
 #: At most this many columns in a printed table (the key columns first; the file has them all).
 MAX_COLUMNS = 8
-#: The evidence of each claim: the figures and tables the PDF's claims table refers to by number.
-EVIDENCE = {
-    "C1": ("fig-06-error-vs-conditions", "table-06-comparisons"),
-    "C2": ("table-06-same-condition-control",),
-    "C3": ("fig-06-error-vs-conditions", "table-06-comparisons", "fig-09-error-in-date-order"),
-    "C4": ("fig-06-error-vs-conditions", "table-10-readouts"),
-    "C5": ("table-07-timing-ratios",),
-}
+def _referenced() -> list[str]:
+    """Every figure and table some claim's evidence names, in order: the PDF refers to the ones its
+    row of the evaluator's page names (one list, evaluation.ROWS)."""
+    from sfaloc.artefact.evaluation import ROWS, evidence_names
+
+    return list(dict.fromkeys(n for r in ROWS for n in evidence_names(r.claim, r.experiment)))
 
 
 def _s(text: str) -> str:
@@ -63,11 +61,14 @@ def _table(name: str, text: str, caption: str) -> str:
 
 def _claims(claims_md: str) -> str:
     """The claims tables of ``claims.md``, each claim with references to its evidence."""
+    from sfaloc.artefact.evaluation import evidence_names
+
     out = []
     for block in re.split(r"\n(?=### )", claims_md):
         heading = re.match(r"### (.+)", block)
         if heading:
             out.append(f"== #{_s(heading.group(1))}\n")
+        experiment = "year" if heading and "year" in heading.group(1) else "lighting"
         rows = [l for l in block.splitlines() if re.match(r"\|\s*C\d:", l)]
         if not rows:
             continue
@@ -75,7 +76,7 @@ def _claims(claims_md: str) -> str:
         for line in rows:
             claim, verdict, evidence = [c.strip() for c in line.strip().strip("|").split("|")[:3]]
             cid = claim.split(":")[0]
-            refs = " ".join(f"@{_label(ref)}" for ref in EVIDENCE.get(cid, ()))
+            refs = " ".join(f"@{_label(ref)}" for ref in evidence_names(cid, experiment))
             cells += [_s(claim), f"strong({_s(verdict.strip('*'))})", f"[#{_s(evidence)} {refs}]"]
         out.append(f"#text(size: 8pt, table(columns: (3fr, 1.3fr, 6fr), inset: 4pt, "
                    f"strong(\"claim\"), strong(\"verdict\"), strong(\"evidence\"), {', '.join(cells)}))\n")
@@ -108,7 +109,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
              f"#text(size: 8pt)[#{_s(provenance)}]", "#outline(depth: 1)", "= #\"The claims and their verdicts\"",
              f"#par[#{_s('Each claim is followed by its evidence: the figures and tables it rests on are referred to by number.')}]",
              _claims(claims_md), _glossary(), "= #\"Figures\""]
-    refs = {r for refs in EVIDENCE.values() for r in refs}
+    refs = _referenced()
     for png in pngs:
         nb = png.stem[4:6]
         lead = f"{captions[png.stem]}. " if png.stem in captions else ""
@@ -118,7 +119,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
                      f"  caption: [#{_s(text)}]) <{_label(png.stem)}>\n")
     parts.append("= #\"Key tables\"")
     shown = []
-    for name in KEY_TABLES:
+    for name in dict.fromkeys(list(KEY_TABLES) + [r for r in refs if r.startswith("table-")]):
         md = figures / f"{name}.md"
         if md.is_file():
             nb = name[6:8]
