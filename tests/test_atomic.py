@@ -108,3 +108,35 @@ def test_one_line_names_the_file_of_an_os_error(tmp_path):
     assert atomic.one_line(err) == f"{tmp_path / 'x'}: No such file or directory"
     assert atomic.one_line(ValueError("first\nsecond")) == "first"
     assert atomic.one_line(KeyError()) == "KeyError"
+
+
+@pytest.mark.parametrize("where", ["npz", "temporary"])
+def test_a_full_disk_in_any_write_names_the_file_and_the_free_space(tmp_path, monkeypatch, where):
+    """ENOSPC while an npz is written, or when not even the temporary file can be made (no inode
+    left): a DiskFullError that names the file and the space left, and no temporary file."""
+    import errno
+    import zipfile
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    if where == "npz":
+        monkeypatch.setattr(zipfile.ZipFile, "open", full)
+    else:
+        monkeypatch.setattr(atomic.tempfile, "mkstemp", full)
+    with pytest.raises(atomic.DiskFullError) as info:
+        atomic.write_npz(tmp_path / "r.npz", a=np.zeros(3))
+    assert info.value.filename == str(tmp_path / "r.npz") and "MB free there" in atomic.one_line(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_other_os_errors_pass_unchanged(tmp_path, monkeypatch):
+    import errno
+
+    def refused(*a, **k):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", refused)
+    with pytest.raises(OSError) as info:
+        atomic.write_text(tmp_path / "t.txt", "x")
+    assert not isinstance(info.value, atomic.DiskFullError) and info.value.errno == errno.EIO

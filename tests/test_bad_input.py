@@ -37,6 +37,7 @@ COMMANDS = {
     "student": ["-m", "sfaloc.artefact.student"],
     "compare": [str(ROOT / "tools" / "compare_results.py")],
     "readme": [str(ROOT / "tools" / "update_readme.py")],
+    "dataset": ["-m", "sfaloc.world.dataset"],
 }
 PNG = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAFklEQVR4nGP8z8DAwMDAxMDAwMDAAAANHQEDasKb6QAAAABJRU5ErkJggg==")  # 2 x 2, valid
 
@@ -180,6 +181,12 @@ class Case:
     readonly: bool = False
     code: int = 2
     marks: list = field(default_factory=list)
+
+
+def _dataset_profile(w: Box, fields: str) -> list[str]:
+    """A profile whose dataset has ``fields`` (YAML flow items), and the dataset command's arguments."""
+    w.text("params/huge.yaml", f"dataset: {{name: huge, {fields}}}\n")
+    return ["--profile", "huge"]
 
 
 def _nb_args(nb: Path, w: Box, out: str = "out/x.ipynb", profile: str = PROFILE) -> list[str]:
@@ -346,6 +353,28 @@ CASES = [
     Case("readme-docs-parent-is-a-file", "readme",
          lambda w: (w.text("dfile", ""), w.readme_args(docs=w.path("dfile/docs")))[1],
          ("dfile", "is a file, not a folder")),
+
+    # --- python -m sfaloc.world.dataset --profile P [--workers N | --scheduler ADDRESS] ---------------
+    Case("dataset-poses-beyond-memory", "dataset",
+         lambda w: _dataset_profile(w, "n_poses: 100000000"), ("100000000 poses", "of memory", "available")),
+    Case("dataset-samples-beyond-a-day", "dataset",
+         lambda w: _dataset_profile(w, "spp: 100000000"), ("100000000 spp", "limit of 24 h", "--max-hours")),
+    Case("dataset-seed-beyond-blender", "dataset",
+         lambda w: _dataset_profile(w, "seed: 2147483648"), ("seed 2147483648", "2**31 - 1")),
+    Case("dataset-too-many-recordings", "dataset",
+         lambda w: _dataset_profile(w, "n_conditions: 100000"), ("n_conditions 100000", "at most 1000")),
+    Case("dataset-scheduler-port-not-a-number", "dataset",
+         lambda w: ["--profile", PROFILE, "--scheduler", "tcp://host:notaport"], ("--scheduler", "'notaport'")),
+    Case("dataset-scheduler-dashboard-address", "dataset",
+         lambda w: ["--profile", PROFILE, "--scheduler", "http://x"], ("--scheduler", "http://", "tcp://HOST:PORT")),
+    Case("dataset-scheduler-empty", "dataset", lambda w: ["--profile", PROFILE, "--scheduler", ""],
+         ("--scheduler ''", "no address")),
+    Case("dataset-too-many-workers", "dataset", lambda w: ["--profile", PROFILE, "--workers", "1000"],
+         ("--workers 1000", "per core")),
+    Case("dataset-shared-fs-without-a-cluster", "dataset", lambda w: ["--profile", PROFILE, "--shared-fs"],
+         ("--shared-fs", "--workers N or --scheduler ADDRESS")),
+    Case("dataset-max-hours-zero", "dataset", lambda w: ["--profile", PROFILE, "--max-hours", "0"],
+         ("--max-hours", "> 0")),
 ]
 
 

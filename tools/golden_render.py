@@ -124,24 +124,40 @@ def _fail(what: str) -> GoldenError:
                        "new goldens")
 
 
+def _damaged(what: str) -> GoldenError:
+    """The goldens' files themselves are broken (not the renderer): the advice is to restore them."""
+    return GoldenError(f"{what}\nthe goldens are damaged, not the renders: restore them with `git checkout "
+                       f"{shown(GOLDEN)}` (no RENDER_VERSION bump: that is for a change of the rendered pixels)")
+
+
 def load_goldens(version: int = RENDER_VERSION) -> tuple[dict, dict[str, np.ndarray]]:
-    """The golden record and images of ``version``; GoldenError if missing or damaged."""
+    """The golden record and images of ``version``. GoldenError: with the bump advice when this
+    version has no goldens (a bump without ``--write``), with the restore advice when its files
+    are damaged (a golden.json missing or of another shape, a PNG missing or not matching its
+    checksum), with both when its cases are not ``CASES`` (an edited list, or a damaged record)."""
     folder = golden_dir(version)
-    record = atomic.read_json(folder / "golden.json")
+    record_file = folder / "golden.json"
+    if not folder.is_dir():
+        raise _fail(f"no goldens for RENDER_VERSION {version} ({shown(folder)} is missing).")
+    record = atomic.read_json(record_file, dict)
     if record is None:
-        raise _fail(f"no goldens for RENDER_VERSION {version} ({shown(folder / 'golden.json')} is missing "
-                    "or unreadable).")
+        raise _damaged(f"{shown(record_file)} is missing, not JSON or not an object.")
     if record.get("render_version") != version:
-        raise _fail(f"{shown(folder / 'golden.json')} records RENDER_VERSION {record.get('render_version')}, "
-                    f"not {version}.")
+        raise _damaged(f"{shown(record_file)} records RENDER_VERSION {record.get('render_version')!r}, not {version}.")
     wanted = [name for name, _, _ in CASES]
-    if sorted(record.get("images", {})) != sorted(f"{n}.png" for n in wanted):
-        raise _fail(f"the goldens of version {version} hold other cases than tools/golden_render.py's CASES.")
+    entries = record.get("images")
+    if not isinstance(entries, dict) or not all(isinstance(e, dict) and isinstance(e.get("sha256"), str)
+                                                for e in entries.values()):
+        raise _damaged(f"{shown(record_file)} has no valid 'images' record (name -> sha256).")
+    if sorted(entries) != sorted(f"{n}.png" for n in wanted):
+        raise GoldenError(f"the goldens of version {version} hold other cases than tools/golden_render.py's CASES: "
+                          f"if you changed CASES, run `{COMMAND}` (the other cases must stay exact); if not, the "
+                          f"goldens are damaged: restore them with `git checkout {shown(GOLDEN)}`")
     images = {}
     for name in wanted:
         png = folder / f"{name}.png"
-        if not png.is_file() or atomic.sha256(png) != record["images"][f"{name}.png"]["sha256"]:
-            raise _fail(f"golden {shown(png)} is missing or does not match its SHA-256 in golden.json.")
+        if not png.is_file() or atomic.sha256(png) != entries[f"{name}.png"]["sha256"]:
+            raise _damaged(f"golden {shown(png)} is missing or does not match its SHA-256 in golden.json.")
         images[name] = read_png(png)
     return record, images
 
@@ -169,7 +185,9 @@ def compare(renders: dict[str, np.ndarray], version: int = RENDER_VERSION) -> tu
 
 
 def check(renders: dict[str, np.ndarray] | None = None) -> str:
-    """Raise GoldenError (with what to do) unless today's renders match the goldens; else the mode."""
+    """Raise GoldenError (with what to do) unless today's renders match the goldens; else the mode.
+    Damaged goldens are found before anything is rendered."""
+    load_goldens()
     mode, bad = compare(render_cases() if renders is None else renders)
     if bad:
         record = atomic.read_json(golden_dir() / "golden.json") or {}

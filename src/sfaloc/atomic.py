@@ -14,6 +14,8 @@ bad input leaves nothing behind.
 from __future__ import annotations
 
 import contextlib
+import errno
+import fcntl
 import hashlib
 import json
 import os
@@ -61,13 +63,44 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ``path`` is left untouched.
     """
     path = Path(path)
-    tmp_path = _temp_file(path)
+    try:
+        tmp_path = _temp_file(path)
+    except OSError as err:  # no inode left for the temporary file
+        raise disk_full(path, err) if _is_full(err) else err
     try:
         yield tmp_path
         os.replace(tmp_path, path)
-    except BaseException:
+    except BaseException as err:
         tmp_path.unlink(missing_ok=True)
+        if _is_full(err):
+            raise disk_full(path, err) from None
         raise
+
+
+class DiskFullError(OSError):
+    """A write that found its file system full (ENOSPC, or the user's quota: EDQUOT); its
+    ``filename`` is the file, its ``strerror`` says how much space is free there and what to do,
+    so that :func:`one_line` makes the command's one line of it."""
+
+
+def _is_full(err: BaseException) -> bool:
+    return isinstance(err, OSError) and not isinstance(err, DiskFullError) \
+        and err.errno in (errno.ENOSPC, errno.EDQUOT)
+
+
+def disk_full(path: str | os.PathLike, err: OSError | None = None) -> DiskFullError:
+    """The :class:`DiskFullError` of a write of ``path`` that ran out of space: it names the file
+    and the bytes still free on its file system (``err``: the original error, for its errno)."""
+    existing = Path(path).parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    try:
+        free = f"{shutil.disk_usage(existing).free / 1e6:.1f} MB free there"
+    except OSError:
+        free = "free space unknown"
+    code = err.errno if err is not None and err.errno else errno.ENOSPC
+    return DiskFullError(code, f"no space left on its file system ({free}); free some space there or "
+                               "write to another disk", str(path))
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:
@@ -185,6 +218,51 @@ def sweep_stale(folder: str | os.PathLike, recursive: bool = False) -> list[Path
             continue
         removed.append(p)
     return removed
+
+
+class Busy(RuntimeError):
+    """Raised by :func:`exclusive_lock`: another live process holds the lock; ``pid`` is its
+    process id (None if it has not written it yet)."""
+
+    def __init__(self, path: Path, pid: int | None):
+        super().__init__(f"{path} is locked by process {pid if pid is not None else '(unknown)'}")
+        self.path, self.pid = path, pid
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | os.PathLike) -> Iterator[Path]:
+    """Hold an exclusive ``flock`` on the file ``path`` (created, holding this process's id) for
+    the ``with`` block, or raise :class:`Busy` at once if another process holds it.
+
+    The kernel releases the lock when its holder ends, however it ends (SIGKILL too), so a file
+    left by a killed holder blocks nothing; the holder removes the file on exit. The lock is
+    advisory and local to one machine (flock over NFS may not reach other clients)."""
+    path = Path(path)
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # not inherited by child processes
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = os.read(fd, 32).decode(errors="replace").strip()
+            os.close(fd)
+            raise Busy(path, int(text) if text.isdigit() else None) from None
+        # The last holder removes the file before it unlocks: if it did so after we opened it, the
+        # inode we hold is no longer the lock file, and another process may lock the new one.
+        try:
+            on_disk = os.stat(path)
+        except FileNotFoundError:
+            on_disk = None
+        held = os.fstat(fd)
+        if on_disk is not None and (on_disk.st_ino, on_disk.st_dev) == (held.st_ino, held.st_dev):
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield path
+    finally:
+        path.unlink(missing_ok=True)  # before the unlock, see above
+        os.close(fd)
 
 
 class TargetError(ValueError):

@@ -34,10 +34,12 @@ plan, identity), :mod:`~sfaloc.world.dataset.generate` (render the missing views
 block), :mod:`~sfaloc.world.dataset.views` (the blocks and the render of one, shared by both),
 :mod:`~sfaloc.world.dataset.cluster` (the same on a Dask cluster),
 :mod:`~sfaloc.world.dataset.assemble` (frames -> recordings + manifest),
-:mod:`~sfaloc.world.dataset.store` (load, verify, the journal) and the command line in
-``__main__``.
+:mod:`~sfaloc.world.dataset.store` (load, verify, the journal),
+:mod:`~sfaloc.world.dataset.budget` (the memory, disk and time a spec needs, checked before a
+render starts) and the command line in ``__main__``.
 """
-from sfaloc.world.dataset.generate import ensure_dataset, generate_dataset, render_extra_views, seconds_per_view
+from sfaloc.world.dataset.budget import seconds_per_view
+from sfaloc.world.dataset.generate import ensure_dataset, generate_dataset, render_extra_views
 from sfaloc.world.dataset.spec import (MAX_RESOLUTION, PANO_SHAPE, DatasetError, DatasetSpec, identity, make_plan,
                                        profile_spec, recording_odometry, year_visits)
 from sfaloc.world.dataset.store import Dataset, Recording, load_dataset, verify_dataset

@@ -5,6 +5,13 @@ Exit codes: 0 done (or ``--verify``: intact), 1 ``--verify`` found problems, 2 b
 folder that cannot be used, a Dask scheduler that cannot be reached or was lost (one line saying which
 and how to fix it; a lost cluster's finished views are kept: the next run resumes), 3 Blender or
 dask.distributed missing.
+
+Before anything is written, a render checks its spec and options, estimates the memory, disk and
+time the dataset needs (refused beyond this machine's free memory and disk, or ``--max-hours``:
+:mod:`~sfaloc.world.dataset.budget`) and reaches the scheduler of ``--scheduler``. It then holds
+the dataset folder's lock until it ends: a second render of the same folder exits 2 at once,
+naming the first one's pid. ``--verify`` only reads, and runs without the lock: during a render it
+reports the dataset as incomplete.
 """
 from __future__ import annotations
 
@@ -16,7 +23,8 @@ from sfaloc import atomic
 from sfaloc.paths import dataset_dir, shown
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, restore_signals
 from sfaloc.profiles import dataset_names
-from sfaloc.world.dataset.cluster import usable_cores
+from sfaloc.world.dataset.budget import MAX_RENDER_HOURS
+from sfaloc.world.dataset.cluster import check_workers, usable_cores
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
 from sfaloc.world.dataset.store import read_manifest, verify_dataset
@@ -58,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     where.add_argument("--shared-fs", action=argparse.BooleanOptionalAction, default=None,
                        help="the workers write the images into the dataset folder themselves (they must see it) "
                             "instead of sending them back; default: yes with --workers, no with --scheduler")
+    ap.add_argument("--max-hours", type=float, default=MAX_RENDER_HOURS, metavar="H",
+                    help=f"refuse a render estimated to take longer than H hours here (default {MAX_RENDER_HOURS:g}; "
+                         "not checked with --scheduler, whose cluster's size is not known here)")
     ap.add_argument("--overwrite", action="store_true", help="replace a different dataset already in the folder")
     ap.add_argument("--verify", action="store_true", help="only check an existing dataset's files and views")
     args = ap.parse_args(argv)
@@ -67,8 +78,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("give --dataset NAME or --all, not both")
         if args.workers is not None and args.scheduler is not None:
             raise ValueError("give --workers N (a local cluster) or --scheduler ADDRESS (a running one), not both")
-        if args.workers is not None and args.workers < 1:
-            raise ValueError(f"--workers must be at least 1, got {args.workers}")
+        if args.workers is not None:
+            check_workers(args.workers)
         threads = args.threads
         if threads is None:
             threads = 0 if args.scheduler else max(1, usable_cores() // args.workers) if args.workers else 2
@@ -87,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
                 status = status or (1 if problems else 0)
                 continue
             path = generate_dataset(name, spec, overwrite=args.overwrite, threads=threads, workers=args.workers,
-                                    scheduler=args.scheduler, shared_fs=args.shared_fs, block=args.block)
+                                    scheduler=args.scheduler, shared_fs=args.shared_fs, block=args.block,
+                                    max_hours=args.max_hours)
             _note(name)
             print(f"dataset complete: {shown(path)}")
     except (ValueError, DatasetError) as err:

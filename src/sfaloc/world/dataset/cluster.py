@@ -35,6 +35,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import shutil
+import socket
+import tempfile
 import threading
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -44,6 +47,15 @@ from sfaloc.world.dataset.store import write_bytes
 from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
 
 WORKER_WAIT_S = 120  # for the first worker to join it
+#: How long the check before a render waits at most for the scheduler's port to answer (s; less
+#: where ``distributed.comm.timeouts.connect`` says less): a scheduler that is up answers in
+#: milliseconds, one just started within seconds; a dead address should not hold the command long.
+CONNECT_TIMEOUT_S = 10.0
+#: A local cluster has at most this many worker processes per core this process may use: each is
+#: a Blender of its own (~0.4 GB), and more than the cores only compete for them.
+MAX_WORKERS_PER_CORE = 2
+#: The address forms of a Dask scheduler (``tcp://HOST:PORT``; ``HOST:PORT`` means tcp).
+SCHEDULER_PROTOCOLS = ("tcp", "tls")
 
 
 def _distributed():
@@ -56,6 +68,76 @@ def _distributed():
     return distributed
 
 
+def check_workers(workers) -> int:
+    """``workers`` (the number of a local cluster's worker processes), or ValueError naming
+    ``--workers`` when it is not an integer in 1..:data:`MAX_WORKERS_PER_CORE` x the usable cores."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {workers!r}")
+    cores = usable_cores()
+    most = MAX_WORKERS_PER_CORE * cores
+    if workers > most:
+        raise ValueError(f"--workers {workers} is more than {MAX_WORKERS_PER_CORE} per core this process may use "
+                         f"({cores} cores): each worker is a Blender process, and more only compete for the cores; "
+                         f"give --workers {most} or fewer, or --scheduler ADDRESS for a cluster of machines")
+    return workers
+
+
+def scheduler_address(address) -> tuple[str, int]:
+    """(host, port) of a Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``, or
+    ``HOST:PORT``); ValueError naming ``--scheduler`` and the form expected otherwise."""
+    form = "give the scheduler's address, tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)"
+    if not isinstance(address, str) or not address.strip():
+        raise ValueError(f"--scheduler {address!r}: no address; {form}")
+    protocol, sep, rest = address.strip().partition("://")
+    if not sep:
+        protocol, rest = "tcp", address.strip()
+    if protocol not in SCHEDULER_PROTOCOLS:
+        raise ValueError(f"--scheduler {address!r}: {protocol}:// is not a Dask scheduler's protocol (the "
+                         f"dashboard's http:// address is not the scheduler's); {form}")
+    host, colon, port = rest.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host  # [::1]:8786
+    if not colon or not host or "/" in rest:
+        raise ValueError(f"--scheduler {address!r}: not HOST:PORT; {form}")
+    if not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ValueError(f"--scheduler {address!r}: the port {port!r} is not a number in 1..65535; {form}")
+    return host, int(port)
+
+
+def _unreachable(scheduler: str, why: str) -> DatasetError:
+    return DatasetError(f"cannot reach the Dask scheduler at {scheduler!r} ({why}). Start one "
+                        "(`dask scheduler`, then `dask worker ADDRESS --nthreads 1` on each machine; "
+                        "docs/cluster.md), check the address, or leave --scheduler out to render here")
+
+
+def check_scheduler(scheduler: str, timeout: float | None = None) -> None:
+    """Check, before anything is written, that ``scheduler`` is a scheduler's address
+    (:func:`scheduler_address`: ValueError) and that its port accepts a connection within
+    ``timeout`` seconds (default :data:`CONNECT_TIMEOUT_S`, or Dask's connect timeout if
+    shorter; a refused connection is tried again meanwhile: a scheduler may be starting), else
+    DatasetError saying how to start one."""
+    import time
+
+    host, port = scheduler_address(scheduler)
+    if timeout is None:
+        from dask.config import get
+        from dask.utils import parse_timedelta
+
+        timeout = min(CONNECT_TIMEOUT_S, parse_timedelta(get("distributed.comm.timeouts.connect", "30s")))
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with socket.create_connection((host, port), timeout=max(0.1, deadline - time.monotonic())):
+                return
+        except socket.gaierror as err:
+            raise _unreachable(scheduler, f"unknown host {host!r}: {err.strerror}") from None
+        except ConnectionRefusedError as err:
+            if time.monotonic() >= deadline:
+                raise _unreachable(scheduler, f"{err.strerror} for {timeout:g} s") from None
+            time.sleep(0.1)
+        except OSError as err:  # timed out, no route
+            raise _unreachable(scheduler, err.strerror or str(err) or type(err).__name__) from None
+
+
 @contextlib.contextmanager
 def cluster_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[object]:
     """A ``distributed.Client``: of a new ``LocalCluster`` of ``workers`` single-threaded worker
@@ -66,21 +148,29 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
     if (workers is None) == (scheduler is None):
         raise ValueError("give workers=N (a local cluster) or scheduler=ADDRESS, one of them")
     cluster = None
+    scratch = None
     if scheduler is None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-        # one task at a time per process: bpy has one scene per process
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        check_workers(workers)
+        # Dask's scheduler and workers keep their scratch space (lock files, spilled data) in a
+        # folder of their own, removed with the cluster, instead of a dask-scratch-space/ left behind.
+        import dask
+
+        scratch = tempfile.mkdtemp(prefix="sfaloc-dask-")
+        try:
+            with dask.config.set({"temporary-directory": scratch}):
+                # one task at a time per process: bpy has one scene per process
+                cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                   local_directory=scratch)
+        except BaseException:
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
         client = distributed.Client(cluster)
         print(f"Dask: a local cluster of {workers} worker process(es); dashboard {client.dashboard_link}", flush=True)
     else:
         try:
             client = distributed.Client(scheduler)  # waits distributed.comm.timeouts.connect (30 s)
         except (OSError, TimeoutError) as err:
-            raise DatasetError(f"cannot reach the Dask scheduler at {scheduler!r} ({err}). Start one "
-                               "(`dask scheduler`, then `dask worker ADDRESS --nthreads 1` on each machine; "
-                               "docs/cluster.md), check the address, or leave --scheduler out "
-                               "to render here") from None
+            raise _unreachable(scheduler, str(err)) from None
         print(f"Dask: scheduler {scheduler}; dashboard {client.dashboard_link}", flush=True)
         try:
             client.wait_for_workers(1, timeout=WORKER_WAIT_S)
@@ -101,6 +191,8 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
         if cluster is not None:
             with contextlib.suppress(Exception):
                 cluster.close()
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
         client_log.setLevel(level)
 
 

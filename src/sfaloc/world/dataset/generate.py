@@ -13,12 +13,65 @@ import numpy as np
 
 from sfaloc import atomic
 from sfaloc.cache import DAMAGED, digest, discard_damaged
+from sfaloc.paths import shown
 from sfaloc.progress import progress
 from sfaloc.world.dataset.assemble import assemble
+from sfaloc.world.dataset.budget import MAX_RENDER_HOURS, check_budget, seconds_per_view
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
-from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, read_manifest, valid_frames,
-                                        verify_dataset, write_bytes)
+from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, read_manifest, top_extent,
+                                        valid_frames, verify_dataset, write_bytes)
 from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
+
+
+def _check_folder(path: Path) -> None:
+    """DatasetError, before anything is written, when ``path`` (or a folder above it) is a file or
+    its nearest existing folder cannot be written."""
+    try:
+        atomic.check_target(path, "dataset folder", folder=True,
+                            remedy="give the dataset another name in the profile, set SFALOC_DATA to another data folder")
+    except atomic.TargetError as err:
+        raise DatasetError(str(err)) from None
+
+
+def _unwritable(path: Path, err: PermissionError) -> DatasetError:
+    """What the check cannot foresee (e.g. run as root on a read-only disk), in one sentence."""
+    return DatasetError(f"cannot write the dataset folder {path}: permission denied on {err.filename or path}; "
+                        "make it writable (or set SFALOC_DATA to a writable data folder)")
+
+
+def lock_file(path: Path) -> Path:
+    """The lock file of dataset folder ``path``: ``.<name>.lock`` beside it (not inside, so that
+    the folder holds only the dataset and ``--overwrite`` can replace it whole)."""
+    return path.parent / f".{path.name}.lock"
+
+
+@contextlib.contextmanager
+def render_lock(path: Path) -> Iterator[None]:
+    """Hold the lock of dataset folder ``path`` (:func:`lock_file`, :func:`sfaloc.atomic.exclusive_lock`)
+    for a whole render, so that two renders of one folder never share its journal; DatasetError
+    at once, naming the other process, while another holds it."""
+    held = contextlib.ExitStack()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        held.enter_context(atomic.exclusive_lock(lock_file(path)))
+    except PermissionError as err:
+        raise _unwritable(path, err) from None
+    except atomic.Busy as busy:
+        pid = busy.pid if busy.pid is not None else "unknown"
+        raise DatasetError(f"another render of {shown(path)} is running (pid {pid}); wait for it or stop it") from None
+    with held:
+        yield
+
+
+def _recorded(path: Path) -> dict | None:
+    """The identity ``path`` records: its ``spec.json``, or, where that is missing or of another
+    shape, its manifest's (a complete dataset whose claim record was damaged is still ours)."""
+    old = atomic.read_json(path / "spec.json", dict)
+    if old is None or not isinstance(old.get("spec"), dict):
+        manifest = read_manifest(path)
+        old = None if manifest is None else {
+            k: manifest[k] for k in ("format_version", "spec", "plan_hash", "render_version", "code_hash") if k in manifest}
+    return old
 
 
 def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
@@ -29,13 +82,9 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
     is another dataset: it is replaced only with ``overwrite``."""
     ident = identity(spec)
     spec_file = path / "spec.json"
-    try:  # a file where the folder (or one above it) belongs, a folder that cannot be written
-        atomic.check_target(path, "dataset folder", folder=True,
-                            remedy="give the dataset another name in the profile, set SFALOC_DATA to another data folder")
-    except atomic.TargetError as err:
-        raise DatasetError(str(err)) from None
+    _check_folder(path)
     if path.exists() and any(path.iterdir()):
-        old = atomic.read_json(spec_file, dict)
+        old = _recorded(path)
         recorded = recorded_identity(old)
         if recorded != ident:
             stale = recorded is not None and recorded.get("spec") == ident["spec"]
@@ -55,17 +104,16 @@ def _claim_folder(path: Path, spec: DatasetSpec, overwrite: bool) -> None:
         path.mkdir(parents=True, exist_ok=True)
         if atomic.read_json(spec_file, dict) != ident:  # also turns a legacy record into today's form
             atomic.write_json(spec_file, ident)
-    except PermissionError as err:  # what the check cannot foresee (e.g. run as root on a read-only disk)
-        raise DatasetError(f"cannot write the dataset folder {path}: permission denied on {err.filename or path}; "
-                           "make it writable (or set SFALOC_DATA to a writable data folder)") from None
+    except PermissionError as err:
+        raise _unwritable(path, err) from None
 
 
 def _describe_difference(old: dict, new: dict) -> str:
     """What differs between a folder's recorded identity and the one asked for, in words: the
     parameters first; the code is blamed only where the parameters are the same."""
     old = recorded_identity(old) or {}
-    diffs = [f"{k}: {old.get('spec', {}).get(k)!r} there, {v!r} asked"
-             for k, v in new["spec"].items() if old.get("spec", {}).get(k) != v]
+    spec = old.get("spec") if isinstance(old.get("spec"), dict) else {}  # a record of another shape: nothing
+    diffs = [f"{k}: {spec.get(k)!r} there, {v!r} asked" for k, v in new["spec"].items() if spec.get(k) != v]
     if not diffs:
         if old.get("render_version") != new["render_version"]:
             diffs.append(f"rendered by renderer version {old.get('render_version', 'unknown')}, this code renders "
@@ -75,16 +123,6 @@ def _describe_difference(old: dict, new: dict) -> str:
     if old.get("format_version") != new["format_version"]:
         diffs.append("another storage format")
     return "; ".join(diffs) or "different identity"
-
-
-def seconds_per_view(resolution: int, spp: int, threads: int = 2) -> float:
-    """A rough render time per view (s) for the start-of-render message: on the 2-core
-    development machine (2026-12-16), a line (fixed cost + pixels x samples) through ``make
-    bench``'s frames at 150 px, 2 spp and 300 px, 4 spp (0.060 and 0.275 s), plus the 0.034 s a
-    view costs the dataset step beyond its frame (the paper dataset's 2 790 views took 861 s in a
-    fresh clone's ``make reproduce``); scaled by the thread count. Only for telling a user what
-    to expect, never for a result."""
-    return (0.063 + 6.8e-7 * resolution ** 2 * spp) * 2 / max(1, min(threads, 2))
 
 
 def _duration(seconds: float) -> str:
@@ -115,33 +153,56 @@ class _LocalViews:
 def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, threads: int = 2,
                      max_new_frames: int | None = None, show_progress: bool = True,
                      root: Path | str | None = None, workers: int | None = None, scheduler: str | None = None,
-                     shared_fs: bool | None = None, block: int = BLOCK) -> Path:
+                     shared_fs: bool | None = None, block: int = BLOCK, max_hours: float = MAX_RENDER_HOURS) -> Path:
     """Render (or finish rendering) dataset ``name`` under ``data/`` (or ``<root>/``) and return
     its folder.
 
     A complete dataset with this identity (spec, plan, render version) is left as it is
-    (returns at once). An incomplete one resumes where it stopped; one whose recordings were
-    assembled by other assembling code is re-assembled from its kept frames. ``max_new_frames``
-    stops after that many new renders (the dataset stays incomplete: used to test resumption).
+    (returns at once, after sweeping temporary files of killed writers). An incomplete one
+    resumes where it stopped; one whose recordings were assembled by other assembling code is
+    re-assembled from its kept frames. ``max_new_frames`` stops after that many new renders (the
+    dataset stays incomplete: used to test resumption).
 
     Where the views are rendered: in this process (default, ``threads`` Blender threads), or on a
     Dask cluster (:mod:`sfaloc.world.dataset.cluster`): a local one of ``workers`` processes, or
     the running one whose scheduler is at ``scheduler``, in tasks of ``block`` views; ``threads``
     is then per worker (0: each worker's core count), and ``shared_fs`` says whether the workers
     write the images into the dataset folder themselves (default: yes for a local cluster, no
-    for a scheduler). The dataset is byte-identical either way.
+    for a scheduler; refused without a cluster). The dataset is byte-identical either way.
 
-    Raises ValueError for a bad spec, name or option and DatasetError when the folder holds a
-    different dataset or cannot be written, or the cluster is lost (the next call resumes).
+    Before anything is written: the spec and options are checked, the memory, disk and render
+    time the dataset needs are estimated and refused when they exceed what this machine has or
+    ``max_hours`` (:func:`sfaloc.world.dataset.budget.check_budget`), and a scheduler must answer.
+    The whole run then holds the folder's lock (:func:`render_lock`): a second render of the same
+    folder is refused while the first runs.
+
+    Raises ValueError for a bad spec, name or option or one too large for this machine, and
+    DatasetError when the folder holds a different dataset, cannot be written or is being
+    rendered by another process, or the cluster cannot be reached or is lost (the next call
+    resumes).
     """
     spec.validate()
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < (0 if workers or scheduler else 1):
         raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
     if workers is not None and scheduler is not None:
         raise ValueError("give workers (a local cluster) or scheduler (a running one), not both")
+    local = workers is None and scheduler is None
+    if local and shared_fs is not None:
+        raise ValueError("--shared-fs/--no-shared-fs only apply to rendering on a Dask cluster; give --workers N or "
+                         "--scheduler ADDRESS with it, or leave it out to render here")
+    if workers is not None:
+        from sfaloc.world.dataset.cluster import check_workers
+
+        check_workers(workers)
     blocks(((0, 0),), block)  # a bad block size is refused before anything is written
     path = dataset_folder(name, root)
-    local = workers is None and scheduler is None
+    _check_folder(path)
+    # before the plan is drawn (a huge spec's plan alone can fill the memory) and any folder claimed
+    check_budget(spec, path, threads, workers, cluster=scheduler is not None, max_hours=max_hours)
+    if scheduler is not None:
+        from sfaloc.world.dataset.cluster import check_scheduler
+
+        check_scheduler(scheduler)
     if local and not (path.is_dir() and is_complete(path)
                       and recorded_identity(atomic.read_json(path / "spec.json", dict)) == identity(spec)):
         import importlib.util
@@ -152,20 +213,33 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
             raise BpyMissingError("bpy (Blender as a Python module) is not installed, so the dataset cannot be "
                                   "rendered. Run `make venv` (installs bpy==5.0.1 from requirements.lock; needs "
                                   "Python 3.11) and use .venv/bin/python.")
-    _claim_folder(path, spec, overwrite)
-    if is_complete(path):
-        return path
-    omni_folders = [path / "omni" / f"c{c:02d}" for c in range(spec.n_conditions)]
-    for folder in [path, *omni_folders]:  # temp files of a run killed mid-write
-        atomic.sweep_stale(folder)
+    with render_lock(path):
+        _claim_folder(path, spec, overwrite)
+        omni_folders = [path / "omni" / f"c{c:02d}" for c in range(spec.n_conditions)]
+        for folder in [path, *omni_folders]:  # temp files of a run killed mid-write, complete dataset or not
+            atomic.sweep_stale(folder)
+        if not is_complete(path):
+            _fill(name, path, spec, omni_folders, threads, max_new_frames, show_progress, workers, scheduler,
+                  shared_fs, block)
+    return path
+
+
+def _fill(name: str, path: Path, spec: DatasetSpec, omni_folders: list[Path], threads: int,
+          max_new_frames: int | None, show_progress: bool, workers: int | None, scheduler: str | None,
+          shared_fs: bool | None, block: int) -> None:
+    """Render the views the claimed folder ``path`` lacks and assemble it (see :func:`generate_dataset`)."""
+    local = workers is None and scheduler is None
     scene, routes, conditions, odometry = make_plan(spec)
 
     todo = []
     for c, folder in enumerate(omni_folders):
         folder.mkdir(parents=True, exist_ok=True)
         valid = valid_frames(folder)
+        journal = folder / "frames.json"
+        if journal.exists() and atomic.read_json(journal, dict) != valid:
+            atomic.write_json(journal, valid)  # entries of damaged views or of another shape go
         todo += [(c, f) for f in range(len(routes[c])) if f"f{f:03d}.png" not in valid]
-    need_top = not (path / "top_view.png").exists() or atomic.read_json(path / "top_view.json", dict) is None
+    need_top = not (path / "top_view.png").exists() or top_extent(path) is None
     if todo:  # say so before a render that may take half an hour starts
         total = sum(len(r) for r in routes)
         state = "missing" if len(todo) == total else f"incomplete ({total - len(todo)} of {total} views on disk)"
@@ -198,9 +272,8 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
                                if show_progress else finished):
                 store_view(omni_folders[c], f, data)
             if max_new_frames is not None and max_new_frames < len(todo):
-                return path
+                return
     assemble(path, spec, scene, routes, conditions, odometry)
-    return path
 
 
 def store_view(folder: Path, f: int, data: bytes) -> None:

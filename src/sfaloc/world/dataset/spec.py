@@ -44,6 +44,11 @@ class DatasetError(RuntimeError):
 #: Largest omnidirectional image side accepted (px): 7x the paper's 300, far beyond what the
 #: 600 x 60 panorama can use; larger values are typing errors that would render for hours.
 MAX_RESOLUTION = 2048
+#: Largest seed accepted: Blender's seeds are signed 32-bit integers (2**31 - 1), and a seed the
+#: renderer refuses must be refused before the dataset's folder is claimed.
+MAX_SEED = 2 ** 31 - 1
+#: Most recordings accepted: 100x the paper's 10 (and 40x the year's 24); each is a folder of views.
+MAX_CONDITIONS = 1000
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,12 @@ class DatasetSpec:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if not integer(self.seed) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if self.seed > MAX_SEED:
+            raise ValueError(f"seed {self.seed} is above {MAX_SEED} (2**31 - 1, the largest seed Blender takes); "
+                             f"choose a seed in 0..{MAX_SEED}")
+        if self.n_conditions > MAX_CONDITIONS:
+            raise ValueError(f"n_conditions {self.n_conditions} is above {MAX_CONDITIONS} (one folder of views per "
+                             f"recording; the paper has 10); choose at most {MAX_CONDITIONS}")
         for name in ("odometry_noise", "camera_height", "route_noise"):
             v = getattr(self, name)
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
@@ -139,6 +150,9 @@ class DatasetSpec:
 
     @classmethod
     def from_dict(cls, d: dict) -> "DatasetSpec":
+        """The spec of a mapping of its fields; ValueError for another shape or an unknown field."""
+        if not isinstance(d, dict):
+            raise ValueError(f"a dataset spec must be a mapping of parameters, got {type(d).__name__}")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -132,26 +133,43 @@ def read_png(path: Path) -> np.ndarray:
     return img[..., ::-1].copy()
 
 
+#: The name of a view's file in its recording's folder (``f007.png``): the only journal entries that count.
+FRAME_NAME = re.compile(r"^f[0-9]{3,}\.png$")
+
+
 def valid_frames(folder: Path) -> dict:
-    """The journal of finished frames whose PNG still matches its checksum."""
+    """The journal of finished frames whose PNG still matches its checksum (a journal of another
+    shape, or an entry that is not a frame's name and digest, counts as no entry)."""
     journal = atomic.read_json(folder / "frames.json", dict) or {}
     valid = {}
     for name, digest in journal.items():
         f = folder / name
-        if f.exists() and atomic.sha256(f) == digest:
+        if FRAME_NAME.match(name) and isinstance(digest, str) and f.is_file() and atomic.sha256(f) == digest:
             valid[name] = digest
     return valid
+
+
+def top_extent(path: Path) -> list[float] | None:
+    """The top view's extent [xmin, xmax, ymin, ymax] (m) that ``path/top_view.json`` records, or
+    None when it is missing or of another shape (the top view is then rendered again)."""
+    record = atomic.read_json(Path(path) / "top_view.json", dict)
+    extent = record.get("extent") if record is not None else None
+    if not isinstance(extent, list) or len(extent) != 4 or not all(
+            isinstance(e, (int, float)) and not isinstance(e, bool) for e in extent):
+        return None
+    return [float(e) for e in extent]
 
 
 def view_problems(path: Path, manifest: dict) -> list[str]:
     """The rendered views of a dataset that are missing or do not match their recording's journal
     (``omni/cNN/frames.json``), one line per recording that has any."""
-    spec = manifest.get("spec", {})
-    n_rec = int(spec.get("n_conditions", 0))
-    # the views of each recording (manifests made before recordings had their own paths: n_poses each)
-    n_frames = manifest.get("n_frames") or [int(spec.get("n_poses", 0))] * n_rec
+    n_frames = frame_counts(manifest)
     problems = []
-    for c in range(n_rec):
+    for c in range(len(n_frames)):
+        journal = path / "omni" / f"c{c:02d}" / "frames.json"
+        if journal.exists() and atomic.read_json(journal, dict) is None:
+            problems.append(f"omni/c{c:02d}/frames.json is not a journal (not a JSON object of view checksums); "
+                            "a rerun renders the recording's views again")
         valid = valid_frames(path / "omni" / f"c{c:02d}")
         bad = [f"f{f:03d}.png" for f in range(int(n_frames[c])) if f"f{f:03d}.png" not in valid]
         if bad:
@@ -160,13 +178,35 @@ def view_problems(path: Path, manifest: dict) -> list[str]:
     return problems
 
 
+def _count(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def frame_counts(manifest: dict) -> list[int]:
+    """The number of views of each recording a manifest (of :func:`read_manifest`'s shape)
+    records; manifests made before recordings had their own paths: ``n_poses`` each."""
+    n = manifest.get("n_frames")
+    if n is not None:
+        return list(n)
+    spec = manifest["spec"]
+    return [spec.get("n_poses", 0) if _count(spec.get("n_poses")) else 0] * manifest["n_recordings"]
+
+
 def read_manifest(path: Path) -> dict | None:
-    """``path/manifest.json`` when it has a manifest's shape (a ``spec`` mapping and ``checksums``
-    from file names to digests), else None: a record of another shape is as unusable as a damaged
-    one, and is made again like one."""
+    """``path/manifest.json`` when it has a manifest's shape (a ``spec`` mapping, ``checksums``
+    from file names to digests, ``n_recordings`` and ``n_frames`` counts, a ``top_view`` extent),
+    else None: a record of another shape is as unusable as a damaged one, and is made again like
+    one."""
     m = atomic.read_json(Path(path) / "manifest.json", dict)
     if m is None or not isinstance(m.get("spec"), dict) or not isinstance(m.get("checksums"), dict) \
             or not all(isinstance(k, str) and isinstance(v, str) for k, v in m["checksums"].items()):
+        return None
+    n_frames = m.get("n_frames")
+    if not _count(m.get("n_recordings")) or (n_frames is not None and not (
+            isinstance(n_frames, list) and len(n_frames) == m["n_recordings"] and all(map(_count, n_frames)))):
+        return None
+    top = m.get("top_view")
+    if not isinstance(top, dict) or not isinstance(top.get("extent"), list) or len(top["extent"]) != 4:
         return None
     return m
 
@@ -212,7 +252,8 @@ def verify_dataset(name: str, views: bool = True, root: Path | str | None = None
         return [f"{path} is a file, not a dataset folder; move it away"]
     m = read_manifest(path)
     if m is None:
-        return [f"{path}/manifest.json missing or unreadable: the dataset is incomplete"]
+        return [f"{path}/manifest.json missing, unreadable or not a manifest (valid JSON of another shape): the "
+                "dataset is incomplete; a rerun completes it"]
     problems = identity_problems(m)
     if not problems and m.get("assembly_hash") != assembly_identity():
         problems.append("assembled by a different version of the unwrap/storage code (stale; "
