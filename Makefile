@@ -20,7 +20,7 @@ export SOURCE_DATE_EPOCH := 1572825600
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
 
-.PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student lock readme release prune-cache clean distclean
+.PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student grade report-solutions lock readme release prune-cache clean distclean
 
 help:  ## list the verbs
 	@echo "make reproduce  the whole paper (paper profile): dataset, notebooks, figures, tables, report"
@@ -30,7 +30,9 @@ help:  ## list the verbs
 	@echo "make test-fast  the unit tests that render nothing (a minute or two: the edit-test loop)"
 	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, the dataset step vs an old revision, unwrap, SFA vs MDP, the numeric pins' cost"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
-	@echo "make student    student copies of the notebooks (solutions blanked) in build/student/"
+	@echo "make student    student copies of the notebooks (solutions and hidden tests removed) in build/student/"
+	@echo "make grade SUBMISSIONS=dir   grade dir/<student>/<NN-name>.ipynb into build/grades.csv (docs/teachers.md)"
+	@echo "make report-solutions [PROFILE=quick]   the report with the exercises' solutions, build/<profile>/report-solutions/"
 	@echo "make compare    compare figures/ with the published reference results, reference/paper/ (after make reproduce)"
 	@echo "make reference  publish figures/ as the reference results (after make reproduce)"
 	@echo "make readme     fill the README's headline, docs/results.md, docs/performance.md and ARTIFACT.md (after make reproduce, make bench)"
@@ -152,8 +154,24 @@ LAB_ARGS ?=
 lab: $(VENV_STAMP)  ## JupyterLab on the repository, opening the overview
 	$(VENV)/bin/jupyter lab --ServerApp.root_dir=$(CURDIR) $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS) notebooks/00-overview.ipynb
 
-student: $(VENV_STAMP)  ## student copies with solution cells blanked
+student: $(VENV_STAMP)  ## student copies with solution cells blanked and hidden tests removed
 	$(VPY) -m sfaloc.artefact.student --out build/student
+
+# Grading a class: every submitted notebook runs alone (time-limited, no network) in the grader's
+# copy, notebooks/; the scores per student and exercise go to build/grades.csv.
+SUBMISSIONS ?=
+GRADE_TIMEOUT ?= 900
+export SUBMISSIONS GRADE_TIMEOUT
+grade: $(VENV_STAMP)  ## grade SUBMISSIONS=dir (dir/<student>/<NN-name>.ipynb) into build/grades.csv
+	$(if $(strip $(SUBMISSIONS)),,$(error give the folder of submissions: make grade SUBMISSIONS=dir, with dir/<student>/<NN-name>.ipynb))
+	@# the folder reaches the command through the environment, never through the shell line
+	$(VPY) -m sfaloc.artefact.grade "$$SUBMISSIONS" --out build/grades.csv --timeout "$$GRADE_TIMEOUT"
+
+# A teacher's report: the same pages with the solutions and the checks' verdicts (after make quick
+# or make reproduce; the executed notebooks are the teacher's copies).
+report-solutions: $(VENV_STAMP)  ## the report with solutions, build/<PROFILE>/report-solutions/ (PROFILE=quick by default; after make quick or make run)
+	$(if $(and $(filter 1,$(words $(PROFILE))),$(filter $(PROFILE),$(PROFILES))),,$(error PROFILE '$(PROFILE)' is not a profile; profiles: $(PROFILES)))
+	$(VPY) -m sfaloc.artefact.report --profile "$(PROFILE)" --with-solutions
 
 # The benchmark extras (sklearn-sfa, scikit-learn) go into the same venv, constrained by the
 # lock so that numpy/scipy stay pinned.

@@ -397,6 +397,12 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
     except (ValueError, OSError) as err:
         raise ValueError(f"a sourced number cannot be refreshed from {shown(fig)}: {atomic.one_line(err)}; "
                          "run `make reproduce` again, or correct its source comment") from None
+    teachers = docs / "teachers.md"
+    if teachers.is_file():  # the course guide: its exercise table from the notebooks, run times from make quick
+        from sfaloc.artefact.course import fill_guide
+
+        atomic.check_target(teachers, "--docs")
+        texts[teachers] = fill_guide(_read_text(teachers, "restore it (git checkout docs/teachers.md)"), build)
     if artifact is not None:
         atomic.check_target(artifact, "--artifact")
         page = _read_text(artifact, "restore it (git checkout ARTIFACT.md)")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from sfaloc.artefact import evaluation, steps
-from sfaloc.artefact.report import CLAIMS
+from sfaloc.artefact.claims import CLAIMS
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -14,8 +14,8 @@ from nbformat import v4
 from sfaloc.artefact import report
 from sfaloc.localization.analysis import paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
-from sfaloc.artefact.report import (C2_CONTROL, C5_X86, _incremental_claims, build_report, check_report, seeds_check,
-                                    timing_claim)
+from sfaloc.artefact.claims import C2_CONTROL, C5_X86, _incremental_claims, seeds_check, timing_claim
+from sfaloc.artefact.report import build_report, check_report
 
 CHANCE = 7.0
 SPREAD = (-0.1, 0.0, 0.1, 0.05, -0.05)  # five splits around each mean
@@ -287,7 +287,7 @@ def test_check_report_finds_broken_links_and_main_fails_on_them(tmp_path, monkey
     assert any("'nowhere'" in p for p in problems)
     assert any("outside the report" in p for p in problems)
     assert check_report(tmp_path / "nothing") == [f"{tmp_path / 'nothing'}: no index.html"]
-    monkeypatch.setattr(report, "build_report", lambda profile, build=None, figures=None: tmp_path / "index.html")
+    monkeypatch.setattr(report, "build_report", lambda profile, build=None, figures=None, with_solutions=False: tmp_path / "index.html")
     assert report.main(["--profile", "quick"]) == 1
     assert "missing.html" in capsys.readouterr().err
 

@@ -8,7 +8,7 @@ import pytest
 from bench_inputs import write_bench  # tests/bench_inputs.py
 from tools_loader import load_tool as load_tools_module  # tests/tools_loader.py
 
-from sfaloc.artefact.report import C2_CONTROL, CLAIMS, YEAR_HEADING, claims_markdown
+from sfaloc.artefact.claims import C2_CONTROL, CLAIMS, YEAR_HEADING, claims_markdown
 from sfaloc.localization.analysis import paired_comparison
 from sfaloc.localization.summary import IncrementalSummary
 

@@ -267,3 +267,30 @@ def test_a_chain_steps_record_goes_to_the_build_folder_it_ran_in(tmp_path, monke
     assert runbook.run(nb, "quick", tmp_path / "build" / "quick" / "94-recorded.ipynb") == 0
     assert (tmp_path / "build" / "quick" / "steps" / "94-recorded.json").is_file()
     assert not (paths.BUILD / "quick" / "steps" / "94-recorded.json").exists()  # nothing in the checkout
+
+
+def test_every_notebook_checks_its_parameters_types_first():
+    # papermill -p n_repeats abc, a reader's edit, a profile: each reaches the set-up cell, whose
+    # first line names the parameter of the wrong type before anything uses it
+    from sfaloc.paths import NOTEBOOKS
+
+    for path in sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb")):
+        nb = nbformat.read(path, as_version=4)
+        at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
+        setup = next(c for c in nb.cells[at + 1:] if c.cell_type == "code").source
+        first = [ln for ln in setup.splitlines()
+                 if ln.strip() and not ln[0].isspace() and not ln.startswith(("from ", "import ", "#", ")"))][0]
+        assert first.split("#")[0].strip() == f'check_parameters("{path.stem}", globals())', \
+            f"{path.name}: set-up begins with {first!r}"
+
+
+@pytest.mark.parametrize("value, ok", [(3, True), ("abc", False), (2.5, False), (True, False)])
+def test_check_parameters_names_the_parameter(value, ok):
+    ns = {"profile": "quick", "n_repeats": value}
+    if ok:
+        runbook.check_parameters("06-incremental", ns)
+        return
+    with pytest.raises(TypeError, match=r"parameter n_repeats must be int \(06-incremental declares `n_repeats: int`\), "
+                                        rf"got {value!r}"):
+        runbook.check_parameters("06-incremental", ns)
+    runbook.check_parameters("06-incremental", {"profile": "quick"})  # not set: nothing to check

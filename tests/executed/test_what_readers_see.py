@@ -25,8 +25,9 @@ def _text(cell) -> str:
 
 
 def _exercises(nb) -> list[int]:
-    return sorted({int(k) for c in nb.cells if c.cell_type == "code"
-                   for k in re.findall(r"check_exercise\((\d+),", c.source)})
+    from sfaloc.artefact.student import exercise_numbers
+
+    return sorted({k for c in nb.cells if c.cell_type == "code" for k in exercise_numbers(c.source)})
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -88,3 +89,10 @@ def test_student_copy_runs_and_says_not_yet(executed, name):
     for k in _exercises(nb):
         assert f"Exercise {k}: not yet" in text, f"student copy of {name}: exercise {k} did not say 'not yet'"
     assert not any(o.get("output_type") == "error" for c in nb.cells for o in c.get("outputs", []))
+    # before the student answers, a check cell says only which answers to set: nothing it measured
+    from sfaloc.artefact.student import exercise_cells
+
+    for k, _, j in exercise_cells(nb):
+        said = _text(nb.cells[j]).strip()
+        assert said.startswith(f"Exercise {k}: not yet - ") and "\n" not in said, \
+            f"student copy of {name}: the check of exercise {k} shows more than 'not yet': {said[:300]}"

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sfaloc.artefact.prose import read_csv
-from sfaloc.artefact.report import C2_CONTROL, CLAIMS, YEAR_HEADING
+from sfaloc.artefact.claims import C2_CONTROL, CLAIMS, YEAR_HEADING
 
 
 #: Off the reference's numeric configuration a number may move by the larger of these (``make
@@ -127,7 +127,7 @@ def tolerance(value: float, spread: float | None, abs_tol: float = ABS_TOL, rel_
 
 def verdicts(claims_md: str) -> dict[tuple[str, str], str]:
     """``{(claim, experiment): verdict}`` read from ``claims.md`` (the lighting table, then the
-    year's under :data:`sfaloc.artefact.report.YEAR_HEADING`)."""
+    year's under :data:`sfaloc.artefact.claims.YEAR_HEADING`)."""
     out, experiment = {}, "lighting"
     for line in claims_md.splitlines():
         if line.strip() == YEAR_HEADING:
@@ -193,5 +193,5 @@ def runtime_sentence(records: dict) -> str:
 
 
 def claim_ids() -> list[str]:
-    """Every claim of the report (:data:`sfaloc.artefact.report.CLAIMS`)."""
+    """Every claim of the report (:data:`sfaloc.artefact.claims.CLAIMS`)."""
     return [cid for cid, _ in CLAIMS]

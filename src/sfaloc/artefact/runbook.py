@@ -82,6 +82,26 @@ def _check_types(notebook: Path, declared: dict, section: dict, profile: str) ->
                              f"({notebook.name} declares `{name}: {want}`), got {value!r}")
 
 
+def check_parameters(notebook: str, namespace: dict) -> None:
+    """The first line of a notebook's set-up: each parameter its ``parameters`` cell declares
+    (``name: int = 3``) has that type in ``namespace`` (the notebook's ``globals()``), whoever set
+    it (a profile, ``papermill -p``, a reader editing the cell); else a TypeError names the
+    parameter, what it got and how to give it. ``notebook``: its stem, e.g. ``"06-incremental"``."""
+    import papermill
+
+    declared = papermill.inspect_notebook(str(NOTEBOOKS / f"{notebook}.ipynb"))
+    for name, spec in declared.items():
+        want = str(spec.get("inferred_type_name", "")).strip()
+        ok = _TYPES.get(want)
+        if ok is None or name not in namespace:
+            continue
+        value = namespace[name]
+        if (isinstance(value, bool) and bool not in ok) or not isinstance(value, ok):
+            raise TypeError(f"parameter {name} must be {want} ({notebook} declares `{name}: {want}`), got {value!r} "
+                            f"({type(value).__name__}); give it as e.g. papermill -p {name} {spec.get('default')} "
+                            "or in the profile's section for the notebook")
+
+
 def notebook_parameters(notebook: Path, profile: str) -> dict:
     """The parameters ``profile`` passes to ``notebook``: ``profile`` and ``dataset`` where declared,
     the profile's ``model:`` sizes the notebook declares, and the profile's section for the notebook

@@ -1,24 +1,25 @@
-"""Student copies of the notebooks: the text and code stay, the solution cells are blanked.
+"""Student copies of the notebooks: the text and code stay, the solutions and hidden tests go.
 
     python -m sfaloc.artefact.student --out build/student      (make student)
 
 A teacher marks a cell as a solution with the cell tag ``solution``. A solution cell only sets
-named answers (``predicted_spacing = ...``); the untagged cell after it checks them with
-:func:`check_exercise`. In the student copy the solution's code is replaced by a prompt that
-names the answers to set; everything else (explanations, parameters, the cells that compute
-the results the exercise refers to, the checks) is unchanged. So the student copy runs from top
-to bottom: each check says "Exercise k: not yet" until its answers exist, and then whether they
-are right.
+named answers (``predicted_spacing = ...``); the code cell after it checks them with an
+:class:`sfaloc.artefact.exercise.Exercise`. In the student copy the solution's code is replaced by a
+prompt that names the answers to set, and the check cells lose their hidden tests (the lines
+between ``### BEGIN HIDDEN TESTS`` and ``### END HIDDEN TESTS``, nbgrader's markers); everything
+else (explanations, parameters, the cells that compute the results the exercise refers to) is
+unchanged. So the student copy runs from top to bottom: each check says "Exercise k: not yet"
+until its answers exist, and then whether they are right. The committed notebooks are the
+teacher's and grader's copy (:mod:`sfaloc.artefact.grade`).
 """
 from __future__ import annotations
 
-import inspect
 import re
 import sys
 from pathlib import Path
-from typing import Callable
 
 from sfaloc import atomic
+from sfaloc.artefact.exercise import HIDDEN_BEGIN, strip_hidden
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 
 PROMPT = "# Exercise: write your solution here; the next cell checks it.\n"
@@ -34,45 +35,68 @@ def answer_names(source: str) -> list[str]:
     return seen
 
 
-_CHECK_ARGS = re.compile(r"^def\s+\w+\(([^)]*)\)", re.MULTILINE)
+def checked_answers(check_source: str) -> list[str]:
+    """The answer names a check cell's exercises take, in order: the keys of the ``expected``
+    dict of every ``Exercise(k, {"name": ...}, ...)`` call (empty if the cell is not Python)."""
+    import ast
+
+    try:
+        tree = ast.parse(check_source)
+    except SyntaxError:
+        return []
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", None)) == "Exercise" \
+                and len(node.args) >= 2 and isinstance(node.args[1], ast.Dict):
+            names += [k.value for k in node.args[1].keys if isinstance(k, ast.Constant) and isinstance(k.value, str)]
+    return list(dict.fromkeys(names))
 
 
-def checked_answers(check_source: str) -> set[str]:
-    """The answer names a check cell's functions take (``def check(predicted_spacing): ...``)."""
-    return {a.strip().split(":")[0].split("=")[0].strip() for args in _CHECK_ARGS.findall(check_source)
-            for a in args.split(",") if a.strip()}
+def exercise_numbers(check_source: str) -> list[int]:
+    """The numbers k of the ``Exercise(k, ...)`` calls in a check cell's code."""
+    return [int(k) for k in re.findall(r"\bExercise\(\s*(\d+)\s*,", check_source)]
 
 
 def prompt(source: str, check_source: str = "") -> str:
     """The student copy's text for a solution cell whose code is ``source``: :data:`PROMPT` and
-    the answers to set, e.g. ``# set: predicted_spacing`` — the names the solution assigns that
-    the check cell's functions (``check_source``) take; all it assigns when no check is given."""
-    names = answer_names(source)
-    if check_source:
-        wanted = checked_answers(check_source)
-        names = [n for n in names if n in wanted]
+    the answers to set, e.g. ``# set: predicted_spacing`` — the answers the check cell
+    (``check_source``) takes, else all the solution assigns."""
+    names = checked_answers(check_source) if check_source else []
+    names = names or answer_names(source)
     return PROMPT + (f"# set: {', '.join(names)}\n" if names else "")
 
 
-def check_exercise(k: int, namespace: dict, check: Callable[..., None]) -> None:
-    """Check exercise ``k``: call ``check`` with the answers its parameters name.
+def exercise_cells(nb) -> list[tuple[int, int, int]]:
+    """``(k, solution cell index, check cell index)`` of every exercise of notebook ``nb``: a
+    solution cell (tag ``solution``) and the next code cell, which checks exactly one exercise k.
+    ValueError naming the cell when a notebook breaks that layout."""
+    out = []
+    for i, c in enumerate(nb.cells):
+        if "solution" not in c.metadata.get("tags", []):
+            continue
+        j = next((j for j in range(i + 1, len(nb.cells)) if nb.cells[j].cell_type == "code"), None)
+        if j is None or "solution" in nb.cells[j].metadata.get("tags", []):
+            raise ValueError(f"solution cell {i} is not followed by a check cell")
+        ks = exercise_numbers(nb.cells[j].source)
+        if len(ks) != 1:
+            raise ValueError(f"check cell {j} checks {len(ks)} exercises (Exercise(k, ...) calls); give each its own cell")
+        out.append((ks[0], i, j))
+    return out
 
-    ``namespace``: the notebook's ``globals()``. ``check(answer, ...)`` asserts that the answers
-    are right. While an answer is missing (the student copy before it is solved) this prints
-    "Exercise k: not yet" with the names to set; a wrong answer raises
-    ``AssertionError("Exercise k: not yet - <why>")``, so that a teacher's copy with a wrong
-    solution fails its run; a right one prints "Exercise k: correct".
-    """
-    names = list(inspect.signature(check).parameters)
-    missing = [n for n in names if n not in namespace]
-    if missing:
-        print(f"Exercise {k}: not yet - set {', '.join(missing)} in the cell above, then run this cell again")
-        return
-    try:
-        check(*(namespace[n] for n in names))
-    except AssertionError as err:
-        raise AssertionError(f"Exercise {k}: not yet - {err}") from None
-    print(f"Exercise {k}: correct")
+
+def nbgrader_metadata(nb, points: float = 1.0):
+    """Notebook ``nb`` with nbgrader's cell metadata on every exercise's cells (in place; returned):
+    the solution cell ``{"solution": true, "grade_id": "ex<k>-answer"}``, the check cell
+    ``{"grade": true, "locked": true, "grade_id": "ex<k>-check", "points": ...}`` (points kept
+    where a teacher set them). ``python -m sfaloc.artefact.student --tag NB`` writes it."""
+    for k, i, j in exercise_cells(nb):
+        nb.cells[i].metadata["nbgrader"] = {"grade": False, "grade_id": f"ex{k}-answer", "locked": False,
+                                            "schema_version": 3, "solution": True}
+        old = nb.cells[j].metadata.get("nbgrader", {})
+        nb.cells[j].metadata["nbgrader"] = {"grade": True, "grade_id": f"ex{k}-check", "locked": True,
+                                            "points": old.get("points", points), "schema_version": 3,
+                                            "solution": False}
+    return nb
 
 
 def student_copy(nb):
@@ -88,6 +112,26 @@ def student_copy(nb):
             if cell.cell_type == "code":
                 cell.outputs = []
                 cell.execution_count = None
+        elif cell.cell_type == "code" and HIDDEN_BEGIN in cell.source:
+            cell.source = strip_hidden(cell.source)
+            cell.outputs = []  # a teacher's run of it shows the verdict of the solution
+            cell.execution_count = None
+    return out
+
+
+def without_solutions(nb):
+    """A deep copy of executed notebook ``nb`` as a reader without the solutions sees it (the
+    report's default): the solution cells are the student prompt, the checks lose their hidden
+    tests and their verdicts (which would say the answer); every other cell keeps its outputs."""
+    import copy
+
+    out = copy.deepcopy(nb)
+    for k, i, j in exercise_cells(out):
+        sol, check = out.cells[i], out.cells[j]
+        sol.source = prompt(sol.source, check.source)
+        check.source = strip_hidden(check.source)
+        sol.outputs, check.outputs = [], []
+        sol.execution_count = check.execution_count = None
     return out
 
 
@@ -121,7 +165,22 @@ def main(argv=None) -> int:
 
     ap = ArgumentParser(prog="python -m sfaloc.artefact.student", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=BUILD / "student", help="output folder")
+    ap.add_argument("--tag", type=Path, nargs="+", metavar="NB",
+                    help="instead: write nbgrader's metadata onto the exercise cells of these notebooks")
     args = ap.parse_args(argv)
+    if args.tag:
+        import nbformat
+
+        from sfaloc.artefact.runbook import read_notebook
+        try:
+            tagged = [(nb, nbformat.writes(nbgrader_metadata(read_notebook(nb))) + "\n") for nb in args.tag]
+        except ValueError as err:
+            print(f"error: {atomic.one_line(err)}", file=sys.stderr)
+            return 2
+        for nb, text in tagged:
+            atomic.write_text(nb, text)
+            print(shown(nb))
+        return 0
     try:
         written = write_student_copies(args.out)
     except ValueError as err:

@@ -1,0 +1,35 @@
+"""The teacher's guide is generated where it states facts about the notebooks: its exercise table
+is the notebooks' (kind, answers, question), and its run-time table comes from step records."""
+import json
+
+import nbformat
+
+from sfaloc.artefact.course import EXERCISES_END, EXERCISES_START, exercise_rows, exercises, fill_guide, time_rows
+from sfaloc.paths import ROOT
+
+
+def test_the_guide_lists_the_notebooks_exercises():
+    guide = (ROOT / "docs" / "teachers.md").read_text()
+    block = guide.split(EXERCISES_START)[1].split(EXERCISES_END)[0].strip().splitlines()
+    assert block == exercise_rows(), "run python -m sfaloc.artefact.course to refresh docs/teachers.md"
+
+
+def test_exercises_read_kind_question_and_answers():
+    nb = nbformat.v4.new_notebook()
+    sol = nbformat.v4.new_code_cell("ratio = 9")
+    sol.metadata["tags"] = ["solution"]
+    nb.cells = [nbformat.v4.new_markdown_cell("## Exercises\n\n1. *Predict, then run.* Halve it. What then?\n   More."),
+                sol, nbformat.v4.new_code_cell('ex = Exercise(1, {"ratio": 9}, hints=("h",))')]
+    assert exercises(nb) == [{"k": 1, "kind": "predict, then run", "question": "Halve it.", "answers": ["ratio"]}]
+
+
+def test_time_rows_from_step_records(tmp_path):
+    steps = tmp_path / "quick" / "steps"
+    steps.mkdir(parents=True)
+    (steps / "02-sfa.json").write_text(json.dumps({"wall_s": 90.0, "peak_memory_mb": 230, "cpu": "CPU X"}))
+    (steps / "dataset.json").write_text(json.dumps({"wall_s": 300.0, "peak_memory_mb": 900, "cpu": "CPU X"}))
+    rows = time_rows("quick", tmp_path)
+    assert rows[2] == "| 02-sfa | 1.5 min | 230 MB |" and len(rows) == 5 and rows[-1].endswith("CPU X; the datasets were rendered beforehand.")
+    assert time_rows("quick", tmp_path / "none") is None
+    text = fill_guide(f"a\n<!-- course-times:start -->\nSTALE-TIMES\n<!-- course-times:end -->\n{EXERCISES_START}\n{EXERCISES_END}\n", tmp_path)
+    assert "| 02-sfa | 1.5 min |" in text and "STALE-TIMES" not in text
