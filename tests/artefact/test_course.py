@@ -26,10 +26,10 @@ def test_exercises_read_kind_question_and_answers():
 def test_time_rows_from_step_records(tmp_path):
     steps = tmp_path / "quick" / "steps"
     steps.mkdir(parents=True)
-    (steps / "02-sfa.json").write_text(json.dumps({"wall_s": 90.0, "peak_memory_mb": 230, "cpu": "CPU X"}))
+    (steps / "02-sfa.json").write_text(json.dumps({"wall_s": 150.0, "peak_memory_mb": 230, "cpu": "CPU X"}))
     (steps / "dataset.json").write_text(json.dumps({"wall_s": 300.0, "peak_memory_mb": 900, "cpu": "CPU X"}))
     rows = time_rows("quick", tmp_path)
-    assert rows[2] == "| 02-sfa | 1.5 min | 230 MB |" and len(rows) == 5 and rows[-1].endswith("CPU X; the datasets were rendered beforehand.")
+    assert rows[2] == "| 02-sfa | 2.5 min | 230 MB |" and len(rows) == 5 and rows[-1].endswith("CPU X; the datasets were rendered beforehand.")
     assert time_rows("quick", tmp_path / "none") is None
     text = fill_guide(f"a\n<!-- course-times:start -->\nSTALE-TIMES\n<!-- course-times:end -->\n{EXERCISES_START}\n{EXERCISES_END}\n", tmp_path)
-    assert "| 02-sfa | 1.5 min |" in text and "STALE-TIMES" not in text
+    assert "| 02-sfa | 2.5 min |" in text and "STALE-TIMES" not in text

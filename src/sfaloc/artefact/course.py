@@ -64,7 +64,8 @@ def time_rows(profile: str = "quick", build: Path | None = None) -> list[str] | 
         return None
     rows = [f"| notebook | run time on the {profile} profile | peak memory |", "|---|---|---|"]
     for name, r in sorted(records.items()):
-        rows.append(f"| {name} | {r['wall_s'] / 60:.1f} min | {r['peak_memory_mb']:.0f} MB |")
+        took = f"{r['wall_s']:.0f} s" if r["wall_s"] < 120 else f"{r['wall_s'] / 60:.1f} min"
+        rows.append(f"| {name} | {took} | {r['peak_memory_mb']:.0f} MB |")
     cpus = sorted({r.get("cpu", "") for r in records.values()} - {""})
     if cpus:
         rows.append("")
