@@ -214,7 +214,9 @@ test-notebooks: $(VENV_STAMP)
 	rm -rf $(NBTEST) && mkdir -p $(NBTEST)
 	cp $(NOTEBOOKS) $(NBTEST)/
 	$(VPY) -m sfaloc.artefact.student --out $(NBTEST)/student >/dev/null
-	$(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(NBTEST)/*.ipynb $(NBTEST)/student/*.ipynb
+	@# the overview last, as in the chain: its exercises read the results the others write
+	$(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider \
+	  $(addprefix $(NBTEST)/,$(filter-out 00-overview.ipynb,$(NB_NAMES)) 00-overview.ipynb) $(NBTEST)/student/*.ipynb
 	$(VPY) -m pytest tests/executed -p no:cacheprovider --executed=$(NBTEST)
 
 prune-cache: $(VENV_STAMP)  ## remove experiment cache entries that today's code cannot reach (says the bytes freed)
