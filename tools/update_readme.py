@@ -211,12 +211,13 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
 
 
 def _replace(text: str, start: str, end: str, body: list[str], readme: Path) -> str:
-    if start not in text or end not in text:
-        raise ValueError(f"{shown(readme)} lacks the markers {start} ... {end}; put them around the section "
-                         "to fill (see the repository's README.md)")
-    head, rest = text.split(start, 1)
-    _, tail = rest.split(end, 1)
-    return head + "\n".join([start, ""] + body + ["", end]) + tail
+    from sfaloc.artefact.prose import replace_block
+
+    try:
+        return replace_block(text, start, end, body)
+    except ValueError as err:
+        raise ValueError(f"{shown(readme)} {err}; put them around the section to fill (see the repository's "
+                         "README.md)") from None
 
 
 def _read_text(path: Path, remedy: str) -> str:

@@ -73,19 +73,17 @@ def time_rows(profile: str = "quick", build: Path | None = None) -> list[str] | 
     return rows
 
 
-def _replace(text: str, start: str, end: str, body: list[str]) -> str:
-    if start not in text or end not in text:
-        raise ValueError(f"the guide lacks the markers {start} ... {end}; restore docs/teachers.md (git checkout)")
-    head, rest = text.split(start, 1)
-    return head + "\n".join([start, ""] + body + ["", end]) + rest.split(end, 1)[1]
-
-
 def fill_guide(text: str, build: Path | None = None) -> str:
     """The guide ``text`` with its exercise table refreshed and, when the quick profile's step
     records exist under ``build`` (default build/), its run-time table."""
-    text = _replace(text, EXERCISES_START, EXERCISES_END, exercise_rows())
-    times = time_rows("quick", build)
-    return _replace(text, TIMES_START, TIMES_END, times) if times else text
+    from sfaloc.artefact.prose import replace_block
+
+    try:
+        text = replace_block(text, EXERCISES_START, EXERCISES_END, exercise_rows())
+        times = time_rows("quick", build)
+        return replace_block(text, TIMES_START, TIMES_END, times) if times else text
+    except ValueError as err:
+        raise ValueError(f"the guide {err}; restore docs/teachers.md (git checkout)") from None
 
 
 def main(argv=None) -> int:

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sfaloc import atomic
-from sfaloc.artefact.student import exercise_numbers
+from sfaloc.artefact.student import exercise_cells, is_solution
 from sfaloc.paths import BUILD, NOTEBOOKS, shown
 
 COLUMNS = ("student", "notebook", "exercise", "status", "score", "points")
@@ -58,21 +58,10 @@ class Row:
     points: float
 
 
-def _is_solution(cell) -> bool:
-    return "solution" in cell.metadata.get("tags", []) or bool(cell.metadata.get("nbgrader", {}).get("solution"))
-
-
 def graded_exercises(nb) -> dict[int, float]:
-    """``{k: points}`` of every exercise checked in notebook ``nb`` (its check cells' nbgrader
-    ``points``, 1 by default, shared out among the exercises of one cell)."""
-    out = {}
-    for c in nb.cells:
-        if c.cell_type != "code" or _is_solution(c):
-            continue
-        ks = exercise_numbers(c.source)
-        for k in ks:
-            out[k] = float(c.metadata.get("nbgrader", {}).get("points", len(ks))) / len(ks)
-    return out
+    """``{k: points}`` of every exercise of notebook ``nb``: its check cell's nbgrader ``points``
+    (1 by default)."""
+    return {k: float(nb.cells[j].metadata.get("nbgrader", {}).get("points", 1)) for k, _, j in exercise_cells(nb)}
 
 
 def graded_copy(source_nb, submitted_nb, out_dir: Path):
@@ -85,10 +74,10 @@ def graded_copy(source_nb, submitted_nb, out_dir: Path):
     from sfaloc.artefact.student import prompt
 
     nb = copy.deepcopy(source_nb)
-    theirs = [c for c in submitted_nb.cells if c.cell_type == "code" and _is_solution(c)]
+    theirs = [c for c in submitted_nb.cells if c.cell_type == "code" and is_solution(c)]
     by_id = {c.metadata.get("nbgrader", {}).get("grade_id"): c for c in theirs}
     by_id.pop(None, None)
-    solutions = [c for c in nb.cells if c.cell_type == "code" and _is_solution(c)]
+    solutions = [c for c in nb.cells if c.cell_type == "code" and is_solution(c)]
     for i, cell in enumerate(solutions):
         gid = cell.metadata.get("nbgrader", {}).get("grade_id")
         mine = by_id.get(gid) if gid else None
@@ -139,19 +128,16 @@ def verdicts(executed_nb) -> dict[int, str]:
     ``wrong`` (its AssertionError), ``not answered`` ("not yet - set ..."); an exercise whose check
     cell printed none of them (it did not run, or failed otherwise) is left out."""
     out = {}
-    for c in executed_nb.cells:
-        if c.cell_type != "code" or _is_solution(c):
-            continue
-        for k in exercise_numbers(c.source):
-            text = "".join(o.get("text", "") if o.get("output_type") == "stream"
-                           else f"{o.get('ename', '')}: {o.get('evalue', '')}" if o.get("output_type") == "error"
-                           else "" for o in c.get("outputs", []))
-            if f"Exercise {k}: correct" in text:
-                out[k] = "correct"
-            elif f"AssertionError: Exercise {k}: not yet" in text:
-                out[k] = "wrong"
-            elif f"Exercise {k}: not yet - set " in text:
-                out[k] = "not answered"
+    for k, _, j in exercise_cells(executed_nb):
+        text = "".join(o.get("text", "") if o.get("output_type") == "stream"
+                       else f"{o.get('ename', '')}: {o.get('evalue', '')}" if o.get("output_type") == "error"
+                       else "" for o in executed_nb.cells[j].get("outputs", []))
+        if f"Exercise {k}: correct" in text:
+            out[k] = "correct"
+        elif f"AssertionError: Exercise {k}: not yet" in text:
+            out[k] = "wrong"
+        elif f"Exercise {k}: not yet - set " in text:
+            out[k] = "not answered"
     return out
 
 
@@ -239,6 +225,8 @@ def write_csv(rows: list[Row], path: Path) -> Path:
 
 
 def main(argv=None) -> int:
+    import argparse
+
     from sfaloc.process import ArgumentParser, exit_on_sigterm
 
     ap = ArgumentParser(prog="python -m sfaloc.artefact.grade", description=__doc__.split("\n\n")[0])
@@ -246,7 +234,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=BUILD / "grades.csv", help="the CSV of scores")
     ap.add_argument("--source", type=Path, default=NOTEBOOKS, help="the grader's copies (default: notebooks/)")
     ap.add_argument("--timeout", type=int, default=900, help="seconds one notebook may run (default 900)")
-    ap.add_argument("--execute", type=Path, help=argparse_hidden())
+    ap.add_argument("--execute", type=Path, help=argparse.SUPPRESS)  # the child process of grade_notebook
     args = ap.parse_args(argv)
     if args.execute:  # the child process of grade_notebook
         execute(args.execute, args.timeout)
@@ -268,12 +256,6 @@ def main(argv=None) -> int:
         print(f"{student}: {sum(r.score for r in mine):g} of {sum(r.points for r in mine):g} points")
     print(shown(args.out))
     return 1 if any(r.exercise == "-" for r in rows) else 0
-
-
-def argparse_hidden():
-    import argparse
-
-    return argparse.SUPPRESS
 
 
 if __name__ == "__main__":

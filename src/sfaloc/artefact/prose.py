@@ -105,3 +105,13 @@ def problems(text: str, results: Path, root: Path, name: str = "") -> list[str]:
         line = prose[max(0, prose.rfind("\n", 0, m.start()) + 1): prose.find("\n", m.end())].strip()
         out.append(f"{name}: {m.group(0)} m has no source (write <!--=table:rows:column--> before it): {line[:100]}")
     return out
+
+
+def replace_block(text: str, start: str, end: str, lines: list[str]) -> str:
+    """``text`` with what stands between the markers ``start`` and ``end`` replaced by ``lines``
+    (a blank line after ``start`` and before ``end``): the generated sections of the README and
+    the docs. ValueError if a marker is missing."""
+    if start not in text or end not in text:
+        raise ValueError(f"lacks the markers {start} ... {end}")
+    head, rest = text.split(start, 1)
+    return head + "\n".join([start, ""] + lines + ["", end]) + rest.split(end, 1)[1]

@@ -263,12 +263,14 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
     if not with_solutions:
         from sfaloc.artefact.student import without_solutions
 
-        try:
-            nbs = [without_solutions(nb) for nb in nbs]
-        except ValueError as err:  # an executed copy of an older notebook: exercises laid out otherwise
-            bad = next(p for p, nb in zip(notebooks, nbs) if _layout_error(nb))
-            raise ValueError(f"{shown(bad)}: its exercises are not laid out as today's notebooks' ({err}); "
-                             f"delete it and run `{make}` to execute it again") from None
+        shown_nbs = []
+        for path, nb in zip(notebooks, nbs):
+            try:
+                shown_nbs.append(without_solutions(nb))
+            except ValueError as err:  # an executed copy of an older notebook: exercises laid out otherwise
+                raise ValueError(f"{shown(path)}: its exercises are not laid out as today's notebooks' ({err}); "
+                                 f"delete it and run `{make}` to execute it again") from None
+        nbs = shown_nbs
     pages = _notebook_pages(notebooks, nbs, figures, profile)
     mathjax = mathjax_files()
     # Everything is read and rendered: from here on only writes.
@@ -281,16 +283,6 @@ def build_report(profile: str, build: Path | None = None, figures: Path | None =
         atomic.remove_empty(made)
         raise
     return index
-
-
-def _layout_error(nb) -> bool:
-    from sfaloc.artefact.student import exercise_cells
-
-    try:
-        exercise_cells(nb)
-    except ValueError:
-        return True
-    return False
 
 
 def _write_report(profile: str, build: Path, figures: Path, report: Path, claims: str, pages: list[dict],

@@ -25,7 +25,6 @@ import contextlib
 import json
 import logging
 import os
-import signal
 import sys
 import time
 from pathlib import Path
@@ -69,15 +68,22 @@ def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give a
 _TYPES = {"int": (int,), "float": (int, float), "str": (str,), "bool": (bool,), "list": (list,), "dict": (dict,)}
 
 
+def _wrong_type(spec: dict, value) -> str | None:
+    """The declared type (``"int"``, ...) that ``value`` lacks, for a parameter papermill inspected
+    as ``spec``; None when it has it, or when the annotation is one we do not check (none, unions)."""
+    want = str(spec.get("inferred_type_name", "")).strip()
+    ok = _TYPES.get(want)
+    if ok is None or (isinstance(value, ok) and not (isinstance(value, bool) and bool not in ok)):
+        return None
+    return want
+
+
 def _check_types(notebook: Path, declared: dict, section: dict, profile: str) -> None:
     """Each value of a profile's section has its parameter's declared type (``name: int = 3``), or
     a ValueError names the parameter, what it got and what it needs."""
     for name, value in section.items():
-        want = str(declared[name].get("inferred_type_name", "")).strip()
-        ok = _TYPES.get(want)
-        if ok is None:
-            continue  # no annotation, or one we do not check (None, unions)
-        if (isinstance(value, bool) and bool not in ok) or not isinstance(value, ok):
+        want = _wrong_type(declared[name], value)
+        if want:
             raise ValueError(f"params/{profile}.yaml section {notebook.stem!r}: {name} must be {want} "
                              f"({notebook.name} declares `{name}: {want}`), got {value!r}")
 
@@ -91,12 +97,9 @@ def check_parameters(notebook: str, namespace: dict) -> None:
 
     declared = papermill.inspect_notebook(str(NOTEBOOKS / f"{notebook}.ipynb"))
     for name, spec in declared.items():
-        want = str(spec.get("inferred_type_name", "")).strip()
-        ok = _TYPES.get(want)
-        if ok is None or name not in namespace:
-            continue
-        value = namespace[name]
-        if (isinstance(value, bool) and bool not in ok) or not isinstance(value, ok):
+        want = _wrong_type(spec, namespace[name]) if name in namespace else None
+        if want:
+            value = namespace[name]
             raise TypeError(f"parameter {name} must be {want} ({notebook} declares `{name}: {want}`), got {value!r} "
                             f"({type(value).__name__}); give it as e.g. papermill -p {name} {spec.get('default')} "
                             "or in the profile's section for the notebook")

@@ -66,16 +66,21 @@ def prompt(source: str, check_source: str = "") -> str:
     return PROMPT + (f"# set: {', '.join(names)}\n" if names else "")
 
 
+def is_solution(cell) -> bool:
+    """Whether ``cell`` is a solution cell: tagged ``solution``, or nbgrader's ``solution`` metadata."""
+    return "solution" in cell.metadata.get("tags", []) or bool(cell.metadata.get("nbgrader", {}).get("solution"))
+
+
 def exercise_cells(nb) -> list[tuple[int, int, int]]:
     """``(k, solution cell index, check cell index)`` of every exercise of notebook ``nb``: a
     solution cell (tag ``solution``) and the next code cell, which checks exactly one exercise k.
     ValueError naming the cell when a notebook breaks that layout."""
     out = []
     for i, c in enumerate(nb.cells):
-        if "solution" not in c.metadata.get("tags", []):
+        if not is_solution(c):
             continue
         j = next((j for j in range(i + 1, len(nb.cells)) if nb.cells[j].cell_type == "code"), None)
-        if j is None or "solution" in nb.cells[j].metadata.get("tags", []):
+        if j is None or is_solution(nb.cells[j]):
             raise ValueError(f"solution cell {i} is not followed by a check cell")
         ks = exercise_numbers(nb.cells[j].source)
         if len(ks) != 1:
@@ -105,9 +110,8 @@ def student_copy(nb):
 
     out = copy.deepcopy(nb)
     for i, cell in enumerate(out.cells):
-        if "solution" in cell.metadata.get("tags", []):
-            check = next((c.source for c in out.cells[i + 1:] if c.cell_type == "code"
-                          and "solution" not in c.metadata.get("tags", [])), "")
+        if is_solution(cell):
+            check = next((c.source for c in out.cells[i + 1:] if c.cell_type == "code" and not is_solution(c)), "")
             cell.source = prompt(cell.source, check) if cell.cell_type == "code" else PROMPT
             if cell.cell_type == "code":
                 cell.outputs = []
