@@ -71,7 +71,7 @@ def check_dataset(folder: Path, per: int, threads: int = 2) -> tuple[int, list[s
             wanted = sample(len(route.poses), per)
             frames = [f for f in wanted if f"f{f:03d}.png" in on_disk]
             absent += len(wanted) - len(frames)
-            for f, data in render_frames(r, cond, route, frames) if frames else []:
+            for f, data in render_frames(r, c, cond, route, frames) if frames else []:
                 compared += 1
                 if (omni / f"f{f:03d}.png").read_bytes() != data:
                     differ.append(f"c{c:02d}/f{f:03d}.png")

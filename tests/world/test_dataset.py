@@ -51,6 +51,38 @@ def test_complete_dataset_layout_and_manifest(reference):
     assert ds.recordings[0].condition != ds.recordings[1].condition
 
 
+def test_every_recording_and_every_extra_call_has_its_own_sampling_seed():
+    from sfaloc.world.dataset.views import sampling_seed
+
+    parts = [f"recording {c}" for c in range(50)] + [f"extra {k}" for k in ("a1", "b2")]
+    seeds = [sampling_seed(3, p) for p in parts]
+    assert len(set(seeds)) == len(seeds) and all(0 <= s < 2 ** 31 for s in seeds)
+    assert seeds == [sampling_seed(3, p) for p in parts]  # the same on every run
+    assert sampling_seed(4, "recording 0") != seeds[0]  # another world, other noise
+
+
+@pytest.mark.slow
+def test_a_view_rendered_again_at_a_recorded_pose_does_not_share_its_noise(reference):
+    """The same frame under the same condition, rendered as another recording, is the same scene
+    with other sampling noise; the recording's own seed gives it back exactly (extra views:
+    test_extra_views_under_a_recording_or_any_condition)."""
+    import cv2
+
+    from sfaloc.world.dataset.spec import make_plan
+    from sfaloc.world.dataset.views import render_frames, spec_renderer
+
+    folder, files, ds = reference
+    recorded = ds.recordings[0].omni(1)
+    scene, routes, conditions, _ = make_plan(TINY)
+    with spec_renderer(TINY, scene, 1) as r:
+        (_, own), = render_frames(r, 0, conditions[0], routes[0], [1])
+        (_, as_other), = render_frames(r, 1, conditions[0], routes[0], [1])
+    assert own == files["omni/c00/f001.png"]
+    other = cv2.imdecode(np.frombuffer(as_other, np.uint8), cv2.IMREAD_COLOR)[..., ::-1]
+    assert other.tobytes() != recorded.tobytes()
+    assert np.abs(other.astype(float) - recorded).mean() < 4.0
+
+
 @pytest.mark.slow
 def test_deterministic_and_resume_is_bit_identical(reference, data_root):
     _, ref_files, _ = reference
@@ -565,9 +597,10 @@ def test_a_spec_recorded_before_a_field_existed_reads_as_its_default():
 
 
 def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
-    """Views at poses of a recording, rendered again, are that recording's frames; a Condition
-    object renders like the recording index it equals; other conditions differ; a second call
-    reads the cached file."""
+    """Views at poses of a recording, rendered again, are that recording's scene with sampling
+    noise of their own (close to its frames, never equal: a test view shares no noise pattern
+    with a training view); a Condition object renders like the recording index it equals; other
+    conditions differ; a second call reads the cached file."""
     from sfaloc.world.dataset import make_plan, render_extra_views
     from sfaloc.world.probes import condition_of_kind
 
@@ -575,7 +608,8 @@ def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
     frames = [0, 7]
     views = render_extra_views(world, rec.poses[frames], condition=1, threads=1)
     for v, f in zip(views, frames):
-        np.testing.assert_array_equal(v, rec.omni(f))
+        assert v.tobytes() != rec.omni(f).tobytes()
+        assert np.abs(v.astype(float) - rec.omni(f)).mean() < 4.0
     cond = make_plan(world.spec)[2][1]
     np.testing.assert_array_equal(render_extra_views(world, rec.poses[frames], condition=cond, threads=1), views)
     fog = render_extra_views(world, rec.poses[frames[:1]], condition=condition_of_kind(cond, "fog"), threads=1)

@@ -76,6 +76,22 @@ def test_a_block_of_views_in_one_render_equals_the_views_one_by_one(renderer, vi
     assert len(bpy.data.actions) == 0  # no keyframes left behind per block
 
 
+def test_a_call_s_own_sampling_seed_changes_only_the_noise_and_only_for_that_call(renderer, views):
+    """A dataset renders each recording with its own sampling seed (sfaloc.world.dataset.views):
+    another seed gives other noise in the same scene (close, not equal), one block with a seed
+    equals its views one by one with that seed, and the renderer's own seed is back afterwards."""
+    renderer.apply_condition(CONDS[0])
+    other = renderer.render_view(*POSES[1], seed=12345)
+    assert other.tobytes() != views[0, 1].tobytes()
+    assert np.abs(other.astype(float) - views[0, 1]).mean() < 4.0  # noise, not another scene
+    block = renderer.render_views([POSES[1], POSES[0]], seed=12345)
+    assert block[0].tobytes() == other.tobytes()
+    assert renderer.render_view(*POSES[1]).tobytes() == views[0, 1].tobytes()
+    for bad in (-1, 2 ** 31, 1.5, True):
+        with pytest.raises(ValueError, match="seed must be an integer"):
+            renderer.render_view(*POSES[1], seed=bad)
+
+
 def test_identical_across_processes_and_threads(views):
     """A fresh process with 1 thread renders the same bytes (what dataset resume relies on)."""
     code = (

@@ -245,7 +245,7 @@ def render_block(spec_dict: dict, ident: dict, c: int, frames: list[int], thread
     with _one_render:
         held = _renderer_for(spec_dict, ident, threads)
         out = []
-        for f, data in render_frames(held["renderer"], held["conditions"][c], held["routes"][c], frames):
+        for f, data in render_frames(held["renderer"], c, held["conditions"][c], held["routes"][c], frames):
             if folder is None:
                 out.append((f, data, hashlib.sha256(data).hexdigest()))
             else:

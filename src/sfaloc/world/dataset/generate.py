@@ -20,7 +20,7 @@ from sfaloc.world.dataset.budget import MAX_RENDER_HOURS, check_budget, seconds_
 from sfaloc.world.dataset.spec import DatasetError, DatasetSpec, identity, make_plan, profile_spec, recorded_identity
 from sfaloc.world.dataset.store import (Dataset, dataset_folder, is_complete, load_dataset, read_manifest, top_extent,
                                         valid_frames, verify_dataset, write_bytes)
-from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, spec_renderer
+from sfaloc.world.dataset.views import BLOCK, blocks, render_frames, render_top, sampling_seed, spec_renderer
 
 
 def _check_folder(path: Path) -> None:
@@ -143,7 +143,7 @@ class _LocalViews:
         """(recording, frame, PNG bytes) of every view of ``todo``, rendered block by block (a stop
         loses at most the block being rendered)."""
         for c, frames in blocks(todo, self.block):
-            for f, data in render_frames(self.renderer, self.conditions[c], self.routes[c], frames):
+            for f, data in render_frames(self.renderer, c, self.conditions[c], self.routes[c], frames):
                 yield c, f, data
 
     def close(self) -> None:
@@ -294,7 +294,8 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     For measurements the route does not contain (e.g. one place seen at several headings, or
     beside the route under fog: :mod:`sfaloc.world.probes`). ``condition``: the index of one of
     the dataset's recordings (its condition), or a :class:`~sfaloc.world.conditions.Condition`.
-    The renders use the dataset's own scene, resolution, samples and seed, and are cached in
+    The renders use the dataset's own scene, resolution and samples, a sampling seed of their own
+    (:func:`~sfaloc.world.dataset.views.sampling_seed`), and are cached in
     ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity (one file
     per call: an interrupted call renders its views again, the calls before it are kept).
     Returns (K, R, R, 3) uint8 RGB.
@@ -321,9 +322,14 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
         except DAMAGED as err:
             discard_damaged(path, err)  # render again
     scene, _, conditions, _ = make_plan(ds.spec)
+    cond = condition if isinstance(condition, Condition) else conditions[condition]
+    # Their own sampling noise, not a recording's (sampling_seed says why); a condition gives the
+    # same views whether it is named by its recording or given as a Condition.
+    seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": np.round(poses, 6).tolist(),
+                                                          "condition": cond.identity_dict()}, 20))
     with spec_renderer(ds.spec, scene, threads) as r:
-        r.apply_condition(condition if isinstance(condition, Condition) else conditions[condition])
-        views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK])])
+        r.apply_condition(cond)
+        views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK], seed=seed)])
     atomic.write_npz(path, views=views)
     return views
 

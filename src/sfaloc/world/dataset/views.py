@@ -3,6 +3,7 @@ asks for, the views still to render cut into blocks of contiguous views of one r
 rendered in one call, and the top view."""
 from __future__ import annotations
 
+import hashlib
 from typing import Sequence
 
 from sfaloc.world.dataset.store import encode_png
@@ -27,15 +28,28 @@ def blocks(todo: Sequence[tuple[int, int]], size: int = BLOCK) -> list[tuple[int
     return out
 
 
-def render_frames(renderer, condition, route, frames: Sequence[int]) -> list[tuple[int, bytes]]:
+def sampling_seed(dataset_seed: int, part: str) -> int:
+    """The Cycles sampling seed of one part of a dataset: ``part`` is ``"recording <c>"`` or
+    ``"extra <key>"``, a number in [0, 2**31) drawn from it and the dataset's ``seed``.
+
+    Why each part has its own: with one seed for every render, a test view at a training pose
+    would carry the very sampling-noise pattern of the training view there (the same pixels
+    light up in both), a cue shared by the two recordings that no real robot's camera gives."""
+    digest = hashlib.sha256(f"{int(dataset_seed)}/{part}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+def render_frames(renderer, recording: int, condition, route, frames: Sequence[int]) -> list[tuple[int, bytes]]:
     """(frame, PNG bytes) of each of ``frames`` of ``route`` (a
-    :class:`~sfaloc.world.trajectory.Trajectory`) under ``condition``, rendered by ``renderer`` in
-    one call (:meth:`~sfaloc.world.render.Renderer.render_views`; its condition changed first
-    when it is another). The one render loop of a dataset: in this process and in a cluster's
-    worker (:mod:`sfaloc.world.dataset.cluster`)."""
+    :class:`~sfaloc.world.trajectory.Trajectory`) of recording number ``recording`` under
+    ``condition``, rendered by ``renderer`` in one call
+    (:meth:`~sfaloc.world.render.Renderer.render_views`; its condition changed first when it is
+    another) with the recording's own sampling seed (:func:`sampling_seed`). The one render loop
+    of a dataset: in this process and in a cluster's worker (:mod:`sfaloc.world.dataset.cluster`)."""
     if renderer.condition != condition:
         renderer.apply_condition(condition)
-    images = renderer.render_views([route.poses[f] for f in frames])
+    images = renderer.render_views([route.poses[f] for f in frames],
+                                   seed=sampling_seed(renderer.seed, f"recording {int(recording)}"))
     return [(f, encode_png(img)) for f, img in zip(frames, images)]
 
 

@@ -51,7 +51,7 @@ from sfaloc.world.unwrap import band_mask, min_omni_size, validate_omni_size
 #: rendered pixel (geometry, materials, lights, camera, engine settings, bpy version); a pure
 #: refactor keeps it. The dataset identity uses it, and tests/world/test_golden_render.py fails
 #: when the pixels change without a bump (then: `.venv/bin/python tools/golden_render.py --write`).
-RENDER_VERSION = 2
+RENDER_VERSION = 3  # 3: a dataset's recordings and extra views each have their own sampling seed
 
 __all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer", "cycles_capabilities"]
 
@@ -216,25 +216,41 @@ class Renderer:
         return lighting.mean_luminance(img, band_mask(lighting.METER_PX))
 
     # --- rendering -------------------------------------------------------------------------
-    def render_view(self, x: float, y: float, yaw: float) -> np.ndarray:
+    def _sampling(self, seed):
+        """The Cycles sampling seed of one render call: ``seed``, or the renderer's own."""
+        if seed is None:
+            return engine.sampling_seed(self._sc, self.seed)
+        if not _integer(seed) or not 0 <= seed < 2 ** 31:
+            raise ValueError(f"seed must be an integer in [0, 2**31), got {seed!r}")
+        return engine.sampling_seed(self._sc, int(seed))
+
+    def render_view(self, x: float, y: float, yaw: float, seed: int | None = None) -> np.ndarray:
         """The robot's omnidirectional view at ``(x, y)`` with heading ``yaw``.
 
-        ``yaw`` in radians, 0 = +x, counter-clockwise. Returns uint8 RGB of shape
+        ``yaw`` in radians, 0 = +x, counter-clockwise; ``seed`` the Cycles sampling seed of this
+        render (default: the renderer's ``seed``). Returns uint8 RGB of shape
         ``(resolution, resolution, 3)``; geometry and azimuth convention: :mod:`sfaloc.world.unwrap`.
         """
         self._check()
-        cameras.pose_robot_camera(self._cam, x, y, yaw, self.camera_height)
-        return engine.render_still(self._bpy, self._sc, self._cam, self.resolution, self._tmpdir)
+        with self._sampling(seed):
+            cameras.pose_robot_camera(self._cam, x, y, yaw, self.camera_height)
+            return engine.render_still(self._bpy, self._sc, self._cam, self.resolution, self._tmpdir)
 
-    def render_views(self, poses) -> list[np.ndarray]:
+    def render_views(self, poses, seed: int | None = None) -> list[np.ndarray]:
         """The views at ``poses`` ((x, y, yaw) rows, as :meth:`render_view` takes them), rendered
-        in one call (:func:`~sfaloc.world.render.engine.render_sequence`): each image is bit for
-        bit :meth:`render_view`'s, the block costs less than rendering them one by one."""
+        in one call (:func:`~sfaloc.world.render.engine.render_sequence`) with sampling seed
+        ``seed`` (default: the renderer's): each image is bit for bit :meth:`render_view`'s with
+        that seed, the block costs less than rendering them one by one."""
         self._check()
         poses = [tuple(float(v) for v in p) for p in poses]
         if not poses:
             return []
         cam = self._cam
+        with self._sampling(seed):
+            return self._render_block(cam, poses)
+
+    def _render_block(self, cam, poses) -> list[np.ndarray]:
+        """``poses`` keyframed on ``cam`` and rendered as one animation; the keys removed after."""
         try:
             for i, (x, y, yaw) in enumerate(poses, start=1):
                 cameras.pose_robot_camera(cam, x, y, yaw, self.camera_height)

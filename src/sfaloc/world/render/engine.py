@@ -236,6 +236,18 @@ def configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     sc.render.image_settings.compression = 0
 
 
+@contextlib.contextmanager
+def sampling_seed(sc, seed: int):
+    """Cycles renders with sampling seed ``seed`` inside the block; the scene's seed is put back
+    after it (the metering views and the top view keep the renderer's own)."""
+    saved = sc.cycles.seed
+    sc.cycles.seed = seed
+    try:
+        yield
+    finally:
+        sc.cycles.seed = saved
+
+
 def _render_file(bpy, sc, camera, size: int, path: str, flags: int) -> np.ndarray:
     """Render ``camera`` at ``size`` x ``size`` px into the PNG ``path``, read it back with OpenCV
     ``flags`` (BGR) and remove the file; RuntimeError when Blender wrote no such image."""
