@@ -10,7 +10,8 @@ from sfaloc.localization.probe import localize_panoramas, panoramas_of
 
 @pytest.mark.parametrize("method,readout", [("fourier-position", "linear"), ("fourier-position", "codebook"),
                                             ("hierarchical-position", "linear"), ("nn-fourier", "linear"),
-                                            ("nn-fourier-selected", "linear"), ("fourier-position", "knn")])
+                                            ("nn-fourier-selected", "linear"), ("nn-hog-selected", "linear"),
+                                            ("fourier-position", "knn")])
 def test_the_test_recording_again_gives_the_runs_answers(world, method, readout):
     """Also with a setting the run chose on its training conditions (applied as the run chose it)."""
     params = ModelParams(linear_dim=6, n_rows=4, readout=readout)
@@ -32,7 +33,7 @@ def test_panoramas_of_rendered_views_are_the_datasets(world):
 def test_refuses_what_it_cannot_do(world):
     params = ModelParams(linear_dim=6, n_rows=4)
     pca = run_method("pca-fourier", world, (0, 1), 2, params=params, use_cache=False)
-    with pytest.raises(ValueError, match="only the SFA models and nn-fourier"):
+    with pytest.raises(ValueError, match="only the SFA models and the nearest-neighbour maps"):
         localize_panoramas(pca, world, world.recordings[2].panoramas, params)
     res = run_method("fourier-position", world, (0, 1), 2, params=params, use_cache=False)
     with pytest.raises(ValueError, match="interleave"):

@@ -22,7 +22,8 @@ PARAMS = ModelParams(linear_dim=6, n_rows=4)
 
 
 @pytest.mark.parametrize("method, readout", [("fourier-position", "codebook"), ("nn-fourier-selected", "linear"),
-                                             ("pca-fourier", "knn"), ("hierarchical-position", "codebook")])
+                                             ("nn-hog-selected", "linear"), ("pca-fourier", "knn"),
+                                             ("hierarchical-position", "codebook")])
 def test_the_test_condition_changes_no_choice(world, cache, rng, method, readout):
     params = replace(PARAMS, readout=readout, n_rotations=1)
     a = choose(method, world, (0, 1), params, run_method, validation_errors, profile="quick", test=2)
@@ -74,8 +75,24 @@ def test_the_selected_map_may_average_neighbours_and_normalise(world, cache):
         ModelParams(nn_k=0)
 
 
+def test_the_gradient_histogram_map_chooses_its_bands_too(world, cache):
+    res = run_method("nn-hog-selected", world, (0, 1), 2, replace(PARAMS, select=True), profile="quick")
+    chosen = res.extra["selection"]["chosen"]
+    assert set(chosen) == {"nn_k", "normalise", "hog_bands"}
+    assert len(res.extra["selection"]["scores"]) == len(grid("nn-hog-selected", "linear")) == 18
+    # its answers are those of the plain map with the chosen setting, on the descriptor, not on Fourier magnitudes
+    plain = run_method("nn-hog-selected", world, (0, 1), 2, replace(PARAMS, select=False, **chosen), profile="quick")
+    np.testing.assert_array_equal(res.pred, plain.pred)
+    fourier = run_method("nn-fourier-selected", world, (0, 1), 2,
+                         replace(PARAMS, select=False, nn_k=chosen["nn_k"], normalise=chosen["normalise"]), profile="quick")
+    assert not np.array_equal(plain.novelty, fourier.novelty)
+    with pytest.raises(ValueError, match="hog_bands must be a positive integer"):
+        ModelParams(hog_bands=0)
+
+
 @pytest.mark.parametrize("method, readout", [("fourier-position", "codebook"), ("fourier-position", "knn"),
-                                             ("nn-fourier-selected", "linear"), ("pca-fourier", "rbf")])
+                                             ("nn-fourier-selected", "linear"), ("nn-hog-selected", "linear"),
+                                             ("pca-fourier", "rbf")])
 def test_a_folds_scores_are_the_plain_runs_means(world, cache, method, readout):
     # validation_errors computes only what a score needs; each score must still be exactly the
     # mean error of the whole run that the candidate would make

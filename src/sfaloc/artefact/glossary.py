@@ -18,6 +18,8 @@ METHODS = {
                   "(the raw map)",
     "nn-fourier-selected": "the same map with its neighbours and a brightness normalisation chosen on the "
                            "training conditions (the strongest baseline)",
+    "nn-hog-selected": "the same selected map on a descriptor with no learned weights: histograms of gradient "
+                       "orientations in horizontal bands of the panorama (its number of bands chosen too)",
     "pca-fourier": "PCA of the Fourier features to as many outputs as SFA has, with the same readout: is "
                    "slowness needed?",
 }

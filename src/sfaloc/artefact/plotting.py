@@ -31,7 +31,8 @@ _CONTEXT: dict = {}
 METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1", "--s"),
                  "fourier-shuffled": ("C7", ":x"), "hierarchical-position": ("C2", "-^"),
                  "hierarchical-concatenated": ("C8", "--^"), "nn-fourier": ("C3", "-.d"),
-                 "nn-fourier-selected": ("firebrick", "-.p"), "pca-fourier": ("C4", "-.v")}
+                 "nn-fourier-selected": ("firebrick", "-.p"), "nn-hog-selected": ("darkgoldenrod", "-.h"),
+                 "pca-fourier": ("C4", "-.v")}
 #: A method with another readout than the paper's linear one is named ``<method>+<readout>``
 #: (notebook 09): the method's marker, drawn solid in the readout's colour.
 READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "k"}  # black: C0-C9 are all taken

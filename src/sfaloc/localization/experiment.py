@@ -22,6 +22,10 @@ Methods (see :data:`METHODS`):
 - ``nn-fourier-selected``   the same map with its neighbours and its feature normalisation
                             chosen on the training conditions (:mod:`sfaloc.localization.selection`):
                             the strongest baseline.
+- ``nn-hog-selected``       the same selected map on another descriptor, with no learned weights:
+                            gradient histograms in horizontal bands of the panorama
+                            (:mod:`sfaloc.localization.hog`); its neighbours, normalisation and
+                            number of bands chosen as above.
 - ``pca-fourier``           PCA of the Fourier features to the same number of outputs + the
                             same regression: is slowness needed at all?
 """
@@ -43,7 +47,7 @@ from sfaloc.localization.readout import bounded_answers
 from sfaloc.paths import cache_dir
 
 METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
-           "hierarchical-concatenated", "nn-fourier", "nn-fourier-selected", "pca-fourier")
+           "hierarchical-concatenated", "nn-fourier", "nn-fourier-selected", "nn-hog-selected", "pca-fourier")
 # What a cached result depends on in code is derived from the import graph (sfaloc.cache.import_closure),
 # not kept by hand: everything this module imports, and the dataset's own code (Dataset.odometry, whose
 # drift sweep draws through world/dataset/spec.py and world/trajectory.py). A trained model and its
@@ -96,6 +100,8 @@ class ModelParams:
             :func:`sfaloc.localization.readout.make_readout` (empty: its defaults).
         nn_k: the nearest-neighbour map's answer is the mean position of this many nearest
             training views (1: the raw map's one view).
+        hog_bands: horizontal bands of the gradient-histogram descriptor of ``nn-hog-selected``
+            (:func:`sfaloc.localization.hog.hog_features`; the other methods do not read it).
         select: choose ``readout_options`` (or the map's ``nn_k`` and ``normalise``) on the
             training conditions before training (:func:`sfaloc.localization.selection.choose`),
             wherever the method has a setting to choose; what was chosen, and the validation
@@ -121,6 +127,7 @@ class ModelParams:
     normalise: bool = False
     readout_options: tuple = ()
     nn_k: int = 1
+    hog_bands: int = 15
     select: bool = True
 
     def __post_init__(self):
@@ -136,6 +143,8 @@ class ModelParams:
             raise ValueError(f"select must be True or False, got {self.select!r}")
         if isinstance(self.nn_k, bool) or not isinstance(self.nn_k, int) or self.nn_k < 1:
             raise ValueError(f"nn_k must be a positive integer, got {self.nn_k!r}")
+        if isinstance(self.hog_bands, bool) or not isinstance(self.hog_bands, int) or self.hog_bands < 1:
+            raise ValueError(f"hog_bands must be a positive integer, got {self.hog_bands!r}")
         opts = self.readout_options.items() if isinstance(self.readout_options, dict) else self.readout_options
         try:
             opts = tuple(sorted((str(k), v) for k, v in opts))
@@ -241,30 +250,54 @@ def dataset_checksum(ds) -> str:
     return hashlib.sha256(json.dumps(ds.manifest["checksums"], sort_keys=True).encode()).hexdigest()
 
 
-_FEATURES: dict = {}  # (dataset name, checksum, n_rows, n_coeffs) -> per-recording features
-_FEATURES_KEPT = 4
+_FEATURES: dict = {}  # (dataset name, checksum, kind, its parameters) -> per-recording features
+_FEATURES_KEPT = 8  # a map's selection tries up to three descriptors' features on one dataset
+
+
+def input_kind(method: str) -> str:
+    """What ``method`` reads of a panorama: ``"fourier"`` (the Fourier model, PCA, the Fourier
+    maps), ``"hog"`` (the gradient-histogram map) or ``"raw"`` (the hierarchical network)."""
+    kind = method.split("-")[0]
+    if kind in ("nn", "pca"):
+        return method.split("-")[1]
+    return "raw" if kind == "hierarchical" else "fourier"
+
+
+def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np.ndarray:
+    """The inputs of kind ``kind`` (:func:`input_kind`) of grey ``panoramas (N, H, W)``: Fourier
+    features ``(N, n_rows * n_coeffs)``, gradient histograms ``(N, hog_bands * N_BINS)`` or the
+    panoramas themselves; with ``params.normalise`` their rows are divided by their mean
+    brightness first (float32 panoramas for the raw kind). The one place where a method's inputs
+    are made, for a dataset's recordings (:func:`model_inputs`) and for new views
+    (:mod:`sfaloc.localization.probe`) alike."""
+    from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
+
+    p = normalise_row_brightness(panoramas) if params.normalise else panoramas
+    if kind == "fourier":
+        return fourier_features(p, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
+    if kind == "hog":
+        from sfaloc.localization.hog import hog_features
+
+        return hog_features(p, n_bands=params.hog_bands)
+    if kind == "raw":
+        return p
+    raise ValueError(f"unknown input kind {kind!r}; kinds: fourier, hog, raw")
 
 
 def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
-    """Per-recording model inputs (``kind`` ``"fourier"`` or ``"raw"``): Fourier features ``(N_i, n_rows * n_coeffs)`` or raw panoramas.
+    """Per-recording model inputs of ``kind`` (:func:`input_kind`, :func:`panorama_inputs`).
 
-    With ``params.normalise`` the panoramas' rows are divided by their mean brightness first
-    (float32 panoramas for the raw kind).
-
-    The Fourier features of a dataset are computed once per process and shared (read-only) by
-    every run on it: notebook 06 makes hundreds of runs on the same ten recordings, and
-    computing their features was most of each fast run's time.
+    The features of a dataset are computed once per process and shared (read-only) by every run
+    on it: notebook 06 makes hundreds of runs on the same ten recordings, and computing their
+    features was most of each fast run's time.
     """
-    from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
-
-    norm = normalise_row_brightness if params.normalise else (lambda p: p)
-    if kind != "fourier":
-        return [norm(r.panoramas) for r in ds.recordings]
-    key = (ds.name, dataset_checksum(ds), params.n_rows, params.n_coeffs, params.normalise)
+    if kind == "raw":
+        return [panorama_inputs(r.panoramas, kind, params) for r in ds.recordings]
+    own = (params.n_rows, params.n_coeffs) if kind == "fourier" else (params.hog_bands,)
+    key = (ds.name, dataset_checksum(ds), kind, own, params.normalise)
     feats = _FEATURES.get(key)
     if feats is None:
-        feats = [fourier_features(norm(r.panoramas), n_rows=params.n_rows, n_coeffs=params.n_coeffs)
-                 for r in ds.recordings]
+        feats = [panorama_inputs(r.panoramas, kind, params) for r in ds.recordings]
         for f in feats:
             f.flags.writeable = False
         while len(_FEATURES) >= _FEATURES_KEPT:
@@ -377,8 +410,7 @@ def _split_data(method: str, ds, train: tuple, test: int, params: ModelParams, s
     recording's inputs and true positions."""
     from sfaloc.localization.reorder import build_sequence, gather
 
-    kind = method.split("-")[0]
-    feats = model_inputs(ds, "fourier" if kind in ("fourier", "nn", "pca") else "raw", params)
+    feats = model_inputs(ds, input_kind(method), params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
     odo = [ds.odometry(r, params.odometry_level)[tr, :2] for r in train]

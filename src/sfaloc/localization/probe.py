@@ -10,20 +10,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.experiment import ModelParams, RunResult, model_inputs
+from sfaloc.localization.experiment import ModelParams, RunResult, input_kind, model_inputs, panorama_inputs
 from sfaloc.localization.readout import bounded_answers
 
 __all__ = ["localize_panoramas", "panoramas_of", "training_map"]
 
 
-def training_map(ds, train, params: ModelParams):
-    """The nearest-neighbour map of recordings ``train`` of ``ds``: every view's Fourier features
-    (``params``' rows and magnitudes) with its true position, as the ``nn-fourier`` run stores them
-    (the order of the views does not change a nearest-neighbour answer). Returns
-    ``(map, train_features (N, d))``: a fitted :class:`~sfaloc.localization.baselines.NearestNeighbourLocalizer`."""
+def training_map(ds, train, params: ModelParams, kind: str = "fourier"):
+    """The nearest-neighbour map of recordings ``train`` of ``ds``: every view's features of
+    ``kind`` (``"fourier"`` or ``"hog"``, with ``params``' settings) with its true position, as
+    the ``nn-*`` run stores them (the order of the views does not change a nearest-neighbour
+    answer). Returns ``(map, train_features (N, d))``: a fitted
+    :class:`~sfaloc.localization.baselines.NearestNeighbourLocalizer`."""
     from sfaloc.localization.baselines import NearestNeighbourLocalizer
 
-    feats = model_inputs(ds, "fourier", params)
+    feats = model_inputs(ds, kind, params)
     train_x = np.concatenate([feats[r] for r in train])
     train_xy = np.concatenate([ds.recordings[r].poses[:, :2] for r in train])
     return NearestNeighbourLocalizer(k=params.nn_k).fit(train_x, train_xy), train_x
@@ -45,12 +46,12 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     """Answers of the trained run ``res`` (of ``ds`` with ``params``) for ``panoramas`` ``(K, 60, 600)``.
 
     Methods: the SFA models (``fourier-*``, ``hierarchical-*``, with ``params.readout``) and the
-    nearest-neighbour maps (``nn-fourier*``: the map is the run's training recordings). A setting
+    nearest-neighbour maps (``nn-fourier*``, ``nn-hog-selected``: the map is the run's training
+    recordings). A setting
     the run chose on its training conditions (``res.extra["selection"]``) is applied as it was. Returns
     ``{"pred": (K, 2) metres inside the area, "outside_m": (K,), "novelty": (K,)}`` as
     :class:`RunResult` defines them.
     """
-    from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
     from sfaloc.localization.readout import make_readout, novelty
 
     from dataclasses import replace
@@ -60,18 +61,16 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
         params = replace(params, select=False, **sel["chosen"])
     kind = res.method.split("-")[0]
     if kind not in ("fourier", "hierarchical", "nn"):
-        raise ValueError(f"{res.method}: only the SFA models and nn-fourier localize new views here")
+        raise ValueError(f"{res.method}: only the SFA models and the nearest-neighbour maps localize new views here")
     if params.interleave:
         raise ValueError("params.interleave: a run on half of each recording; use the run's own parameters "
                          "without interleave")
     pano = np.asarray(panoramas)
     if pano.ndim != 3:
         raise ValueError(f"panoramas must be (K, H, W) grey, got shape {pano.shape}")
-    x = normalise_row_brightness(pano) if params.normalise else pano
-    if kind in ("fourier", "nn"):
-        x = fourier_features(x, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
+    x = panorama_inputs(pano, input_kind(res.method), params)
     if kind == "nn":
-        nn, train_x = training_map(ds, res.train, params)
+        nn, train_x = training_map(ds, res.train, params, input_kind(res.method))
         raw = nn.predict(x)
         novel = novelty(x, train_x)
     else:

@@ -1,8 +1,9 @@
 """Settings chosen inside the training conditions: never with the test condition.
 
 Several methods have a setting that someone has to choose: the codebook readout's number of
-prototypes and neighbours, the RBF readout's ridge, the kNN readout's k, the map's number of
-neighbours and whether its features are brightness-normalised. :func:`choose` chooses each one the
+prototypes and neighbours, the RBF readout's ridge, the kNN readout's k, the maps' number of
+neighbours and whether their features are brightness-normalised, the gradient-histogram map's
+number of bands. :func:`choose` chooses each one the
 same way, for our methods and the baselines alike, from the split's ``n`` training conditions only:
 
 1. hold out one training condition ``v`` (up to :data:`MAX_FOLDS` of them, spread evenly over the
@@ -51,14 +52,19 @@ _READOUT_GRIDS = {
 }
 #: The map's candidates: neighbours averaged, and raw or row-normalised magnitudes.
 MAP_GRID = [{"nn_k": k, "normalise": nm} for nm in (False, True) for k in (1, 3, 5)]
+#: The gradient-histogram map's: the same, and the descriptor's horizontal bands (15 of 4 rows
+#: first, our default; 6 of 10 rows; 30 of 2 rows).
+HOG_GRID = [{"hog_bands": b, **c} for b in (15, 6, 30) for c in MAP_GRID]
+#: The maps whose settings are chosen, and their grids.
+_MAP_GRIDS = {"nn-fourier-selected": MAP_GRID, "nn-hog-selected": HOG_GRID}
 
 
 def grid(method: str, readout: str) -> list[dict]:
     """The candidates (ModelParams field values) :func:`choose` tries for ``method`` read out by
     ``readout``; empty when nothing is chosen (the paper's linear readout, the raw map)."""
     kind = method.split("-")[0]
-    if method == "nn-fourier-selected":
-        return [dict(c) for c in MAP_GRID]
+    if method in _MAP_GRIDS:
+        return [dict(c) for c in _MAP_GRIDS[method]]
     if kind == "nn":
         return []
     return [{"readout_options": tuple(sorted(c.items()))} for c in _READOUT_GRIDS.get(readout, [])]

@@ -1,0 +1,85 @@
+"""A place descriptor with no learned weights: histograms of oriented gradients in horizontal
+bands of the panorama, the features of the map baseline ``nn-hog-selected``.
+
+Global-appearance descriptors of this kind are what omnidirectional place recognition used before
+learned features; Payá, Fernández and Reinoso (2014, Sensors 14(2), "Performance of
+global-appearance descriptors in map building and localization using omnidirectional vision")
+compare them with the Fourier signature and find gradient histograms over horizontal cells of a
+panorama among the best for localization. Our reading of that idea (the code is ours):
+
+1. gradients of the grey panorama (``(H, W)`` uint8, rows = elevation, columns = azimuth):
+   central differences, wrapped around in azimuth (the panorama is a closed ring) and
+   edge-replicated at the top and bottom rows;
+2. each pixel votes its gradient magnitude for its unsigned orientation (0 to 180 degrees) in
+   ``n_bins`` bins, split linearly between the two nearest bin centres;
+3. the votes are summed over every pixel of each of ``n_bands`` horizontal bands (a band spans the
+   full 360 degrees), and each band's histogram is scaled to unit length.
+
+A band sums over the whole ring, so turning the robot (a circular shift of the columns) leaves the
+descriptor unchanged, as the Fourier magnitudes are; scaling the brightness leaves it unchanged too
+(each band is normalised). What it keeps of the place is how much structure of each orientation
+each elevation band sees; what it loses is where in azimuth that structure is.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["N_BINS", "hog_features"]
+
+#: Orientation bins over 0-180 degrees (Dalal and Triggs' 9 in images; 8 here, 22.5 degrees each).
+N_BINS = 8
+#: Panoramas per block: a block's temporary arrays are ~6 x block x H x W float32 (~220 MB at 256
+#: panoramas of 60 x 600).
+CHUNK = 256
+
+
+def hog_features(panoramas: np.ndarray, n_bands: int = 15, n_bins: int = N_BINS) -> np.ndarray:
+    """Band-wise gradient histograms of ``panoramas (N, H, W)`` (grey, any real dtype).
+
+    Returns ``(N, n_bands * n_bins)`` float64: band by band (top band first), each band's
+    ``n_bins`` orientation bins (bin ``i`` centred at ``(i + 0.5) * 180 / n_bins`` degrees; 0
+    degrees is a gradient along the azimuth, i.e. a vertical edge), each band of unit Euclidean
+    length (all zeros for a band without any gradient). Band ``b`` holds the rows ``r`` with
+    ``r * n_bands // H == b``. ``ValueError`` for a wrong shape or counts.
+    """
+    p = np.asarray(panoramas)
+    if p.ndim != 3 or min(p.shape) < 1 or not np.issubdtype(p.dtype, np.number) or np.issubdtype(p.dtype, np.complexfloating):
+        raise ValueError(f"panoramas must be a real (N, H, W) stack of grey images, got shape {p.shape} "
+                         f"and dtype {p.dtype}")
+    n, h, w = p.shape
+    for name, v, hi in (("n_bands", n_bands, h), ("n_bins", n_bins, 180)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi:
+            raise ValueError(f"{name} must be an integer in 1..{hi} (the panorama has {h} rows), got {v!r}")
+    if w < 3:
+        raise ValueError(f"panoramas need at least 3 columns for a gradient, got {w}")
+    band_of_row = (np.arange(h) * int(n_bands)) // h  # (H,)
+    out = np.empty((n, int(n_bands) * int(n_bins)))
+    for s in range(0, n, CHUNK):
+        out[s:s + CHUNK] = _block(p[s:s + CHUNK].astype(np.float32), band_of_row, int(n_bands), int(n_bins))
+    return out
+
+
+def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) -> np.ndarray:
+    """:func:`hog_features` of one block ``(B, H, W)`` float32."""
+    b, h, w = p.shape
+    gx = np.roll(p, -1, axis=2) - np.roll(p, 1, axis=2)  # wrapped in azimuth
+    up = np.concatenate([p[:, :1], p[:, :-1]], axis=1)
+    down = np.concatenate([p[:, 1:], p[:, -1:]], axis=1)
+    gy = down - up  # edge rows replicated
+    mag = np.hypot(gx, gy)
+    # unsigned orientation in units of bins, shifted so that bin i's centre is at i
+    pos = np.mod(np.arctan2(gy, gx), np.pi) * np.float32(n_bins / np.pi) - np.float32(0.5)
+    lo = np.floor(pos)
+    w_hi = (pos - lo) * mag
+    w_lo = mag - w_hi
+    lo = np.mod(lo.astype(np.int64), n_bins)
+    hi = np.mod(lo + 1, n_bins)
+    # one bin index per (panorama, band, orientation); bincount sums the votes in float64
+    base = (np.arange(b)[:, None, None] * n_bands + band_of_row[None, :, None]) * n_bins
+    size = b * n_bands * n_bins
+    hist = (np.bincount((base + lo).ravel(), weights=w_lo.ravel(), minlength=size)
+            + np.bincount((base + hi).ravel(), weights=w_hi.ravel(), minlength=size))
+    hist = hist.reshape(b, n_bands, n_bins)
+    norm = np.linalg.norm(hist, axis=2, keepdims=True)
+    hist = np.divide(hist, norm, out=np.zeros_like(hist), where=norm > 0)
+    return hist.reshape(b, n_bands * n_bins)

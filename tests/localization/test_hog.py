@@ -1,0 +1,70 @@
+"""The gradient-histogram descriptor of the map baseline nn-hog-selected: known answers."""
+import numpy as np
+import pytest
+
+from sfaloc.localization.hog import N_BINS, hog_features
+
+
+def _columns(values: np.ndarray, rows: int = 60) -> np.ndarray:
+    """A (1, rows, W) panorama that changes along the azimuth only (vertical edges)."""
+    return np.tile(values[None, None, :], (1, rows, 1))
+
+
+def test_vertical_edges_vote_at_0_degrees_and_horizontal_ones_at_90():
+    # bin i is centred at (i + 0.5) * 22.5 deg: 0 deg lies half-way between the last bin and the first
+    vertical = hog_features(_columns(100 + 50 * np.sin(np.arange(600) * 0.1)), n_bands=3).reshape(3, N_BINS)
+    expected = np.zeros(N_BINS)
+    expected[[0, -1]] = np.sqrt(0.5)
+    np.testing.assert_allclose(vertical, np.tile(expected, (3, 1)), atol=1e-6)
+    # brightness growing down the rows: 90 deg, half-way between bins 3 and 4
+    horizontal = hog_features(np.tile(np.arange(60.0)[None, :, None] * 2, (1, 1, 600)), n_bands=2).reshape(2, N_BINS)
+    expected = np.zeros(N_BINS)
+    expected[[3, 4]] = np.sqrt(0.5)
+    np.testing.assert_allclose(horizontal, np.tile(expected, (2, 1)), atol=1e-6)
+
+
+def test_a_band_without_gradient_is_zero_and_the_others_unit_length(rng):
+    p = rng.integers(0, 256, (2, 60, 600)).astype(np.uint8)
+    p[:, :20] = 77  # the top band (rows 0-19) flat, one row of it touching the textured rows
+    f = hog_features(p, n_bands=3).reshape(2, 3, N_BINS)
+    np.testing.assert_allclose(np.linalg.norm(f[:, 1:], axis=2), 1.0)
+    assert np.linalg.norm(f[:, 0], axis=1).max() == pytest.approx(1.0)  # row 19 sees the edge to row 20
+    flat = hog_features(np.full((1, 60, 600), 5.0), n_bands=4)
+    assert flat.shape == (1, 4 * N_BINS) and not flat.any()
+
+
+def test_turning_the_robot_or_scaling_the_light_leaves_it_unchanged(rng):
+    """A turn is a circular shift of the columns; a brighter scene scales every gradient."""
+    p = rng.integers(0, 256, (3, 60, 600)).astype(np.uint8)
+    f = hog_features(p)
+    np.testing.assert_array_equal(hog_features(np.roll(p, 137, axis=2)), f)
+    np.testing.assert_allclose(hog_features(p.astype(float) * 1.7), f, atol=1e-6)
+    # a mirrored panorama (the route driven the other way round) is not the same place: it changes
+    assert np.abs(hog_features(p[:, ::-1]) - f).max() > 1e-3
+
+
+def test_shape_blocks_and_band_rows(rng):
+    p = rng.integers(0, 256, (300, 60, 600)).astype(np.uint8)  # more than one block of 256
+    f = hog_features(p, n_bands=6, n_bins=4)
+    assert f.shape == (300, 24) and f.dtype == np.float64
+    np.testing.assert_array_equal(f[290], hog_features(p[290:291], n_bands=6, n_bins=4)[0])
+    # a change in rows 10-19 (band 1 of 6, and the edge rows 9 and 20 of bands 0 and 2) leaves bands 3-5 alone
+    q = p.copy()
+    q[:, 10:20] = 0
+    g = hog_features(q, n_bands=6, n_bins=4).reshape(300, 6, 4)
+    np.testing.assert_array_equal(g[:, 3:], f.reshape(300, 6, 4)[:, 3:])
+    assert np.abs(g[:, 1] - f.reshape(300, 6, 4)[:, 1]).max() > 0.1
+
+
+@pytest.mark.parametrize("bad, kwargs, match", [
+    (np.zeros((60, 600)), {}, r"real \(N, H, W\)"),
+    (np.zeros((1, 60, 600), dtype=complex), {}, r"real \(N, H, W\)"),
+    (np.zeros((0, 60, 600)), {}, r"real \(N, H, W\)"),
+    (np.zeros((1, 60, 600)), {"n_bands": 61}, "n_bands must be an integer in 1..60"),
+    (np.zeros((1, 60, 600)), {"n_bands": 0}, "n_bands must be an integer"),
+    (np.zeros((1, 60, 600)), {"n_bins": True}, "n_bins must be an integer"),
+    (np.zeros((1, 60, 2)), {}, "at least 3 columns"),
+])
+def test_bad_input(bad, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        hog_features(bad, **kwargs)
