@@ -366,3 +366,24 @@ def test_error_vs_conditions_in_panels_with_intervals(rng):
     assert left.get_ylabel() == "mean localization error [m]" and right.get_xlabel().startswith("training conditions")
     assert [t.get_text() for t in right.get_legend().get_texts()][:3] == panels[1][1]
     _done(fig)
+
+
+def test_figure_problems_names_what_a_reader_would_miss():
+    import matplotlib.pyplot as plt
+
+    fig, (a, b, c) = plt.subplots(1, 3, sharey=True)
+    a.plot([0, 1], [0, 1], label="one")
+    a.plot([0, 1], [1, 0], label="two")
+    b.bar(["fog", "snow"], [1.0, 2.0])  # named categories label the x axis
+    c.imshow(np.zeros((4, 4)))  # a picture needs no axis labels
+    problems = plotting.figure_problems(fig)
+    assert problems == ["no title", "panel 0: no x label", "panel 0: no y label",
+                        "panel 0: 2 named lines and no key", "panel 1: no y label"]
+    fig.suptitle("errors")
+    a.set_xlabel("n")
+    a.set_ylabel("error [m]")  # shared: labels panel 1's y axis too
+    a.legend()
+    assert plotting.figure_problems(fig) == []
+    fig.colorbar(c.images[0], ax=c)
+    assert plotting.figure_problems(fig) == ["panel 3: a colour bar without a label"]
+    plt.close(fig)

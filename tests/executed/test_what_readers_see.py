@@ -40,6 +40,35 @@ def test_every_saved_figure_is_shown(executed, name):
             f"{name}: a cell saves {n_saved} figure(s) but shows {len(_outputs(c, 'image/png'))}:\n{c.source[:200]}"
 
 
+def _profile(nb) -> str:
+    """The profile an executed copy ran with: papermill's injected parameters, else the defaults."""
+    for tag in ("injected-parameters", "parameters"):
+        for c in nb.cells:
+            if tag in c.get("metadata", {}).get("tags", []):
+                m = re.search(r"^profile\s*(?::\s*str)?\s*=\s*[\"'](\w+)[\"']", c.source, re.M)
+                if m:
+                    return m.group(1)
+    raise AssertionError("no profile in the executed notebook's parameters")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_saved_figure_has_a_title_labelled_axes_and_a_key(executed, name):
+    """What sfaloc.artefact.plotting.figure_problems found in each figure the notebook saved
+    (kept in its provenance file when it saved them): nothing."""
+    import json
+
+    from sfaloc.paths import figures_dir
+
+    nb = nbformat.read(executed / name, as_version=4)
+    if not any(c.cell_type == "code" and "save_figure(" in c.source for c in nb.cells):
+        return
+    prov = figures_dir(_profile(nb)) / f"provenance-{name[:-len('.ipynb')]}.json"
+    assert prov.is_file(), f"{name}: saves figures but {prov} is missing"
+    problems = json.loads(prov.read_text()).get("figure_problems")
+    assert problems is not None, f"{prov} does not say what its figures lack (written by older code: run it again)"
+    assert not problems, f"{name}: figures a reader cannot read: {problems}"
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_tables_are_rendered_and_no_warning_box(executed, name):
     nb = nbformat.read(executed / name, as_version=4)

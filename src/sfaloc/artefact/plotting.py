@@ -185,11 +185,62 @@ def _record(paths: list[Path], profile: str) -> None:
     atomic.write_json(_folder(profile) / f"provenance-{_CONTEXT['notebook']}.json", public)
 
 
+def _has_text_ticks(axis) -> bool:
+    """Whether an axis is labelled by its ticks (names of categories, dates), not by numbers."""
+    texts = [t.get_text().replace("\u2212", "-") for t in axis.get_ticklabels() if t.get_text()]
+    return any(not _is_number(t) for t in texts)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def figure_problems(fig: "plt.Figure") -> list[str]:
+    """What a reader would miss in ``fig``: a title (the figure's or its panels'), the axis labels
+    of every panel that plots data, and a key where a panel draws several named lines.
+
+    A panel that shows a picture (``imshow``: a panorama, a top view) needs no axis labels; an
+    axis labelled by its ticks' names (methods, dates) or shared with a labelled panel's counts as
+    labelled; a colour bar needs a label. Returns one text per problem (empty: none)."""
+    out = []
+    titled = fig._suptitle is not None and fig._suptitle.get_text()
+    titled = titled or any(a.get_title(loc) for a in fig.axes for loc in ("left", "center", "right"))
+    if not titled:
+        out.append("no title")
+    figure_legend = bool(fig.legends)
+    for i, ax in enumerate(fig.axes):
+        if not ax.get_visible() or not ax.axison:
+            continue
+        name = f"panel {i}" + (f" ({ax.get_title()})" if ax.get_title() else "")
+        if hasattr(ax, "_colorbar"):
+            if not (ax.get_ylabel() or ax.get_xlabel()):
+                out.append(f"{name}: a colour bar without a label")
+            continue
+        if ax.images or not (ax.lines or ax.collections or ax.patches):
+            continue  # a picture, or an empty panel
+        for which, label, axis, shared in (("x", ax.get_xlabel(), ax.xaxis, ax.get_shared_x_axes()),
+                                           ("y", ax.get_ylabel(), ax.yaxis, ax.get_shared_y_axes())):
+            get = ax.__class__.get_xlabel if which == "x" else ax.__class__.get_ylabel
+            if label or _has_text_ticks(axis) or any(get(o) for o in shared.get_siblings(ax) if o is not ax):
+                continue
+            out.append(f"{name}: no {which} label")
+        named = [a for a in list(ax.lines) + list(ax.collections) if not str(a.get_label()).startswith("_")]
+        if len(named) > 1 and ax.get_legend() is None and not figure_legend:
+            out.append(f"{name}: {len(named)} named lines and no key")
+    return out
+
+
 def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
     """Save ``fig`` as ``<name>.png`` and ``<name>.pdf`` in the profile's figures folder.
 
     ``name`` should say what the figure shows and start with the notebook number, e.g.
-    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths.
+    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths. What a
+    reader would miss in it (:func:`figure_problems`) is kept in the notebook's provenance file
+    (``figure_problems``: empty when nothing), which the reader checks read (``tests/executed``).
     """
     os.environ.setdefault("SOURCE_DATE_EPOCH", "1572825600")
     out = _folder(profile)
@@ -199,6 +250,12 @@ def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
         with atomic.atomic_path(path) as tmp:
             fig.savefig(tmp, metadata=meta, bbox_inches="tight")
         paths.append(path)
+    if _CONTEXT:
+        kept = _CONTEXT.setdefault("figure_problems", {})
+        kept.pop(name, None)
+        problems = figure_problems(fig)
+        if problems:
+            kept[name] = problems
     _record(paths, profile)
     return paths
 

@@ -206,6 +206,13 @@ def reset_bpy(bpy, tempdir: str | None = None) -> None:
 
 def configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     """Cycles on the CPU, fixed seed, denoised, few bounces, 8-bit RGB PNG output."""
+    # Choosing the denoiser makes Cycles probe its devices and print a harmless "CUEW
+    # initialization failed" (no CUDA here: Cycles renders on the CPU) past Python, on fd 2.
+    with quiet():
+        _configure_cycles(sc, spp, seed, threads)
+
+
+def _configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     sc.render.engine = "CYCLES"
     cy = sc.cycles
     cy.device = "CPU"
