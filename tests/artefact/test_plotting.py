@@ -377,8 +377,9 @@ def test_figure_problems_names_what_a_reader_would_miss():
     b.bar(["fog", "snow"], [1.0, 2.0])  # named categories label the x axis
     c.imshow(np.zeros((4, 4)))  # a picture needs no axis labels
     problems = plotting.figure_problems(fig)
+    # panel 1's y axis shows no scale of its own (shared: panel 0's gives it)
     assert problems == ["no title", "panel 0: no x label", "panel 0: no y label",
-                        "panel 0: 2 named lines and no key", "panel 1: no y label"]
+                        "panel 0: 2 named lines and no key"]
     fig.suptitle("errors")
     a.set_xlabel("n")
     a.set_ylabel("error [m]")  # shared: labels panel 1's y axis too
@@ -387,3 +388,31 @@ def test_figure_problems_names_what_a_reader_would_miss():
     fig.colorbar(c.images[0], ax=c)
     assert plotting.figure_problems(fig) == ["panel 3: a colour bar without a label"]
     plt.close(fig)
+    # a key in one panel serves the others that draw the same named lines; one it lacks does not
+    fig, (a, b) = plt.subplots(1, 2)
+    fig.suptitle("t")
+    for ax in (a, b):
+        ax.plot([0, 1], label="true")
+        ax.plot([1, 0], label="predicted")
+        ax.set(xlabel="x [m]", ylabel="y [m]")
+    a.legend()
+    assert plotting.figure_problems(fig) == []
+    b.plot([0, 0], label="other")
+    assert plotting.figure_problems(fig) == ["panel 1: 3 named lines and no key"]
+    plt.close(fig)
+
+
+def test_a_wide_table_is_shown_in_parts_with_its_key_columns_and_pairs_together():
+    cols = ["method", "n"] + [f"{m} {s}" for m in "abcdefg" for s in ("mean_m", "ci95_m")]
+    rows = [["x", "1"] + [str(i) for i in range(14)], ["x", "2"] + [str(10 + i) for i in range(14)]]
+    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n" + "".join(
+        "| " + " | ".join(r) + " |\n" for r in rows)
+    parts = [p for p in plotting.split_wide(md, max_columns=7).split("\n\n") if p.startswith("|")]
+    headers = [plotting._cells(p.split("\n")[0]) for p in parts]
+    # "method" alone does not tell the rows apart: "method, n" are the key, first in every part
+    assert all(h[:2] == ["method", "n"] for h in headers)
+    assert [h[2:] for h in headers] == [cols[2:6], cols[6:10], cols[10:14], cols[14:16]]
+    assert "*Columns 3-6 of 16 (with the first 2)*" in plotting.split_wide(md, max_columns=7)
+    assert plotting._cells(parts[-1].split("\n")[2]) == ["x", "1", "12", "13"]
+    narrow = "| a | b |\n|---|---|\n| 1 | 2 |\n"
+    assert plotting.split_wide(narrow) == narrow

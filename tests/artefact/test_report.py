@@ -81,9 +81,15 @@ def test_c1_needs_the_interval_below_a_quarter_of_chance_and_names_the_map():
     verdict, evidence = claims(s)["C1"]
     assert verdict == "supported"
     assert "against the raw map (nn-fourier, 0.50 m)" in evidence and "nn-fourier better" in evidence
-    # the strongest baseline is named where it was run
+    # the selected maps are named where they were run, each of them (and then not the raw map)
     s = summary({1: 6.0, 9: 1.0}, concat=2.5, extra={"nn-fourier": {9: 0.5}, "nn-fourier-selected": {9: 0.3}})
-    assert "against the strongest map (nn-fourier-selected, 0.30 m)" in claims(s)["C1"][1]
+    assert "against the selected Fourier map (nn-fourier-selected, 0.30 m)" in claims(s)["C1"][1]
+    s = summary({1: 6.0, 9: 1.0}, concat=2.5, extra={"nn-fourier": {9: 0.5}, "nn-fourier-selected": {9: 0.3},
+                                                      "nn-hog-selected": {9: 0.2}})
+    evidence = claims(s)["C1"][1]
+    assert "against the selected Fourier map (nn-fourier-selected, 0.30 m)" in evidence
+    assert "against the selected gradient-histogram map (nn-hog-selected, 0.20 m)" in evidence
+    assert "raw map" not in evidence
     assert verdicts(summary({1: 6.0, 9: 7.5}))["C1"] == "not supported"
 
 
@@ -182,6 +188,8 @@ def make_build(tmp_path):
         v4.new_markdown_cell("## The method, step by step\n\nBack to [the start](00-first.ipynb)."),
         v4.new_code_cell("1 + 1", execution_count=1, outputs=[v4.new_output("execute_result", data={"text/plain": "2"},
                                                                            execution_count=1)]),
+        v4.new_code_cell('save_figure(fig, "fig-01-dataset-overview", profile)\nsave_table(rows, "table-01-conditions", profile)',
+                         execution_count=2),
     ])
     nbformat.write(first, build / "00-first.ipynb")
     nbformat.write(second, build / "01-data.ipynb")
@@ -252,6 +260,11 @@ def test_report_is_self_contained_and_links_resolve(tmp_path):
     assert listing.find("table") is not None and listing.find("a", href="figures/table-01-conditions.csv")
     assert (folder / "figures" / "results-06-incremental.json").is_file()
     assert (figures / "claims.md").is_file() and (folder / "figures" / "claims.md").is_file()
+    # each figure and table links to the cell that made it (the loop above checked that the anchors exist)
+    made = [a["href"] for a in listing.find_all("a") if a.get_text() == "the cell that made it"]
+    cell = "01-data.html#cell-id=" + nbformat.read(build / "01-data.ipynb", as_version=4).cells[3].id
+    assert made == [cell, cell]
+    assert soup.find("figcaption").find("a")["href"] == cell  # the index's key figure too
     assert check_report(folder) == []
 
 

@@ -42,10 +42,13 @@ LOCALIZES_FRACTION = 0.25
 #: (notebook 06's rows of these names).
 C2_CONTROL = ("fourier-position n=1, unseen condition (between poses)",
               "fourier-position n=1, same condition (between poses)")
-#: The baselines the claims name: the strongest first (the map with its settings chosen on the
-#: training conditions), then the raw map (one nearest view on raw Fourier magnitudes); a claim
-#: quotes the first of them that was run.
-BASELINES = ("nn-fourier-selected", "nn-fourier")
+#: The baselines the claims name: the maps whose settings are chosen on the training conditions
+#: (on Fourier magnitudes, and on gradient histograms), each quoted where it was run; neither is
+#: called the strongest before the run (the tables show which errs less). The raw map (one
+#: nearest view on raw Fourier magnitudes) only where neither selected map was run.
+SELECTED_MAPS = {"nn-fourier-selected": "the selected Fourier map", "nn-hog-selected": "the selected gradient-histogram map"}
+RAW_MAP = "nn-fourier"
+BASELINES = (*SELECTED_MAPS, RAW_MAP)
 
 
 def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
@@ -75,23 +78,28 @@ def _localizes(iv, chance: float) -> str:
     return "yes" if iv[2] < LOCALIZES_FRACTION * chance else "partly" if iv[2] < chance else "no"
 
 
-def _baseline(s: IncrementalSummary, n: int) -> str | None:
-    """The strongest of :data:`BASELINES` run at ``n``, or None."""
-    return next((b for b in BASELINES if s.split_values(b, n)), None)
+def _baselines(s: IncrementalSummary, n: int) -> list[str]:
+    """The baselines a claim at ``n`` is measured against: every selected map run there, else the
+    raw map if it was (:data:`BASELINES`)."""
+    run = [b for b in SELECTED_MAPS if s.split_values(b, n)]
+    return run or [b for b in (RAW_MAP,) if s.split_values(b, n)]
 
 
 def _baseline_text(s: IncrementalSummary, method: str, n: int) -> str:
-    """``"; against the strongest map (nn-fourier-selected, ...): difference ..."`` on the splits
-    both ran, or ``""``."""
-    base = _baseline(s, n)
-    a, b = s.split_values(method, n), s.split_values(base, n) if base else {}
-    reps = sorted(set(a) & set(b))
-    if not reps:
-        return ""
+    """``"; against the selected Fourier map (nn-fourier-selected, ... m): difference ..."``, one
+    such part per baseline of :func:`_baselines`, each on the splits both ran; ``""`` if none."""
     margin = next((c["margin_m"] for c in s.comparisons if "margin_m" in c), DEFAULT_MARGIN_M)  # the profile's
-    row = paired_comparison(method, base, [a[r] for r in reps], [b[r] for r in reps], n, margin_m=margin)
-    which = "the strongest map" if base == BASELINES[0] else "the raw map"
-    return f"; against {which} ({base}, {row['mean_b_m']:.2f} m): {describe(row)}"
+    out = ""
+    a = s.split_values(method, n)
+    for base in _baselines(s, n):
+        b = s.split_values(base, n)
+        reps = sorted(set(a) & set(b))
+        if not reps:
+            continue
+        row = paired_comparison(method, base, [a[r] for r in reps], [b[r] for r in reps], n, margin_m=margin)
+        which = SELECTED_MAPS.get(base, "the raw map")
+        out += f"; against {which} ({base}, {row['mean_b_m']:.2f} m): {describe(row)}"
+    return out
 
 
 _VERDICT = {"yes": "supported", "partly": "partly supported", "no": "not supported"}
@@ -160,12 +168,16 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
         best_ro = min(ours, key=lambda k: ours[k][0]) if ours else None
         if best_ro is not None:
             ev += f"; with our {best_ro} readout {_fmt(ours[best_ro])}"
-            base = _baseline(s, hn)
-            a, b = s.split_values(f"hierarchical-position+{best_ro}", hn), s.split_values(base, hn) if base else {}
-            reps = sorted(set(a) & set(b))
-            if reps and np.mean([b[r] for r in reps]) > 0:
-                ratio = np.mean([a[r] for r in reps]) / np.mean([b[r] for r in reps])
-                ev += f" ({ratio:.1f}x the error of {base} on the same {len(reps)} splits)"
+            a = s.split_values(f"hierarchical-position+{best_ro}", hn)
+            ratios = []
+            for base in _baselines(s, hn):
+                b = s.split_values(base, hn)
+                reps = sorted(set(a) & set(b))
+                if reps and np.mean([b[r] for r in reps]) > 0:
+                    ratio = np.mean([a[r] for r in reps]) / np.mean([b[r] for r in reps])
+                    ratios.append(f"{ratio:.1f}x the error of {base} on the same {len(reps)} splits")
+            if ratios:
+                ev += f" ({'; '.join(ratios)})"
         if _localizes(hp, chance) == "yes":
             verdict = "supported"
         elif best_ro is not None and _localizes(ours[best_ro], chance) == "yes":
@@ -228,8 +240,9 @@ RULES = (f"Rules, fixed before any run: intervals are 95 % Student-t intervals o
          f"below {LOCALIZES_FRACTION:g} x chance (below chance only: partly). C2: the unseen condition against "
          f"held-out poses of the training condition. C3: reordered better than concatenated at the largest n "
          f"and an error slope over n whose interval is below zero (one of the two: partly). C5: both time ratios "
-         f"above 10, on x86. Every comparison names its baseline ({BASELINES[0]}: the nearest-neighbour map with "
-         f"its settings chosen on the training conditions, the strongest; {BASELINES[1]}: the raw map).")
+         f"above 10, on x86. Every comparison names its baselines (the nearest-neighbour maps with their settings "
+         f"chosen on the training conditions: {' and '.join(SELECTED_MAPS)}; {RAW_MAP}, the raw map, only where "
+         f"neither was run).")
 
 
 #: How a damaged result file is remade.

@@ -17,7 +17,7 @@ METHODS = {
     "nn-fourier": "a baseline with no learning: the position of the training view nearest in Fourier features "
                   "(the raw map)",
     "nn-fourier-selected": "the same map with its neighbours and a brightness normalisation chosen on the "
-                           "training conditions (the strongest baseline)",
+                           "training conditions",
     "nn-hog-selected": "the same selected map on a descriptor with no learned weights: histograms of gradient "
                        "orientations in horizontal bands of the panorama (its number of bands chosen too)",
     "pca-fourier": "PCA of the Fourier features to as many outputs as SFA has, with the same readout: is "

@@ -6,6 +6,7 @@ import json
 import io
 import math
 import os
+import re
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -203,15 +204,18 @@ def figure_problems(fig: "plt.Figure") -> list[str]:
     """What a reader would miss in ``fig``: a title (the figure's or its panels'), the axis labels
     of every panel that plots data, and a key where a panel draws several named lines.
 
-    A panel that shows a picture (``imshow``: a panorama, a top view) needs no axis labels; an
-    axis labelled by its ticks' names (methods, dates) or shared with a labelled panel's counts as
-    labelled; a colour bar needs a label. Returns one text per problem (empty: none)."""
+    A panel that shows a picture (``imshow``: a panorama, a top view) needs no axis labels, nor
+    does an axis without a scale (no tick labels: a diagram); an axis labelled by its ticks' names
+    (methods, dates) or shared with a labelled panel's counts as labelled; a key anywhere in the
+    figure serves every panel whose named lines it lists; a colour bar needs a label. Returns one
+    text per problem (empty: none)."""
     out = []
     titled = fig._suptitle is not None and fig._suptitle.get_text()
     titled = titled or any(a.get_title(loc) for a in fig.axes for loc in ("left", "center", "right"))
     if not titled:
         out.append("no title")
-    figure_legend = bool(fig.legends)
+    keyed = {t.get_text() for leg in list(fig.legends) + [a.get_legend() for a in fig.axes] if leg is not None
+             for t in leg.get_texts()}
     for i, ax in enumerate(fig.axes):
         if not ax.get_visible() or not ax.axison:
             continue
@@ -227,9 +231,12 @@ def figure_problems(fig: "plt.Figure") -> list[str]:
             get = ax.__class__.get_xlabel if which == "x" else ax.__class__.get_ylabel
             if label or _has_text_ticks(axis) or any(get(o) for o in shared.get_siblings(ax) if o is not ax):
                 continue
+            if not len(axis.get_ticklocs()) or not any(t.get_visible() and t.get_text() for t in axis.get_ticklabels()):
+                continue  # no scale on it (a diagram, or a small multiple whose scale a neighbour gives)
             out.append(f"{name}: no {which} label")
-        named = [a for a in list(ax.lines) + list(ax.collections) if not str(a.get_label()).startswith("_")]
-        if len(named) > 1 and ax.get_legend() is None and not figure_legend:
+        named = {str(a.get_label()) for a in list(ax.lines) + list(ax.collections)
+                 if not str(a.get_label()).startswith("_")}
+        if len(named) > 1 and not named <= keyed:
             out.append(f"{name}: {len(named)} named lines and no key")
     return out
 
@@ -298,8 +305,47 @@ def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{
     paths = [atomic.write_text(out / f"{name}.csv", buf.getvalue()), atomic.write_text(out / f"{name}.md", md)]
     _record(paths, profile)
     if show:
-        show_markdown(md)
+        show_markdown(split_wide(md))
     return paths
+
+
+#: A table wider than this many columns is shown in parts (the file keeps it whole).
+WIDE_COLUMNS = 10
+
+
+def _cells(line: str) -> list[str]:
+    """The cells of one Markdown table row (an escaped ``\\|`` stays inside its cell)."""
+    parts = re.split(r"(?<!\\)\|", line.strip())
+    return [c.strip() for c in parts[1:-1]]
+
+
+def split_wide(md: str, max_columns: int = WIDE_COLUMNS) -> str:
+    """``md`` (a Markdown table, as :func:`save_table` writes it) for reading: a table of more
+    than ``max_columns`` columns becomes several, each with the key columns first (the fewest
+    leading columns whose values tell the rows apart, at most 3) and the next ``max_columns - key``
+    of the others (an even number of them when the others are, so that a mean and its interval stay
+    side by side), each part saying which columns it shows. Anything else is returned as it is."""
+    lines = md.strip("\n").split("\n")
+    if len(lines) < 3 or not all(ln.startswith("|") for ln in lines):
+        return md
+    rows = [_cells(ln) for ln in [lines[0]] + lines[2:]]
+    width = len(rows[0])
+    if width <= max_columns or any(len(r) != width for r in rows):
+        return md
+    body = rows[1:]
+    key = next((k for k in (1, 2, 3) if len({tuple(r[:k]) for r in body}) == len(body)), 1)
+    step = max(1, max_columns - key)
+    if (width - key) % 2 == 0 and step > 1:
+        step -= step % 2  # columns that come in pairs (a mean and its interval) stay together
+    parts = []
+    for start in range(key, width, step):
+        cols = list(range(key)) + list(range(start, min(start + step, width)))
+        head = "*Columns " + f"{start + 1}-{min(start + step, width)} of {width}" + (
+            f" (with the first {key})*" if key > 1 else " (with the first)*")
+        table = ["| " + " | ".join(r[c] for c in cols) + " |" for r in rows]
+        table.insert(1, "|" + "---|" * len(cols))
+        parts.append(head + "\n\n" + "\n".join(table))
+    return "\n\n".join(parts) + "\n"
 
 
 def show_markdown(text: str) -> None:
@@ -368,7 +414,8 @@ def distance_histograms(neighbours: np.ndarray, other_condition: np.ndarray, spa
     bins = np.linspace(0, max(neighbours.max(), other_condition.max()), 40)
     ax.hist(neighbours, bins, alpha=0.6, label=f"neighbouring poses ({spacing:.2f} m)")
     ax.hist(other_condition, bins, alpha=0.6, label="same pose, other condition")
-    ax.set(xlabel="Fourier feature distance", ylabel="pairs"); ax.legend()
+    ax.set(xlabel="Fourier feature distance", ylabel="pairs",
+           title="Neighbouring places under one condition vs one place under two"); ax.legend()
     return fig
 
 
@@ -397,6 +444,7 @@ def linear_vs_quadratic_sfa(t: np.ndarray, y_linear: np.ndarray, y_quadratic: np
         sign = np.sign(np.corrcoef(y, np.sin(t))[0, 1])
         a.plot(t, sign * np.sqrt(2) * np.sin(t), "k--", lw=0.8, label=r"$\sqrt{2}\,\sin t$")
         a.set_xlabel("t")
+    ax[0].set_ylabel("output (unit variance)")
     ax[1].legend(loc="upper right")
     fig.tight_layout()
     return fig
@@ -526,7 +574,8 @@ def heading_invariance(distance_m: np.ndarray, place_distance: np.ndarray, headi
     fig, ax = plt.subplots(figsize=(5.5, 3.2))
     ax.plot(distance_m, place_distance, ".", ms=4, label="route images vs the place (route heading)")
     ax.plot(np.zeros(len(heading_distance)), heading_distance, "r_", ms=14, mew=2, label="same place, other headings")
-    ax.set(xlabel="distance from the place [m]", ylabel="Fourier feature distance", xlim=(-0.3, None))
+    ax.set(xlabel="distance from the place [m]", ylabel="Fourier feature distance", xlim=(-0.3, None),
+           title="One place at other headings, against other places")
     ax.legend(fontsize=7)
     return fig
 
@@ -584,7 +633,8 @@ def position_vs_orientation(fractions: Mapping[int, tuple]) -> "plt.Figure":
         j = np.arange(1, len(pv) + 1) + (k - (len(fractions) - 1) / 2) * w
         ax.bar(j, pv, w, label=f"position, rotations {rot}", color=f"C{2 * k}")
         ax.bar(j, ov, w, bottom=pv, label=f"orientation, rotations {rot}", color=f"C{2 * k + 1}")
-    ax.set(xlabel="output j", ylabel="variance fraction", ylim=(0, 1.05))
+    ax.set(xlabel="output j", ylabel="variance fraction", ylim=(0, 1.05),
+           title="Variance of each output explained by position and by orientation")
     ax.legend(fontsize=7)
     return fig
 
@@ -984,6 +1034,7 @@ def output_space(outputs: np.ndarray, arc: np.ndarray, pairs=((0, 1), (0, 2), (1
     for ax, (a, b) in zip(axes[0], pairs):
         sc = ax.scatter(outputs[:, a], outputs[:, b], c=arc, cmap="twilight", s=2, vmin=0, vmax=1)
         ax.set(xlabel=f"s{a + 1}", ylabel=f"s{b + 1}", aspect="equal")
+    fig.suptitle("The training views' slow outputs, coloured by their place along the route")
     fig.colorbar(sc, ax=axes.ravel().tolist(), label="place along the route (fraction of the loop)", shrink=0.8)
     return fig
 
@@ -1043,6 +1094,7 @@ def in_sample_vs_unseen(rows: Sequence[Mapping], reference: float | None = None)
     ax.set_xscale("log")
     ax.set_xlim(left=floor / 1.5)
     ax.set_xlabel("mean localization error [m] (log scale; below 1 mm drawn at 1 mm)")
+    ax.set_title("Error on the model's own training images and on the unseen condition")
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return fig

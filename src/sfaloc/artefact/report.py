@@ -89,6 +89,8 @@ def mathjax_files() -> list[tuple[Path, str]]:
     return out
 
 
+#: A figure's or table's name written in a cell (what it saves): the cell a caption links to.
+_MADE = re.compile(r"""["']((?:fig|table)-\d\d-[A-Za-z0-9_-]+)["']""")
 _NB_LINK = re.compile(r'(href=")(\d\d-[^"#/]*)\.ipynb((?:#[^"]*)?")')
 
 
@@ -112,7 +114,9 @@ def page_meta(figures: Path, stem: str, profile: str) -> str:
 def _notebook_pages(notebooks: list[Path], nbs: list, figures: Path | None = None, profile: str = "") -> list[dict]:
     """Render every executed notebook (``nbs``, read from ``notebooks``) as the HTML of
     ``report/NN-name.html``; returns, in order, each page's href, title, second-level sections
-    and ``html`` (written by :func:`build_report`). ValueError names a notebook nbconvert cannot render."""
+    and ``html`` (written by :func:`build_report`), and ``made``: each figure or table name a cell
+    writes literally -> that cell's anchor on the page (``cell-id=<id>``, nbconvert's). ValueError
+    names a notebook nbconvert cannot render."""
     from nbconvert import HTMLExporter
 
     exporter = HTMLExporter(template_name="lab")
@@ -134,8 +138,13 @@ def _notebook_pages(notebooks: list[Path], nbs: list, figures: Path | None = Non
             raise ValueError(f"{shown(path)} cannot be rendered as HTML ({type(err).__name__}: "
                              f"{atomic.one_line(err)}); run the notebook again or delete it") from None
         body = _NB_LINK.sub(r"\1\2.html\3", body)
+        made = {}
+        for c in nb.cells:
+            if c.cell_type == "code" and c.get("id") and f'id="cell-id={c.id}"' in body:
+                for m in _MADE.finditer(c.source):
+                    made.setdefault(m.group(1), f"cell-id={c.id}")
         pages.append({"stem": path.stem, "href": f"{path.stem}.html", "title": titles[i], "sections": _sections(body),
-                      "html": body})
+                      "html": body, "made": made})
     return pages
 
 
@@ -168,6 +177,14 @@ def _figure_files(figures: Path, report: Path, pages: list[dict]) -> dict:
         m = re.match(r"(?:fig|table|results|provenance)-(\d\d)", name)
         return by_number.get(m.group(1)) if m else None
 
+    def cell(name: str):
+        """The link to the cell that made ``name`` (None: a name the cell builds, not writes)."""
+        page = notebook(name)
+        anchor = page.get("made", {}).get(name) if page else None
+        return f"{page['href']}#{anchor}" if anchor else None
+
+    from sfaloc.artefact.plotting import split_wide
+
     out = report / "figures"
     figs, tables, files = [], [], []
     for png in sorted(figures.glob("*.png")):
@@ -176,7 +193,8 @@ def _figure_files(figures: Path, report: Path, pages: list[dict]) -> dict:
         if pdf.exists():
             atomic.copy_file(pdf, out / pdf.name)
         figs.append({"name": png.stem, "id": png.stem, "src": f"figures/{png.name}",
-                     "pdf": f"figures/{pdf.name}" if pdf.exists() else None, "notebook": notebook(png.stem)})
+                     "pdf": f"figures/{pdf.name}" if pdf.exists() else None, "notebook": notebook(png.stem),
+                     "cell": cell(png.stem)})
     for md in sorted(figures.glob("*.md")):
         if md.name in ("README.md", "claims.md"):
             continue
@@ -186,8 +204,10 @@ def _figure_files(figures: Path, report: Path, pages: list[dict]) -> dict:
             atomic.copy_file(csv, out / csv.name)
         text = md.read_text(encoding="utf-8")
         rows = max(0, sum(line.startswith("|") for line in text.splitlines()) - 2)
-        tables.append({"name": md.stem, "id": md.stem, "src": f"figures/{md.name}", "html": _md_to_html(text), "rows": rows,
-                       "csv": f"figures/{csv.name}" if csv.exists() else None, "notebook": notebook(md.stem)})
+        tables.append({"name": md.stem, "id": md.stem, "src": f"figures/{md.name}", "html": _md_to_html(split_wide(text)),
+                       "rows": rows,
+                       "csv": f"figures/{csv.name}" if csv.exists() else None, "notebook": notebook(md.stem),
+                       "cell": cell(md.stem)})
     listed = {p.name for p in figures.glob("*.png")} | {p.with_suffix(".pdf").name for p in figures.glob("*.png")}
     listed |= {p.name for p in figures.glob("*.md")} | {p.with_suffix(".csv").name for p in figures.glob("*.md")}
     for f in sorted(figures.iterdir()):

@@ -158,7 +158,7 @@ executed notebooks from <code>{{ build }}</code>, figures and tables from <code>
 {%- for f in key_figures %}
 <figure>
 <a href="{{ f.src }}"><img src="{{ f.src }}" alt="{{ f.name }}"></a>
-<figcaption>{{ f.caption }}{% if f.notebook %} (<a href="{{ f.notebook.href }}">{{ f.notebook.title }}</a>){% endif %}</figcaption>
+<figcaption>{{ f.caption }}{% if f.notebook %} (<a href="{{ f.cell or f.notebook.href }}">{{ f.notebook.title }}{% if f.cell %}, the cell that made it{% endif %}</a>){% endif %}</figcaption>
 </figure>
 {%- else %}
 <p>No key figure has been produced yet.</p>
@@ -190,7 +190,7 @@ that wrote it (<code>fig-06-…</code>: notebook 06). Click a figure for its ful
 {%- for f in g.figs %}
 <figure id="{{ f.id }}">
 <a href="{{ f.src }}"><img src="{{ f.src }}" alt="{{ f.name }}" loading="lazy"></a>
-<figcaption><code>{{ f.name }}</code> &middot; <a href="{{ f.src }}">PNG</a>{% if f.pdf %} &middot; <a href="{{ f.pdf }}">PDF</a>{% endif %}</figcaption>
+<figcaption><code>{{ f.name }}</code> &middot; <a href="{{ f.src }}">PNG</a>{% if f.pdf %} &middot; <a href="{{ f.pdf }}">PDF</a>{% endif %}{% if f.cell %} &middot; <a href="{{ f.cell }}">the cell that made it</a>{% endif %}</figcaption>
 </figure>
 {%- endfor %}
 {%- for t in g.tables %}
@@ -204,7 +204,7 @@ that wrote it (<code>fig-06-…</code>: notebook 06). Click a figure for its ful
 {%- if t.rows > 15 %}
 </details>
 {%- endif %}
-<p class="meta">{% if t.csv %}<a href="{{ t.csv }}">CSV</a> &middot; {% endif %}<a href="{{ t.src }}">Markdown</a></p>
+<p class="meta">{% if t.csv %}<a href="{{ t.csv }}">CSV</a> &middot; {% endif %}<a href="{{ t.src }}">Markdown</a>{% if t.cell %} &middot; <a href="{{ t.cell }}">the cell that made it</a>{% endif %}</p>
 {%- endfor %}
 {%- endfor %}
 

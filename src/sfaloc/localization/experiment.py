@@ -21,7 +21,7 @@ Methods (see :data:`METHODS`):
                             (the raw map: 1 neighbour, raw magnitudes).
 - ``nn-fourier-selected``   the same map with its neighbours and its feature normalisation
                             chosen on the training conditions (:mod:`sfaloc.localization.selection`):
-                            the strongest baseline.
+                            the selected Fourier map.
 - ``nn-hog-selected``       the same selected map on another descriptor, with no learned weights:
                             gradient histograms in horizontal bands of the panorama
                             (:mod:`sfaloc.localization.hog`); its neighbours, normalisation and

@@ -2,10 +2,10 @@
 bands of the panorama, the features of the map baseline ``nn-hog-selected``.
 
 Global-appearance descriptors of this kind are what omnidirectional place recognition used before
-learned features; Payá, Fernández and Reinoso (2014, Sensors 14(2), "Performance of
+learned features; Payá, Amorós, Fernández and Reinoso (2014, Sensors 14(2), "Performance of
 global-appearance descriptors in map building and localization using omnidirectional vision")
-compare them with the Fourier signature and find gradient histograms over horizontal cells of a
-panorama among the best for localization. Our reading of that idea (the code is ours):
+compare them with the Fourier signature for map building and localization, among them gradient
+histograms over horizontal cells of a panorama. Our reading of that idea (the code is ours):
 
 1. gradients of the grey panorama (``(H, W)`` uint8, rows = elevation, columns = azimuth):
    central differences, wrapped around in azimuth (the panorama is a closed ring) and

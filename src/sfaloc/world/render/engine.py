@@ -344,7 +344,9 @@ def cycles_capabilities() -> str:
     from sfaloc.paths import BUILD
 
     if "_cycles" in sys.modules:
-        return _capabilities_line(sys.modules["_cycles"].system_info())
+        with quiet():  # asking probes the GPU libraries, which print their absence past Python
+            info = sys.modules["_cycles"].system_info()
+        return _capabilities_line(info)
     try:
         version = md.version("bpy")
     except md.PackageNotFoundError:
