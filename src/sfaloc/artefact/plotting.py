@@ -461,6 +461,7 @@ def hierarchy_diagram(cfg) -> "plt.Figure":
     H, W = cfg.image_shape
     ax = axes[0]
     ax.set_xlim(0, W); ax.set_ylim(H, 0); ax.set_aspect("equal")
+    ax.set(xlabel="azimuth [px]", ylabel="elevation [px]")
     ax.set_title(f"input panorama {W} x {H} px with layer-1 fields {cfg.fields[0][1]}x{cfg.fields[0][0]} px, "
                  f"stride {cfg.strides[0][1]}x{cfg.strides[0][0]} ({grids[0][1]} x {grids[0][0]} nodes)")
     (fh, fw), (sh, sw) = cfg.fields[0], cfg.strides[0]
