@@ -22,10 +22,11 @@ from sfaloc.world.dataset.spec import PANO_SHAPE, DatasetSpec
 #: ``--max-hours``.
 MAX_RENDER_HOURS = 24.0
 #: The process before its first view (Python, numpy, OpenCV, bpy and the garden scene in Blender):
-#: a tiny dataset's whole render peaks at ~410 MiB (ru_maxrss, 2026 development machine), but at
-#: 886 MiB the first time Blender runs in a fresh environment (a fresh clone's `make test`: its
-#: first render does one-time work the later ones skip). 1.25 GiB bounds both.
-PROCESS_BYTES = 1280 * 2 ** 20
+#: a tiny dataset's whole render peaks at ~410 MiB (ru_maxrss, 2026 development machine) on a quiet
+#: machine, but at 886 MiB and at 1375 MiB in two fresh clones' `make test` that ran beside a paper
+#: `make reproduce` (the same render run again on the quiet machine: 409 MiB): how far Blender's
+#: render memory peaks depends on the load. 2 GiB bounds every peak measured.
+PROCESS_BYTES = 2048 * 2 ** 20
 #: Cycles' render buffers and OpenImageDenoise's, per pixel of the omnidirectional image (float
 #: passes, the denoiser's albedo and normal images and its working copies).
 RENDER_BYTES_PER_PIXEL = 256
