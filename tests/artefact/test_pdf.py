@@ -72,3 +72,24 @@ def test_a_damaged_figure_is_named(report):
     with pytest.raises(ValueError, match="fig-06-error-vs-conditions.png is not a readable PNG.*notebook 06"):
         pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
     assert not (folder / "report.pdf").exists()
+
+
+def test_the_pdf_ends_with_the_repository_s_bibliography_and_cites_the_paper(report, monkeypatch, tmp_path):
+    import json
+
+    import typst
+
+    folder, _, claims = report
+    out = pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})  # Typst refuses a citation its .bib lacks
+    assert out.read_bytes().startswith(b"%PDF")
+    source = (folder / "report.typ").read_text()
+    assert f"@{pdf.PAPER_KEY}]" in source
+    assert (folder / "references.bib").read_text() == pdf.BIBLIOGRAPHY.read_text()
+    (bib,) = json.loads(typst.query(str(folder / "report.typ"), "bibliography", root=str(folder)))
+    assert bib["full"] is True and bib["title"]["text"] == "References"
+    # without its bibliography the PDF is not made, and the message says how to get it back
+    monkeypatch.setattr(pdf, "BIBLIOGRAPHY", tmp_path / "gone.bib")
+    (folder / "report.pdf").unlink()
+    with pytest.raises(ValueError, match="bibliography .* is missing; restore it"):
+        pdf.build_pdf(folder, claims, "t", "i", "p", {}, {})
+    assert not (folder / "report.pdf").exists()

@@ -22,6 +22,9 @@ KEY_TABLES = ("table-06-comparisons", "table-06-same-condition-control", "table-
               "table-09-error-summary", "table-09-comparisons", "table-10-readouts", "table-11-error-by-test-set")
 #: At most this many columns in a printed table (the key columns first; the file has them all).
 MAX_COLUMNS = 8
+#: The bibliography (BibTeX), printed at the end; the intro cites the reproduced paper by its key.
+BIBLIOGRAPHY = Path(__file__).resolve().parents[3] / "docs" / "references.bib"
+PAPER_KEY = "haris2019"
 def _referenced() -> list[str]:
     """Every figure and table some claim's evidence names, in order: the PDF refers to the ones its
     row of the evaluator's page names (one list, evaluation.ROWS)."""
@@ -105,7 +108,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
              '#set page(paper: "a4", margin: 1.8cm, numbering: "1")', '#set text(size: 10pt, font: "Libertinus Serif")',
              '#show raw: set text(font: "DejaVu Sans Mono")',
              '#set heading(numbering: "1.")', "#show link: underline",
-             f"#align(center, text(size: 16pt, strong({_s(title)})))", f"#par(justify: true)[#{_s(intro)}]",
+             f"#align(center, text(size: 16pt, strong({_s(title)})))", f"#par(justify: true)[#{_s(intro)} @{PAPER_KEY}]",
              f"#text(size: 8pt)[#{_s(provenance)}]", "#outline(depth: 1)", "= #\"The claims and their verdicts\"",
              f"#par[#{_s('Each claim is followed by its evidence: the figures and tables it rests on are referred to by number.')}]",
              _claims(claims_md), _glossary(), "= #\"Figures\""]
@@ -133,6 +136,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
     others = sorted(p.stem for p in figures.glob("table-*.md") if p.stem not in shown)
     if others:
         parts.append(f"#par[#{_s('Every other table is a file in figures/ (CSV and Markdown): ' + ', '.join(others) + '.')}]")
+    parts.append(f'#bibliography("{BIBLIOGRAPHY.name}", title: "References", full: true)')
     return "\n".join(parts) + "\n", pngs
 
 
@@ -152,6 +156,9 @@ def build_pdf(report: Path, claims_md: str, title: str, intro: str, provenance: 
             raise ValueError(f"{png.name} is not a readable PNG ({atomic.one_line(err)}); run notebook "
                              f"{png.stem[4:6]} again to write it") from None
     typ, pdf = report / "report.typ", report / "report.pdf"
+    if not BIBLIOGRAPHY.is_file():
+        raise ValueError(f"the bibliography {BIBLIOGRAPHY} is missing; restore it from the repository (git checkout -- docs/references.bib)")
+    atomic.copy_file(BIBLIOGRAPHY, report / BIBLIOGRAPHY.name)  # Typst reads files inside its root only
     atomic.write_text(typ, source)
     with atomic.atomic_path(pdf) as tmp:
         try:
