@@ -192,6 +192,20 @@ def test_no_typed_number_in_the_prose_of_a_result_document(doc):
     assert not found, "\n".join(found)
 
 
+@pytest.mark.parametrize("notebook", sorted(p.stem for p in (ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb")))
+def test_no_typed_number_in_a_notebook_s_prose(notebook):
+    """A notebook's text says what its cells compute and print; a number with a unit in its
+    Markdown would be a typed result, stale after the next run (the same check as the documents')."""
+    import nbformat
+
+    from sfaloc.artefact.prose import problems
+
+    nb = nbformat.read(ROOT / "notebooks" / f"{notebook}.ipynb", as_version=4)
+    found = [p for i, c in enumerate(nb.cells) if c.cell_type == "markdown"
+             for p in problems(c.source, ROOT / "reference" / "paper", ROOT, f"{notebook}, cell {i}")]
+    assert not found, "\n".join(found)
+
+
 def test_the_prose_check_catches_a_typed_and_a_stale_number(tmp_path):
     from sfaloc.artefact.prose import problems, refresh
 
