@@ -78,6 +78,22 @@ def _localizes(iv, chance: float) -> str:
     return "yes" if iv[2] < LOCALIZES_FRACTION * chance else "partly" if iv[2] < chance else "no"
 
 
+def _readouts_of(s: IncrementalSummary, base: str) -> list[tuple[str, str]]:
+    """``(row name, readout)`` of every row of ``s`` that is ``base`` with another readout than the
+    paper's (:func:`sfaloc.localization.methods.method_of`)."""
+    from sfaloc.localization.methods import method_of
+
+    out = []
+    for name in s.per_split_m:
+        try:
+            m = method_of(name)
+        except ValueError:
+            continue  # a row of no method (a control's label)
+        if m.base == base and m.readout != "linear":
+            out.append((name, m.readout))
+    return out
+
+
 def _baselines(s: IncrementalSummary, n: int) -> list[str]:
     """The baselines a claim at ``n`` is measured against: every selected map run there, else the
     raw map if it was (:data:`BASELINES`)."""
@@ -163,8 +179,8 @@ def _incremental_claims(s: IncrementalSummary) -> list[tuple[str, str, str]]:
         hp = _interval(s, "hierarchical-position", hn)
         ev = (f"hierarchical model on raw panoramas at n={hn}"
               f"{'' if hn == last else ' (the largest n it was run at)'}, the paper's linear readout: {_fmt(hp)}")
-        ours = {m.partition("+")[2]: _interval(s, m, hn) for m in s.per_split_m
-                if m.startswith("hierarchical-position+") and s.split_values(m, hn)}
+        ours = {ro: _interval(s, m, hn) for m, ro in _readouts_of(s, "hierarchical-position")
+                if s.split_values(m, hn)}
         best_ro = min(ours, key=lambda k: ours[k][0]) if ours else None
         if best_ro is not None:
             ev += f"; with our {best_ro} readout {_fmt(ours[best_ro])}"

@@ -39,6 +39,19 @@ METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1"
 READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "k"}  # black: C0-C9 are all taken
 
 
+def _base_and_paper(name: str) -> tuple[str, bool]:
+    """(the method without its readout, whether it is a paper model read out by the paper's
+    regression) of a row name (:func:`sfaloc.localization.methods.method_of`; a label that is no
+    method's name: itself, False)."""
+    from sfaloc.localization.methods import method_of
+
+    try:
+        m = method_of(name)
+    except ValueError:
+        return name, False
+    return m.base, m.is_paper_model
+
+
 def method_style(name: str) -> tuple[str, str]:
     """(colour, matplotlib format) of a method of the experiment, or of ``<method>+<readout>``."""
     if name in METHOD_STYLES:
@@ -1141,9 +1154,8 @@ def error_by_test_set(rows: Sequence[Mapping], methods: Sequence[str], chance: f
     fig, ax = plt.subplots(figsize=(8, 0.42 * len(sets) * max(1, k / 3) + 1.4))
     for j, m in enumerate(methods):
         vals = [next((r["mean_m"] for r in rows if r["test_set"] == s and r["method"] == m), np.nan) for s in sets]
-        base, _, readout = m.partition("+")
+        base, paper = _base_and_paper(m)
         col, _ = method_style(base)  # the model's colour; the paper's linear readout hatched, ours solid
-        paper = not readout and not m.startswith("nn")
         ax.barh(np.arange(len(sets)) - 0.4 + (j + 0.5) * h, np.maximum(vals, 0.01), h, color=col,
                 label=m + (" (the paper's readout)" if paper else ""), hatch="//" if paper else None,
                 edgecolor="white", lw=0.3)

@@ -7,27 +7,12 @@ regression -> predictions on the test recording -> errors — and caches its res
 parameters, the dataset's manifest checksum and the source of the modules involved). A figure
 notebook therefore re-runs in seconds, and a change of any input recomputes.
 
-Methods (see :data:`METHODS`):
-
-- ``fourier-position``      Fourier features + two-step SFA, trained on the paper's position-
-                            reordered sequence (Fig. 1). The paper's fast model.
-- ``fourier-concatenated``  the same model, recordings one after another (no reordering).
-- ``fourier-shuffled``      the same model, a random order (negative control).
-- ``hierarchical-position`` the 4-layer hierarchical SFA network on raw grey panoramas,
-                            position-reordered. The paper's raw-image model.
-- ``hierarchical-concatenated`` the network, no reordering.
-- ``nn-fourier``            nearest neighbour on the Fourier features ("Fourier signature"
-                            place recognition): the position of the most similar training view
-                            (the raw map: 1 neighbour, raw magnitudes).
-- ``nn-fourier-selected``   the same map with its neighbours and its feature normalisation
-                            chosen on the training conditions (:mod:`sfaloc.localization.selection`):
-                            the selected Fourier map.
-- ``nn-hog-selected``       the same selected map on another descriptor, with no learned weights:
-                            gradient histograms in horizontal bands of the panorama
-                            (:mod:`sfaloc.localization.hog`); its neighbours, normalisation and
-                            number of bands chosen as above.
-- ``pca-fourier``           PCA of the Fourier features to the same number of outputs + the
-                            same regression: is slowness needed at all?
+Methods: :data:`METHODS`, the names of :data:`sfaloc.localization.methods.METHODS`, where each
+one is declared as an object (what it trains, what it reads, the order of its training sequence,
+whether its settings are chosen, its readout); the report's legend says them in words
+(:mod:`sfaloc.artefact.glossary`). The paper's are ``fourier-position`` (Fourier features +
+two-step SFA on the position-reordered sequence) and ``hierarchical-position`` (the network on raw
+panoramas); the others are controls and baselines.
 """
 from __future__ import annotations
 
@@ -43,11 +28,11 @@ from sfaloc import atomic
 from sfaloc.cache import DAMAGED, closure_identity, code_identity, digest, discard_damaged
 from sfaloc.numerics import configuration_key
 from sfaloc.localization.analysis import incremental_splits
+from sfaloc.localization.methods import method_names, method_of
 from sfaloc.localization.readout import bounded_answers
 from sfaloc.paths import cache_dir
 
-METHODS = ("fourier-position", "fourier-concatenated", "fourier-shuffled", "hierarchical-position",
-           "hierarchical-concatenated", "nn-fourier", "nn-fourier-selected", "nn-hog-selected", "pca-fourier")
+METHODS = method_names()
 # What a cached result depends on in code is derived from the import graph (sfaloc.cache.import_closure),
 # not kept by hand: everything this module imports, and the dataset's own code (Dataset.odometry, whose
 # drift sweep draws through world/dataset/spec.py and world/trajectory.py). A trained model and its
@@ -254,17 +239,8 @@ _FEATURES: dict = {}  # (dataset name, checksum, kind, its parameters) -> per-re
 _FEATURES_KEPT = 8  # a map's selection tries up to three descriptors' features on one dataset
 
 
-def input_kind(method: str) -> str:
-    """What ``method`` reads of a panorama: ``"fourier"`` (the Fourier model, PCA, the Fourier
-    maps), ``"hog"`` (the gradient-histogram map) or ``"raw"`` (the hierarchical network)."""
-    kind = method.split("-")[0]
-    if kind in ("nn", "pca"):
-        return method.split("-")[1]
-    return "raw" if kind == "hierarchical" else "fourier"
-
-
 def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np.ndarray:
-    """The inputs of kind ``kind`` (:func:`input_kind`) of grey ``panoramas (N, H, W)``: Fourier
+    """The inputs of kind ``kind`` (a method's :attr:`~sfaloc.localization.methods.Method.inputs`) of grey ``panoramas (N, H, W)``: Fourier
     features ``(N, n_rows * n_coeffs)``, gradient histograms ``(N, hog_bands * N_BINS)`` or the
     panoramas themselves; with ``params.normalise`` their rows are divided by their mean
     brightness first (float32 panoramas for the raw kind). The one place where a method's inputs
@@ -285,7 +261,7 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
 
 
 def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
-    """Per-recording model inputs of ``kind`` (:func:`input_kind`, :func:`panorama_inputs`).
+    """Per-recording model inputs of ``kind`` (``"fourier"``, ``"hog"`` or ``"raw"``: :func:`panorama_inputs`).
 
     The features of a dataset are computed once per process and shared (read-only) by every run
     on it: notebook 06 makes hundreds of runs on the same ten recordings, and computing their
@@ -304,10 +280,6 @@ def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
             _FEATURES.pop(next(iter(_FEATURES)))
         _FEATURES[key] = feats
     return feats
-
-
-def _ordering(method: str) -> str:
-    return method.split("-", 1)[1] if method.split("-")[0] in ("fourier", "hierarchical") else "concatenated"
 
 
 def make_model(kind: str, params: ModelParams, seed: int = 0):
@@ -410,13 +382,13 @@ def _split_data(method: str, ds, train: tuple, test: int, params: ModelParams, s
     recording's inputs and true positions."""
     from sfaloc.localization.reorder import build_sequence, gather
 
-    feats = model_inputs(ds, input_kind(method), params)
+    feats = model_inputs(ds, method_of(method).inputs, params)
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
     odo = [ds.odometry(r, params.odometry_level)[tr, :2] for r in train]
     # With every other pose missing the matching radius must still reach the neighbours.
     tol = params.tolerance * (2 if params.interleave else 1)
-    seq = build_sequence(odo, ordering=_ordering(method), tolerance=tol, seed=seed)
+    seq = build_sequence(odo, ordering=method_of(method).ordering, tolerance=tol, seed=seed)
     local = [feats[r][tr] for r in train]
     chunks = gather(seq, local)
     train_pos = np.concatenate(gather(seq, [ds.recordings[r].poses[tr, :2] for r in train]))
@@ -442,7 +414,7 @@ def validation_errors(method: str, ds, train, held: int, candidates: list[dict],
     from sfaloc.localization.readout import READOUTS, make_readout
     from sfaloc.localization.regression import localization_errors
 
-    kind = method.split("-")[0]
+    kind = method_of(method).family
     base = replace(params, select=False)
     cands = [replace(base, **c) for c in candidates]
     errs = []
@@ -476,7 +448,7 @@ def _fit_predict(method: str, ds, train: tuple, test: int, params: ModelParams, 
     from sfaloc.localization.readout import make_readout, novelty
     from sfaloc.localization.regression import localization_errors
 
-    kind = method.split("-")[0]
+    kind = method_of(method).family
     if kind == "nn" and params.readout != "linear":
         raise ValueError(f"{method} has no readout (it answers the position of the nearest training view); "
                          f"run it with readout='linear', got {params.readout!r}")
@@ -561,13 +533,13 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         except DAMAGED as err:
             discard_damaged(path, err)  # recompute
     stored = None
-    if use_cache and method.split("-")[0] in ("fourier", "hierarchical"):
+    if use_cache and method_of(method).is_sfa:
         # the model and its outputs, shared by every readout of it (see _model_outputs)
         model_key = {**key, "params": {**params.to_dict(), "readout": None, "readout_options": None, "select": None},
                      "code": code_hash(method, readout=False)}
         stem = f"{method}-{model_key['code'][:CODE_PREFIX]}-{digest(model_key, 20)}"
         stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
-    slow = method.startswith("hierarchical") and not (stored and stored[0].exists() and stored[1].exists())
+    slow = method_of(method).family == "hierarchical" and not (stored and stored[0].exists() and stored[1].exists())
     res = _fit_predict(method, ds, train, test, params, seed, stored)
     if slow:  # the one step that takes long enough (tens of seconds) to announce
         from sfaloc.progress import note
@@ -653,14 +625,16 @@ def _load_result(path: Path) -> RunResult:
 
 
 # --- the incremental protocol (its splits: sfaloc.localization.analysis) -------------------------
-#: The methods that :func:`run_incremental`'s ``readouts`` read out again: the paper's two SFA models.
-READOUT_METHODS = ("fourier-position", "hierarchical-position")
+#: The methods that :func:`run_incremental`'s ``readouts`` read out again: the paper's two SFA models
+#: (:attr:`sfaloc.localization.methods.Method.takes_readouts`).
+READOUT_METHODS = tuple(name for name in METHODS if method_of(name).takes_readouts)
 
 
 def method_and_readout(name: str) -> tuple[str, str]:
-    """``(method, readout)`` of a row name: ``"<method>+<readout>"``, or a method (the paper's linear readout)."""
-    method, _, readout = name.partition("+")
-    return method, readout or "linear"
+    """``(method, readout)`` of a row name: ``"<method>+<readout>"``, or a method (the paper's linear
+    readout); :func:`sfaloc.localization.methods.method_of` says what is wrong with another name."""
+    m = method_of(name)
+    return m.base, m.readout
 
 
 def run_incremental(ds, methods, n_repeats: int | None = None, seed: int = 0, max_n: int = 0,

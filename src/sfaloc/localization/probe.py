@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.experiment import ModelParams, RunResult, input_kind, model_inputs, panorama_inputs
+from sfaloc.localization.experiment import ModelParams, RunResult, model_inputs, panorama_inputs
+from sfaloc.localization.methods import method_of
 from sfaloc.localization.readout import bounded_answers
 
 __all__ = ["localize_panoramas", "panoramas_of", "training_map"]
@@ -59,7 +60,8 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     sel = res.extra.get("selection") if isinstance(res.extra, dict) else None
     if sel:
         params = replace(params, select=False, **sel["chosen"])
-    kind = res.method.split("-")[0]
+    m = method_of(res.method)
+    kind = m.family
     if kind not in ("fourier", "hierarchical", "nn"):
         raise ValueError(f"{res.method}: only the SFA models and the nearest-neighbour maps localize new views here")
     if params.interleave:
@@ -68,9 +70,9 @@ def localize_panoramas(res: RunResult, ds, panoramas: np.ndarray, params: ModelP
     pano = np.asarray(panoramas)
     if pano.ndim != 3:
         raise ValueError(f"panoramas must be (K, H, W) grey, got shape {pano.shape}")
-    x = panorama_inputs(pano, input_kind(res.method), params)
+    x = panorama_inputs(pano, m.inputs, params)
     if kind == "nn":
-        nn, train_x = training_map(ds, res.train, params, input_kind(res.method))
+        nn, train_x = training_map(ds, res.train, params, m.inputs)
         raw = nn.predict(x)
         novel = novelty(x, train_x)
     else:

@@ -41,8 +41,7 @@ import numpy as np
 MAX_FOLDS = 3
 
 #: The candidates of each chosen setting: ``{(kind, readout): [ModelParams field values]}``. The
-#: first candidate is the default, used where nothing can be held out. ``kind`` is the method's
-#: family (``"fourier"``, ``"hierarchical"``, ``"pca"``, ``"nn"``); a readout's own parameters are
+#: first candidate is the default, used where nothing can be held out; a readout's own parameters are
 #: ``readout_options`` (:func:`sfaloc.localization.readout.make_readout`).
 _READOUT_GRIDS = {
     "codebook": [{"n_centres": c, "k": k} for c, k in ((500, 3), (500, 1), (200, 3), (200, 1))],
@@ -55,18 +54,18 @@ MAP_GRID = [{"nn_k": k, "normalise": nm} for nm in (False, True) for k in (1, 3,
 #: The gradient-histogram map's: the same, and the descriptor's horizontal bands (15 of 4 rows
 #: first, our default; 6 of 10 rows; 30 of 2 rows).
 HOG_GRID = [{"hog_bands": b, **c} for b in (15, 6, 30) for c in MAP_GRID]
-#: The maps whose settings are chosen, and their grids.
-_MAP_GRIDS = {"nn-fourier-selected": MAP_GRID, "nn-hog-selected": HOG_GRID}
+#: The grid of a map whose settings are chosen, by what it reads (Method.inputs).
+_MAP_GRIDS = {"fourier": MAP_GRID, "hog": HOG_GRID}
 
 
 def grid(method: str, readout: str) -> list[dict]:
     """The candidates (ModelParams field values) :func:`choose` tries for ``method`` read out by
     ``readout``; empty when nothing is chosen (the paper's linear readout, the raw map)."""
-    kind = method.split("-")[0]
-    if method in _MAP_GRIDS:
-        return [dict(c) for c in _MAP_GRIDS[method]]
-    if kind == "nn":
-        return []
+    from sfaloc.localization.methods import method_of
+
+    m = method_of(method)
+    if m.is_map:
+        return [dict(c) for c in _MAP_GRIDS[m.inputs]] if m.selects else []
     return [{"readout_options": tuple(sorted(c.items()))} for c in _READOUT_GRIDS.get(readout, [])]
 
 
@@ -115,7 +114,9 @@ def choose(method: str, ds, train, params, run, validate, seed: int = 0, profile
     if not held:
         return {"chosen": cands[0], "chosen_text": describe_candidate(cands[0]), "scores": [], "held_out": [],
                 "how": "one training condition: nothing to hold out, the default"}
-    kind = method.split("-")[0]
+    from sfaloc.localization.methods import method_of
+
+    kind = method_of(method).family
     if kind == "hierarchical":
         errs = [_readout_only(method, ds, train, held, replace(base, **c), run, seed, profile, test, use_cache)
                 for c in cands]
