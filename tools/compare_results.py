@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sfaloc import atomic
+from sfaloc.artefact.plotting import Table, parse_tables, split_row  # noqa: F401  (the one Markdown table reader)
 from sfaloc.artefact.plotting import provenance_record as run_record
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,60 +69,6 @@ _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
 
 
 # --- parsing ---------------------------------------------------------------------------------
-
-@dataclass
-class Table:
-    """A Markdown table: header names and rows of cell strings (as written, stripped)."""
-
-    header: list[str]
-    rows: list[list[str]]
-
-
-def split_row(line: str) -> list[str]:
-    """Cells of one Markdown table line ``| a | b |``; ``\\|`` is a literal bar inside a cell."""
-    s = line.strip()
-    if s.startswith("|"):
-        s = s[1:]
-    if s.endswith("|") and not s.endswith("\\|"):
-        s = s[:-1]
-    cells, cur, i = [], [], 0
-    while i < len(s):
-        if s[i] == "\\" and i + 1 < len(s) and s[i + 1] == "|":
-            cur.append("|")
-            i += 2
-            continue
-        if s[i] == "|":
-            cells.append("".join(cur).strip())
-            cur = []
-        else:
-            cur.append(s[i])
-        i += 1
-    cells.append("".join(cur).strip())
-    return cells
-
-
-def _is_separator(cells: list[str]) -> bool:
-    return bool(cells) and all(re.fullmatch(r":?-{3,}:?", c) for c in cells)
-
-
-def parse_tables(text: str) -> list[Table]:
-    """Every Markdown table in ``text``, in order (a table: header, ``|---|`` line, rows)."""
-    lines = text.splitlines()
-    tables, i = [], 0
-    while i < len(lines):
-        if (lines[i].lstrip().startswith("|") and i + 1 < len(lines)
-                and _is_separator(split_row(lines[i + 1]))):
-            header = split_row(lines[i])
-            rows, j = [], i + 2
-            while j < len(lines) and lines[j].lstrip().startswith("|"):
-                rows.append(split_row(lines[j]))
-                j += 1
-            tables.append(Table(header, rows))
-            i = j
-        else:
-            i += 1
-    return tables
-
 
 def readme_blocks(readme_text: str) -> list[tuple[str, str, list[Table]]]:
     """``(file name, caption, tables)`` for each caption of a results section (``docs/results.md``,

@@ -18,11 +18,10 @@ import math
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+from sfaloc import atomic
+from sfaloc.artefact.prose import read_csv, replace_block
 
-from sfaloc import atomic  # noqa: E402
-from sfaloc.artefact.prose import read_csv, replace_block  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 OLD = ROOT / "reference" / "renderer-v2"
 NEW = ROOT / "reference" / "paper"

@@ -18,6 +18,7 @@ import numpy as np
 
 from sfaloc import atomic
 from sfaloc.paths import figures_dir, shown
+from sfaloc.localization.methods import METHODS, find
 from sfaloc.localization.analysis import DEFAULT_MARGIN_M, better_side, describe, paired_comparison, t_interval, trend
 from sfaloc.localization.summary import IncrementalSummary
 
@@ -46,9 +47,9 @@ C2_CONTROL = ("fourier-position n=1, unseen condition (between poses)",
 #: (on Fourier magnitudes, and on gradient histograms), each quoted where it was run; neither is
 #: called the strongest before the run (the tables show which errs less). The raw map (one
 #: nearest view on raw Fourier magnitudes) only where neither selected map was run.
-SELECTED_MAPS = {"nn-fourier-selected": "the selected Fourier map", "nn-hog-selected": "the selected gradient-histogram map"}
+_DESCRIPTORS = {"fourier": "Fourier", "hog": "gradient-histogram"}
+SELECTED_MAPS = {m.name: f"the selected {_DESCRIPTORS[m.inputs]} map" for m in METHODS.values() if m.is_map and m.selects}
 RAW_MAP = "nn-fourier"
-BASELINES = (*SELECTED_MAPS, RAW_MAP)
 
 
 def incremental_verdicts(summary: IncrementalSummary) -> list[str]:
@@ -80,23 +81,14 @@ def _localizes(iv, chance: float) -> str:
 
 def _readouts_of(s: IncrementalSummary, base: str) -> list[tuple[str, str]]:
     """``(row name, readout)`` of every row of ``s`` that is ``base`` with another readout than the
-    paper's (:func:`sfaloc.localization.methods.method_of`)."""
-    from sfaloc.localization.methods import method_of
-
-    out = []
-    for name in s.per_split_m:
-        try:
-            m = method_of(name)
-        except ValueError:
-            continue  # a row of no method (a control's label)
-        if m.base == base and m.readout != "linear":
-            out.append((name, m.readout))
-    return out
+    paper's (:func:`sfaloc.localization.methods.find`; a control's label is no method)."""
+    return [(name, m.readout) for name, m in ((n, find(n)) for n in s.per_split_m)
+            if m is not None and m.base == base and m.readout != "linear"]
 
 
 def _baselines(s: IncrementalSummary, n: int) -> list[str]:
-    """The baselines a claim at ``n`` is measured against: every selected map run there, else the
-    raw map if it was (:data:`BASELINES`)."""
+    """The baselines a claim at ``n`` is measured against: every selected map run there
+    (:data:`SELECTED_MAPS`), else the raw map if it was."""
     run = [b for b in SELECTED_MAPS if s.split_values(b, n)]
     return run or [b for b in (RAW_MAP,) if s.split_values(b, n)]
 

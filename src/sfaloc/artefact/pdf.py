@@ -44,12 +44,14 @@ def _label(name: str) -> str:
 
 
 def _md_table(text: str) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of the first Markdown table in ``text``."""
-    lines = [l.strip() for l in text.splitlines() if l.strip().startswith("|")]
-    cells = [[c.strip() for c in l.strip("|").split("|")] for l in lines]
-    if len(cells) < 2:
+    """Header and rows of the first Markdown table in ``text``
+    (:func:`sfaloc.artefact.plotting.parse_tables`)."""
+    from sfaloc.artefact.plotting import parse_tables
+
+    tables = parse_tables(text)
+    if not tables:
         raise ValueError("no Markdown table")
-    return cells[0], [r for r in cells[2:]]
+    return tables[0].header, tables[0].rows
 
 
 def _table(name: str, text: str, caption: str) -> str:

@@ -7,6 +7,7 @@ import io
 import math
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -17,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from sfaloc import atomic
+from sfaloc.localization.methods import find
 from sfaloc.paths import figures_dir
 
 # Fixed metadata so that re-running a notebook gives byte-identical PNG/PDF files.
@@ -37,19 +39,6 @@ METHOD_STYLES = {"fourier-position": ("C0", "-o"), "fourier-concatenated": ("C1"
 #: A method with another readout than the paper's linear one is named ``<method>+<readout>``
 #: (notebook 09): the method's marker, drawn solid in the readout's colour.
 READOUT_COLOURS = {"rbf": "C9", "knn": "C5", "quadratic": "C6", "codebook": "k"}  # black: C0-C9 are all taken
-
-
-def _base_and_paper(name: str) -> tuple[str, bool]:
-    """(the method without its readout, whether it is a paper model read out by the paper's
-    regression) of a row name (:func:`sfaloc.localization.methods.method_of`; a label that is no
-    method's name: itself, False)."""
-    from sfaloc.localization.methods import method_of
-
-    try:
-        m = method_of(name)
-    except ValueError:
-        return name, False
-    return m.base, m.is_paper_model
 
 
 def method_style(name: str) -> tuple[str, str]:
@@ -239,10 +228,9 @@ def figure_problems(fig: "plt.Figure") -> list[str]:
             continue
         if ax.images or not (ax.lines or ax.collections or ax.patches):
             continue  # a picture, or an empty panel
-        for which, label, axis, shared in (("x", ax.get_xlabel(), ax.xaxis, ax.get_shared_x_axes()),
-                                           ("y", ax.get_ylabel(), ax.yaxis, ax.get_shared_y_axes())):
-            get = ax.__class__.get_xlabel if which == "x" else ax.__class__.get_ylabel
-            if label or _has_text_ticks(axis) or any(get(o) for o in shared.get_siblings(ax) if o is not ax):
+        for which, axis, shared in (("x", ax.xaxis, ax.get_shared_x_axes()), ("y", ax.yaxis, ax.get_shared_y_axes())):
+            labels = [getattr(o, f"get_{which}label")() for o in shared.get_siblings(ax)]  # ax's own among them
+            if any(labels) or _has_text_ticks(axis):
                 continue
             if not len(axis.get_ticklocs()) or not any(t.get_visible() and t.get_text() for t in axis.get_ticklabels()):
                 continue  # no scale on it (a diagram, or a small multiple whose scale a neighbour gives)
@@ -309,11 +297,7 @@ def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{
     writer.writerow(cols)
     writer.writerows([fmt(r[c], "") for c in cols] for r in rows)
 
-    def cell(text):  # a "|" inside a cell would end it
-        return text.replace("|", "\\|")
-
-    md = "| " + " | ".join(map(cell, cols)) + " |\n|" + "---|" * len(cols) + "\n"
-    md += "".join("| " + " | ".join(cell(fmt(r[c], "—")) for c in cols) + " |\n" for r in rows)
+    md = markdown_table(cols, [[fmt(r[c], "—") for c in cols] for r in rows])
     out = _folder(profile)
     paths = [atomic.write_text(out / f"{name}.csv", buf.getvalue()), atomic.write_text(out / f"{name}.md", md)]
     _record(paths, profile)
@@ -326,26 +310,18 @@ def save_table(rows: Sequence[dict], name: str, profile: str, floatfmt: str = "{
 WIDE_COLUMNS = 10
 
 
-def _cells(line: str) -> list[str]:
-    """The cells of one Markdown table row (an escaped ``\\|`` stays inside its cell)."""
-    parts = re.split(r"(?<!\\)\|", line.strip())
-    return [c.strip() for c in parts[1:-1]]
-
-
 def split_wide(md: str, max_columns: int = WIDE_COLUMNS) -> str:
     """``md`` (a Markdown table, as :func:`save_table` writes it) for reading: a table of more
     than ``max_columns`` columns becomes several, each with the key columns first (the fewest
     leading columns whose values tell the rows apart, at most 3) and the next ``max_columns - key``
     of the others (an even number of them when the others are, so that a mean and its interval stay
     side by side), each part saying which columns it shows. Anything else is returned as it is."""
-    lines = md.strip("\n").split("\n")
-    if len(lines) < 3 or not all(ln.startswith("|") for ln in lines):
+    tables = parse_tables(md)
+    if len(tables) != 1 or len(tables[0].header) <= max_columns \
+            or any(len(r) != len(tables[0].header) for r in tables[0].rows):
         return md
-    rows = [_cells(ln) for ln in [lines[0]] + lines[2:]]
-    width = len(rows[0])
-    if width <= max_columns or any(len(r) != width for r in rows):
-        return md
-    body = rows[1:]
+    header, body = tables[0].header, tables[0].rows
+    width = len(header)
     key = next((k for k in (1, 2, 3) if len({tuple(r[:k]) for r in body}) == len(body)), 1)
     step = max(1, max_columns - key)
     if (width - key) % 2 == 0 and step > 1:
@@ -355,10 +331,73 @@ def split_wide(md: str, max_columns: int = WIDE_COLUMNS) -> str:
         cols = list(range(key)) + list(range(start, min(start + step, width)))
         head = "*Columns " + f"{start + 1}-{min(start + step, width)} of {width}" + (
             f" (with the first {key})*" if key > 1 else " (with the first)*")
-        table = ["| " + " | ".join(r[c] for c in cols) + " |" for r in rows]
-        table.insert(1, "|" + "---|" * len(cols))
-        parts.append(head + "\n\n" + "\n".join(table))
-    return "\n\n".join(parts) + "\n"
+        parts.append(head + "\n\n" + markdown_table([header[c] for c in cols], [[r[c] for c in cols] for r in body]))
+    return "\n\n".join(p.rstrip("\n") for p in parts) + "\n"
+
+
+# --- reading the Markdown tables save_table writes (the report, its PDF and tools/compare_results.py) ---
+
+@dataclass
+class Table:
+    """A Markdown table: header names and rows of cell strings (as written, stripped)."""
+
+    header: list[str]
+    rows: list[list[str]]
+
+
+def split_row(line: str) -> list[str]:
+    """Cells of one Markdown table line ``| a | b |``; ``\\|`` is a literal bar inside a cell."""
+    s = line.strip()
+    if s.startswith("|"):
+        s = s[1:]
+    if s.endswith("|") and not s.endswith("\\|"):
+        s = s[:-1]
+    cells, cur, i = [], [], 0
+    while i < len(s):
+        if s[i] == "\\" and i + 1 < len(s) and s[i + 1] == "|":
+            cur.append("|")
+            i += 2
+            continue
+        if s[i] == "|":
+            cells.append("".join(cur).strip())
+            cur = []
+        else:
+            cur.append(s[i])
+        i += 1
+    cells.append("".join(cur).strip())
+    return cells
+
+
+def _is_separator(cells: list[str]) -> bool:
+    return bool(cells) and all(re.fullmatch(r":?-{3,}:?", c) for c in cells)
+
+
+def parse_tables(text: str) -> list[Table]:
+    """Every Markdown table in ``text``, in order (a table: header, ``|---|`` line, rows)."""
+    lines = text.splitlines()
+    tables, i = [], 0
+    while i < len(lines):
+        if (lines[i].lstrip().startswith("|") and i + 1 < len(lines)
+                and _is_separator(split_row(lines[i + 1]))):
+            header = split_row(lines[i])
+            rows, j = [], i + 2
+            while j < len(lines) and lines[j].lstrip().startswith("|"):
+                rows.append(split_row(lines[j]))
+                j += 1
+            tables.append(Table(header, rows))
+            i = j
+        else:
+            i += 1
+    return tables
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """The Markdown table of ``header`` and ``rows`` of cell strings, as :func:`save_table` writes
+    one (a ``|`` inside a cell escaped)."""
+    def line(cells):
+        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+    return "\n".join([line(header), "|" + "---|" * len(header)] + [line(r) for r in rows]) + "\n"
 
 
 def show_markdown(text: str) -> None:
@@ -1154,7 +1193,8 @@ def error_by_test_set(rows: Sequence[Mapping], methods: Sequence[str], chance: f
     fig, ax = plt.subplots(figsize=(8, 0.42 * len(sets) * max(1, k / 3) + 1.4))
     for j, m in enumerate(methods):
         vals = [next((r["mean_m"] for r in rows if r["test_set"] == s and r["method"] == m), np.nan) for s in sets]
-        base, paper = _base_and_paper(m)
+        known = find(m)  # a label of no method: its own name, not the paper's
+        base, paper = (known.base, known.is_paper_model) if known else (m, False)
         col, _ = method_style(base)  # the model's colour; the paper's linear readout hatched, ours solid
         ax.barh(np.arange(len(sets)) - 0.4 + (j + 0.5) * h, np.maximum(vals, 0.01), h, color=col,
                 label=m + (" (the paper's readout)" if paper else ""), hatch="//" if paper else None,

@@ -28,7 +28,7 @@ from sfaloc import atomic
 from sfaloc.cache import DAMAGED, closure_identity, code_identity, digest, discard_damaged
 from sfaloc.numerics import configuration_key
 from sfaloc.localization.analysis import incremental_splits
-from sfaloc.localization.methods import method_names, method_of
+from sfaloc.localization.methods import INPUTS, method_names, method_of
 from sfaloc.localization.readout import bounded_answers
 from sfaloc.paths import cache_dir
 
@@ -257,7 +257,7 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
         return hog_features(p, n_bands=params.hog_bands)
     if kind == "raw":
         return p
-    raise ValueError(f"unknown input kind {kind!r}; kinds: fourier, hog, raw")
+    raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
 
 
 def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-__all__ = ["FAMILIES", "INPUTS", "METHODS", "Method", "method_of", "method_names"]
+__all__ = ["FAMILIES", "INPUTS", "METHODS", "Method", "find", "method_of", "method_names"]
 
 #: What a method trains: the two-step SFA model on Fourier features, the hierarchical SFA network
 #: on raw panoramas, PCA (a model with no slowness), or nothing (a nearest-neighbour map of the
@@ -115,3 +115,12 @@ def method_of(name: str) -> Method:
                          + ", ".join(x.name for x in METHODS.values() if x.takes_readouts)
                          + f", and readouts are {', '.join(READOUTS)}")
     return replace(m, name=name, readout=readout)
+
+
+def find(name: str) -> Method | None:
+    """:func:`method_of` for a row name that may be no method's (a control's label such as
+    ``"fourier-position n=9"``): its :class:`Method`, or None."""
+    try:
+        return method_of(name)
+    except ValueError:
+        return None

@@ -37,6 +37,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from sfaloc.localization.methods import method_of
+
 #: At most this many training conditions are held out in turn (evenly spread over the order).
 MAX_FOLDS = 3
 
@@ -61,8 +63,6 @@ _MAP_GRIDS = {"fourier": MAP_GRID, "hog": HOG_GRID}
 def grid(method: str, readout: str) -> list[dict]:
     """The candidates (ModelParams field values) :func:`choose` tries for ``method`` read out by
     ``readout``; empty when nothing is chosen (the paper's linear readout, the raw map)."""
-    from sfaloc.localization.methods import method_of
-
     m = method_of(method)
     if m.is_map:
         return [dict(c) for c in _MAP_GRIDS[m.inputs]] if m.selects else []
@@ -114,8 +114,6 @@ def choose(method: str, ds, train, params, run, validate, seed: int = 0, profile
     if not held:
         return {"chosen": cands[0], "chosen_text": describe_candidate(cands[0]), "scores": [], "held_out": [],
                 "how": "one training condition: nothing to hold out, the default"}
-    from sfaloc.localization.methods import method_of
-
     kind = method_of(method).family
     if kind == "hierarchical":
         errs = [_readout_only(method, ds, train, held, replace(base, **c), run, seed, profile, test, use_cache)

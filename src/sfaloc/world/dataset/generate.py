@@ -313,7 +313,8 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     else:
         raise ValueError(f"condition must be a recording index in 0..{ds.spec.n_conditions - 1} or a Condition, "
                          f"got {condition!r}")
-    key = digest({"poses": np.round(poses, 6).tolist(), "condition": cond_key, "identity": identity(ds.spec)}, 20)
+    rounded = np.round(poses, 6).tolist()
+    key = digest({"poses": rounded, "condition": cond_key, "identity": identity(ds.spec)}, 20)
     path = ds.path / "extra" / f"views-{key}.npz"
     if path.exists():
         try:
@@ -325,8 +326,7 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     cond = condition if isinstance(condition, Condition) else conditions[condition]
     # Their own sampling noise, not a recording's (sampling_seed says why); a condition gives the
     # same views whether it is named by its recording or given as a Condition.
-    seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": np.round(poses, 6).tolist(),
-                                                          "condition": cond.identity_dict()}, 20))
+    seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": rounded, "condition": cond.identity_dict()}, 20))
     with spec_renderer(ds.spec, scene, threads) as r:
         r.apply_condition(cond)
         views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK], seed=seed)])
