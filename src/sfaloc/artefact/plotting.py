@@ -1130,7 +1130,7 @@ def in_sample_vs_unseen(rows: Sequence[Mapping], reference: float | None = None)
     """Mean error on the training images (in-sample) and on the unseen condition, per model.
 
     ``rows``: dicts with ``label``, ``in_sample_mean_m``, ``mean_m`` (metres). ``reference``: the
-    nearest-neighbour map's unseen error [m] (a dashed line). Log scale: the errors span decades;
+    raw map's unseen error [m] (a dashed line). Log scale: the errors span decades;
     an error below 1 mm (a readout that stores its training images answers them exactly) is
     drawn at 1 mm."""
     floor = 1e-3
@@ -1141,14 +1141,16 @@ def in_sample_vs_unseen(rows: Sequence[Mapping], reference: float | None = None)
             label="its own training images")
     ax.barh(y + 0.2, [max(r["mean_m"], floor) for r in rows], 0.4, color="C0", label="the unseen condition")
     if reference is not None:
-        ax.axvline(reference, color="C3", ls="--", lw=1, label=f"nearest-neighbour map, unseen ({reference:.2f} m)")
+        ax.axvline(reference, color="C3", ls="--", lw=1, label=f"the raw map, unseen ({reference:.2f} m)")
     ax.set_yticks(y, labels, fontsize=7)
     ax.invert_yaxis()
     ax.set_xscale("log")
     ax.set_xlim(left=floor / 1.5)
     ax.set_xlabel("mean localization error [m] (log scale; below 1 mm drawn at 1 mm)")
-    ax.set_title("Error on the model's own training images and on the unseen condition")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title("Error on the model's own training images and on the unseen condition", pad=16)
+    # above the bars, under the title: inside the axes the key would hide the last rows' bars
+    ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False,
+              borderaxespad=0.2)
     fig.tight_layout()
     return fig
 
