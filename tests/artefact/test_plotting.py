@@ -104,8 +104,25 @@ def _result(method, n, rng, n_img=24):
 
 
 def _done(fig):
+    """Every figure a plotting function draws is one a reader can read: a title, labelled axes
+    (with units where they have them), a key for several named lines, a labelled colour bar."""
     assert isinstance(fig, Figure)
+    assert plotting.figure_problems(fig) == []
     plt.close(fig)
+
+
+def test_every_figure_function_is_drawn_and_checked_here():
+    """A test per figure: each public function of plotting that returns a figure is called in this
+    module (and so passes through _done's readability check). A new figure without a test fails."""
+    import inspect
+    import re
+
+    drawers = {n for n, f in inspect.getmembers(plotting, inspect.isfunction)
+               if not n.startswith("_") and f.__module__ == plotting.__name__
+               and "Figure" in str(inspect.signature(f).return_annotation)}
+    assert len(drawers) > 20
+    called = set(re.findall(r"plotting\.(\w+)\(", open(__file__).read()))
+    assert sorted(drawers - called) == []
 
 
 def test_dataset_overview_and_distance_histograms(rng):
@@ -206,7 +223,8 @@ def test_error_vs_conditions_band_or_lines(rng):
     assert ax.get_legend().get_texts()[-1].get_text() == "chance (centroid)"
     _done(fig)
     worlds = {"fourier-position": {1: rng.random(2), 2: rng.random(2)}, "nn-fourier": {1: rng.random(2), 2: rng.random(2)}}
-    fig = plotting.error_vs_conditions(worlds, [3.0, 5.0], spread="lines", label_suffix=" (mean of 2 worlds)")
+    fig = plotting.error_vs_conditions(worlds, [3.0, 5.0], spread="lines", label_suffix=" (mean of 2 worlds)",
+                                       title="lines")
     (ax,) = fig.axes
     assert len(ax.lines) == 2 * (2 + 1) + 1 and not ax.collections  # per method: two worlds and the mean
     assert ax.lines[-1].get_ydata()[0] == 4.0 and ax.get_ylim() == (0, 1.6 * 5.0)  # chance: mean; clip: largest
@@ -256,6 +274,14 @@ def test_year_figures_one_row_per_visit_and_their_input_checks(rng):
     fig = plotting.year_routes(np.zeros((8, 8, 3)), [-9, 9, -9, 9], paths, [p + 0.1 for p in paths], ["a", "b"])
     assert len(fig.axes) == 2 and len(fig.axes[1].lines) == 2 * 3  # true, odometry and its end per drive
     _done(fig)
+    fig = plotting.matching_quality(["visit 0", "visit 1", "visit 2"], [0.1, 0.1, 0.2], [0.3, 0.5, 1.5],
+                                    [1.0, 0.9, 0.4], tolerance=0.5)
+    assert [round(p.get_height(), 6) for p in fig.axes[1].patches] == [100, 90, 40]  # per cent
+    _done(fig)
+    fig = plotting.drift_sweep([0, 1, 2], [0.1, 0.4, 0.9], {"fourier-position": [1.0, 1.5, 2.5],
+                                                             "hierarchical-position": [2.0, 2.5, 3.0]}, chance=7.0)
+    assert len(fig.axes[1].lines) == 2 + 1 and fig.axes[1].get_ylim() == (0, 1.2 * 7.0)
+    _done(fig)
 
 
 def test_worst_views_three_panoramas_a_row_with_captions(rng):
@@ -299,8 +325,6 @@ def test_a_readout_variant_is_drawn_in_its_readouts_colour_with_its_methods_mark
 
 
 def test_notebook_10_and_11_figures_draw_what_they_are_given():
-    import matplotlib.pyplot as plt
-
     rows = [{"test_set": s, "method": m, "mean_m": v} for s, vals in (("route", (0.05, 0.9)), ("fog", (8.0, 0.004)))
             for m, v in zip(("fourier-position+codebook", "nn-fourier"), vals)]
     fig = plotting.error_by_test_set(rows, ["fourier-position+codebook", "nn-fourier"], chance=7.2)
@@ -309,29 +333,32 @@ def test_notebook_10_and_11_figures_draw_what_they_are_given():
     assert min(b.get_width() for b in bars) == 0.01  # below 1 cm drawn at 1 cm (log axis)
     assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == ["route", "fog"]
     assert fig.axes[0].get_title() and fig.axes[0].get_ylabel() == "test set" and "[m]" in fig.axes[0].get_xlabel()
-    plt.close(fig)
+    _done(fig)
     fig = plotting.in_sample_vs_unseen([{"label": "a", "in_sample_mean_m": 1e-9, "mean_m": 0.5},
                                         {"label": "b", "in_sample_mean_m": 0.2, "mean_m": 0.3}], reference=0.07)
     assert sorted(round(p.get_width(), 6) for p in fig.axes[0].patches) == [0.001, 0.2, 0.3, 0.5]
-    plt.close(fig)
+    _done(fig)
     cost = [{"method": m, "n": n, "model_bytes": b * n if grows else b, "seconds_per_frame": 1e-4, "mean_m": 0.1}
             for m, b, grows in (("nn-fourier", 1e6, True), ("fourier-position+codebook", 1e5, False)) for n in (1, 2, 3)]
     fig = plotting.cost_vs_map_size(cost)
     lines = fig.axes[0].get_lines()
     assert len(fig.axes) == 3 and len(lines) == 2
     np.testing.assert_allclose(lines[0].get_ydata(), [1e3, 2e3, 3e3])  # kB
-    plt.close(fig)
+    _done(fig)
     arc = np.tile(np.linspace(0, 1, 20, endpoint=False), 3)
     out = np.column_stack([np.cos(2 * np.pi * arc), np.sin(2 * np.pi * arc)])
-    fig = plotting.outputs_along_route(arc, out, np.repeat([0, 1, 2], 20), n_outputs=2, unseen=2)
+    fig = plotting.outputs_along_route(arc, out, np.repeat([0, 1, 2], 20), n_outputs=2, unseen=2, title="outputs")
     assert len(fig.axes) == 2 and len(fig.axes[0].get_lines()) == 3
-    plt.close(fig)
+    _done(fig)
+    fig = plotting.output_space(np.column_stack([out, arc]), arc)
+    assert len(fig.axes) == 3 + 1 and all(len(a.collections[0].get_offsets()) == 60 for a in fig.axes[:3])
+    _done(fig)
     fig = plotting.readout_answers(out * 5, out * 5, {"linear": out * 4, "codebook": out * 5})
     *panels, bar = fig.axes
     assert [a.get_title().splitlines()[1] for a in panels] == ["mean error 1.00 m", "mean error 0.00 m"]
     assert [a.get_xlabel() for a in panels] == ["x [m]", "x [m]"] and panels[0].get_ylabel() == "y [m]"
     assert bar.get_ylabel() == "true place: fraction of the route" and fig._suptitle is not None
-    plt.close(fig)
+    _done(fig)
 
 
 def test_comparison_intervals_colour_each_word():
@@ -349,6 +376,7 @@ def test_comparison_intervals_colour_each_word():
     points = [l for l in ax.lines if l.get_marker() == "o"]
     assert [to_hex(l.get_color()) for l in points] == [to_hex("C0"), to_hex("C2"), to_hex("0.5")]
     assert [float(l.get_xdata()[0]) for l in points] == pytest.approx([r["diff_m"] for r in rows])
+    _done(fig)
     with pytest.raises(ValueError, match="no comparisons"):
         plotting.comparison_intervals([])
 

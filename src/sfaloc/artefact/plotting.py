@@ -475,11 +475,9 @@ def toy_signal(t: np.ndarray, x: np.ndarray) -> "plt.Figure":
     """The two-dimensional toy input of notebook 02: ``t`` (T,) time, ``x`` (T, 2) the signal;
     each component over time, and the trajectory in input space."""
     fig, ax = plt.subplots(1, 3, figsize=(10, 2.4))
-    ax[0].plot(t, x[:, 0], lw=0.7); ax[0].set_title("$x_1$")
-    ax[1].plot(t, x[:, 1], lw=0.7); ax[1].set_title("$x_2$")
-    ax[2].plot(x[:, 1], x[:, 0], lw=0.5); ax[2].set_title("trajectory in input space")
-    for a in ax[:2]:
-        a.set_xlabel("t")
+    ax[0].plot(t, x[:, 0], lw=0.7); ax[0].set(title="$x_1$ over time", xlabel="t", ylabel="$x_1$")
+    ax[1].plot(t, x[:, 1], lw=0.7); ax[1].set(title="$x_2$ over time", xlabel="t", ylabel="$x_2$")
+    ax[2].plot(x[:, 1], x[:, 0], lw=0.5); ax[2].set(title="trajectory in input space", xlabel="$x_2$", ylabel="$x_1$")
     fig.tight_layout()
     return fig
 
