@@ -34,7 +34,9 @@ def report(tmp_path):
 def test_every_figure_is_in_the_pdf_and_the_claims_refer_to_their_evidence(report):
     folder, sizes, claims = report
     out = pdf.build_pdf(folder, claims, "A title with * and _", "An intro #not-code", "From a run.",
-                        {"fig-06-error-vs-conditions": "Error against n"}, {"06": "06 - The experiment"})
+                        {"fig-06-error-vs-conditions": "Error against n"}, {"06": "06 - The experiment"},
+                        {"fig-06-error-vs-conditions": "06-experiment.html#cell-id=ab12",
+                         "table-06-comparisons": "06-experiment.html#cell-id=cd34"})
     data = out.read_bytes()
     assert data.startswith(b"%PDF")
     for name, (w, h) in sizes.items():  # each figure's image, by its pixel size
@@ -43,6 +45,11 @@ def test_every_figure_is_in_the_pdf_and_the_claims_refer_to_their_evidence(repor
     assert "@fig-06-error-vs-conditions" in source and "<fig-06-error-vs-conditions>" in source
     assert "<table-06-comparisons>" in source  # C1's table, printed and labelled
     assert '"Error against n. Notebook 06 - The experiment; file figures/fig-06-error-vs-conditions.png"' in source
+    # each caption links to the cell of the HTML report that made it; one without a known cell does not
+    assert source.count('#link("06-experiment.html#cell-id=ab12")') == 1
+    assert source.count('#link("06-experiment.html#cell-id=cd34")') == 1
+    assert source.count("#link(") == 2
+    assert b"06-experiment.html#cell-id=ab12" in data  # a link annotation in the PDF itself
 
 
 def test_a_wide_table_shows_its_first_columns_and_says_so(report):

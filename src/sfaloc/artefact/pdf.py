@@ -54,14 +54,21 @@ def _md_table(text: str) -> tuple[list[str], list[list[str]]]:
     return tables[0].header, tables[0].rows
 
 
-def _table(name: str, text: str, caption: str) -> str:
+def _made_by(href: str | None) -> str:
+    """Typst content that links a caption to the cell of the HTML report that made its figure or
+    table (``href``: ``NN-name.html#cell-id=...``, relative to the report folder where the PDF
+    lies); nothing when no cell is known."""
+    return f" #link({_s(href)})[#{_s('(the cell that made it)')}]" if href else ""
+
+
+def _table(name: str, text: str, caption: str, cell: str | None = None) -> str:
     header, rows = _md_table(text)
     cut = len(header) > MAX_COLUMNS
     header, rows = header[:MAX_COLUMNS], [r[:MAX_COLUMNS] for r in rows]
     note = f" (the first {MAX_COLUMNS} columns; all of them in figures/{name}.csv)" if cut else ""
     cells = ", ".join(f"strong({_s(h)})" for h in header) + ", " + ", ".join(_s(c) for r in rows for c in r)
     return (f"#figure(text(size: 7pt, table(columns: {len(header)}, inset: 3pt, {cells})),\n"
-            f"  caption: [#{_s(caption + note)}], kind: table) <{_label(name)}>\n")
+            f"  caption: [#{_s(caption + note)}{_made_by(cell)}], kind: table) <{_label(name)}>\n")
 
 
 def _claims(claims_md: str) -> str:
@@ -98,12 +105,15 @@ def _glossary() -> str:
 
 
 def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenance: str,
-                 captions: dict[str, str], notebooks: dict[str, str]) -> tuple[str, list[Path]]:
+                 captions: dict[str, str], notebooks: dict[str, str],
+                 cells: dict[str, str] | None = None) -> tuple[str, list[Path]]:
     """The Typst document of the report and the figure files it shows.
 
     ``figures``: the profile's figures folder (``fig-*.png``, ``table-*.md``); ``captions``:
     caption per figure name (others get their notebook's title); ``notebooks``: title per
-    notebook number (``"06"``), named in every caption."""
+    notebook number (``"06"``), named in every caption; ``cells``: per figure or table name the
+    HTML report's link to the cell that made it, linked from its caption."""
+    cells = cells or {}
     pngs = sorted(figures.glob("fig-*.png"))
     # no date and Typst's own fonts only: the same inputs give the same bytes on every machine
     parts = [f"#set document(title: {_s(title)}, date: none)",
@@ -121,7 +131,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
         text = f"{lead}Notebook {notebooks.get(nb, nb)}; file figures/{png.name}"
         # at most ~40 % of a page high, so that two figures share a page
         parts.append(f"#figure(image({_s('figures/' + png.name)}, width: 100%, height: 38%, fit: \"contain\"),\n"
-                     f"  caption: [#{_s(text)}]) <{_label(png.stem)}>\n")
+                     f"  caption: [#{_s(text)}{_made_by(cells.get(png.stem))}]) <{_label(png.stem)}>\n")
     parts.append("= #\"Key tables\"")
     shown = []
     for name in dict.fromkeys(list(KEY_TABLES) + [r for r in refs if r.startswith("table-")]):
@@ -129,7 +139,7 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
         if md.is_file():
             nb = name[6:8]
             parts.append(_table(name, md.read_text(encoding="utf-8"),
-                                f"Notebook {notebooks.get(nb, nb)}; file figures/{name}.md"))
+                                f"Notebook {notebooks.get(nb, nb)}; file figures/{name}.md", cells.get(name)))
             shown.append(name)
     missing = sorted(r for r in refs if r not in shown and not (figures / f"{r}.png").is_file())
     for name in missing:  # a claim refers to it: it must exist as a label
@@ -143,12 +153,13 @@ def typst_source(figures: Path, claims_md: str, title: str, intro: str, provenan
 
 
 def build_pdf(report: Path, claims_md: str, title: str, intro: str, provenance: str,
-              captions: dict[str, str], notebooks: dict[str, str]) -> Path:
+              captions: dict[str, str], notebooks: dict[str, str], cells: dict[str, str] | None = None) -> Path:
     """Write ``report/report.pdf`` (and its source, ``report/report.typ``) from the figures and
-    tables the report has copied into ``report/figures/``; returns the PDF's path."""
+    tables the report has copied into ``report/figures/``; returns the PDF's path. ``cells``: as
+    in :func:`typst_source`."""
     import typst
 
-    source, pngs = typst_source(report / "figures", claims_md, title, intro, provenance, captions, notebooks)
+    source, pngs = typst_source(report / "figures", claims_md, title, intro, provenance, captions, notebooks, cells)
     for png in pngs:  # name a damaged figure, rather than leave it to the typesetter's message
         try:
             import matplotlib.image

@@ -345,13 +345,15 @@ def _write_report(profile: str, build: Path, figures: Path, report: Path, claims
 
 def _write_pdf(report: Path, claims: str, title: str, pages: list[dict], figures: Path) -> Path:
     """``report/report.pdf`` (:mod:`sfaloc.artefact.pdf`): the claims, every figure and the key
-    tables, numbered, each caption naming its notebook; the provenance line says which run."""
+    tables, numbered, each caption naming its notebook and linking to the cell that made it in the
+    HTML report beside it; the provenance line says which run."""
     from sfaloc.artefact.pdf import build_pdf
     from sfaloc.artefact.plotting import provenance_record, provenance_sentence
 
     provenance = provenance_sentence(provenance_record(figures))
     notebooks = {p["stem"][:2]: p["title"] for p in pages}
-    return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks)
+    cells = {name: f"{p['href']}#{anchor}" for p in pages for name, anchor in p.get("made", {}).items()}
+    return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks, cells)
 
 
 def check_report(folder: str | Path) -> list[str]:
