@@ -53,7 +53,9 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	  echo "error: $(PYTHON) is $$($(PYTHON) --version 2>&1), but Python 3.11 is required (bpy 5.0.1)."; exit 1; }
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	@# --no-deps: the lock is the whole environment (a pip freeze), so pip installs exactly it and
+	@# resolves nothing; that also keeps out the two packages `make lock` leaves out (below).
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements.lock
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
 	$(VPY) -m sfaloc.kernel --install >/dev/null
@@ -72,7 +74,12 @@ venv: $(VENV_STAMP)
 lock:  ## re-pin from requirements.in (needs the registry); UPGRADE=1 lets every package move
 	rm -rf /tmp/sfaloc-lock && $(PYTHON) -m venv /tmp/sfaloc-lock
 	/tmp/sfaloc-lock/bin/pip install --quiet -r requirements.in $(if $(UPGRADE),,-c requirements.lock)
-	/tmp/sfaloc-lock/bin/pip freeze --exclude-editable | grep -v '^#' > requirements.lock.tmp
+	@# Left out: rfc3987-syntax (and lark, which only it needs), pulled in by jupyter-events through
+	@# jsonschema[format-nongpl]. jsonschema imports it whenever it is installed and it compiles an
+	@# IRI grammar at import: about 2 s added to every process that imports nbformat (each notebook
+	@# run, each command-line tool, each test that starts one). Without it jsonschema skips the
+	@# "iri" format check of Jupyter's event schemas, and nothing else changes.
+	/tmp/sfaloc-lock/bin/pip freeze --exclude-editable | grep -v '^#' | grep -v -E '^(rfc3987-syntax|lark)==' > requirements.lock.tmp
 	mv requirements.lock.tmp requirements.lock
 	$(PYTHON) tools/write_environment_yml.py
 

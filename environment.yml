@@ -71,7 +71,6 @@ dependencies:
       - jupyterlab_server==2.29.0
       - jupyterlab_widgets==3.0.17
       - kiwisolver==1.5.1
-      - lark==1.3.1
       - lazy-importer==0.1.0
       - locket==1.0.0
       - MarkupSafe==3.0.4
@@ -117,7 +116,6 @@ dependencies:
       - requests==2.34.2
       - rfc3339-validator==0.1.4
       - rfc3986-validator==0.1.1
-      - rfc3987-syntax==1.1.0
       - rpds-py==2026.9.1
       - scipy==1.11.4
       - Send2Trash==2.2.0

@@ -3,6 +3,7 @@ defaults, pins that agree, and a Makefile plan that covers every notebook."""
 import json
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 import nbformat
@@ -217,3 +218,55 @@ def test_the_prose_check_catches_a_typed_and_a_stale_number(tmp_path):
     assert "has no row" in problems("<!--=t:n=4:mean_m-->1.00 m", tmp_path, ROOT)[0]
     assert refresh("<!--=t:n=1:mean_m-->9.9 m and `0.5 m` in code", tmp_path, ROOT) == \
         "<!--=t:n=1:mean_m-->5.7 m and `0.5 m` in code"
+
+
+#: Packages `make lock` leaves out on purpose (the Makefile's lock target says why: an import that
+#: costs every process that imports nbformat about 2 s) although an extra of a locked package names them.
+LEFT_OUT = {"rfc3987-syntax", "lark"}
+
+
+def test_the_lock_is_the_whole_environment():
+    """`make venv` installs the lock with --no-deps, so the lock must hold every dependency of
+    every package in it (markers evaluated for this interpreter, extras followed), apart from the
+    ones left out on purpose, which it must not hold."""
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    pins = {canonicalize_name(l.split("==")[0]): l.split("==")[1].strip()
+            for l in (ROOT / "requirements.lock").read_text().splitlines() if "==" in l}
+    assert not LEFT_OUT & set(pins)
+    missing, todo, seen = [], [(name, frozenset()) for name in pins], set()
+    while todo:
+        name, extras = todo.pop()
+        if (name, extras) in seen:
+            continue
+        seen.add((name, extras))
+        try:
+            requires = distribution(name).requires or []
+        except PackageNotFoundError:
+            missing.append(f"{name} (locked, not installed)")
+            continue
+        for text in requires:
+            req = Requirement(text)
+            env_ok = [not req.marker or req.marker.evaluate({"extra": e}) for e in (extras or {""})]
+            if not any(env_ok):
+                continue
+            dep = canonicalize_name(req.name)
+            if dep in LEFT_OUT:
+                continue
+            if dep not in pins:
+                missing.append(f"{dep} (needed by {name})")
+            else:
+                todo.append((dep, frozenset(req.extras)))
+    assert missing == []
+
+
+def test_importing_nbformat_compiles_no_grammar():
+    """Every notebook run and command-line tool imports nbformat (and so jsonschema): it must not
+    pull in the IRI grammar that the lock leaves out."""
+    out = subprocess.run([sys.executable, "-c", "import sys, nbformat, jsonschema; "
+                          "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rfc3987_syntax', 'lark')))"],
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
