@@ -27,7 +27,7 @@ help:  ## list the verbs
 	@echo "make quick      the same chain on the quick profile (minutes), into build/quick/"
 	@echo "make run PROFILE=name   the chain on your own params/<name>.yaml, into build/<name>/"
 	@echo "make test       unit tests + every notebook and its student copy on quick defaults (what CI runs)"
-	@echo "make test-fast  the unit tests that render nothing (a minute or two: the edit-test loop)"
+	@echo "make test-fast  the unit tests that render nothing (about a minute: the edit-test loop)"
 	@echo "make bench      benchmarks: rendering (where a frame's time goes), a cluster's views/s, the dataset step vs an old revision, unwrap, SFA vs MDP, the numeric pins' cost"
 	@echo "make lab        JupyterLab on the repository, opening 00-overview (LAB_ARGS='--port 8899' passes options)"
 	@echo "make student    student copies of the notebooks (solutions and hidden tests removed) in build/student/"
@@ -208,22 +208,32 @@ readme: $(VENV_STAMP)  ## fill the README's headline, docs/results.md, docs/perf
 # the committed notebooks stay clean), together with the student copies; tests/executed/ then
 # checks what a reader sees in them: a figure under every save_figure, the exercises' verdicts.
 NBTEST := build/test-notebooks
+# The tests run TEST_JOBS at a time (pytest-xdist; each on one BLAS thread, so the count changes
+# no number, only the wall time); TEST_JOBS=0 runs them in one process.
+TEST_JOBS ?= 2
+XDIST = -n $(TEST_JOBS) --dist worksteal
 test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies on their quick defaults
-	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider
+	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider $(XDIST)
 	$(MAKE) --no-print-directory test-notebooks
 
 # The edit-test loop: every unit test that renders nothing (tests/conftest.py marks the ones that
 # do as `blender`). Not a substitute for `make test`, which CI runs.
 test-fast: $(VENV_STAMP)  ## unit tests that need no Blender render
-	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider -m "not blender" -q
+	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider -m "not blender" -q $(XDIST)
 
+# The longest notebooks first, so that the workers finish together; 10 right after 06, whose
+# trained networks it reads from the cache (the workers split the list in two and take from its end).
+NB_FIRST := 06-incremental.ipynb 10-readout.ipynb 09-year.ipynb 05-hierarchical.ipynb 07-timing.ipynb
+NB_ORDER := $(NB_FIRST) $(filter-out 00-overview.ipynb $(NB_FIRST),$(NB_NAMES))
+NBMAKE = $(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(XDIST)
 test-notebooks: $(VENV_STAMP)
 	rm -rf $(NBTEST) && mkdir -p $(NBTEST)
 	cp $(NOTEBOOKS) $(NBTEST)/
 	$(VPY) -m sfaloc.artefact.student --out $(NBTEST)/student >/dev/null
-	@# the overview last, as in the chain: its exercises read the results the others write
-	$(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider \
-	  $(addprefix $(NBTEST)/,$(filter-out 00-overview.ipynb,$(NB_NAMES)) 00-overview.ipynb) $(NBTEST)/student/*.ipynb
+	@# First every numbered notebook, then the overview (its exercises read the results the others
+	@# write) beside the student copies (which compute the same results again, from the cache).
+	$(NBMAKE) $(addprefix $(NBTEST)/,$(NB_ORDER))
+	$(NBMAKE) $(NBTEST)/00-overview.ipynb $(addprefix $(NBTEST)/student/,$(NB_ORDER)) $(NBTEST)/student/00-overview.ipynb
 	$(VPY) -m pytest tests/executed -p no:cacheprovider --executed=$(NBTEST)
 
 prune-cache: $(VENV_STAMP)  ## remove experiment cache entries that today's code cannot reach (says the bytes freed)

@@ -35,6 +35,7 @@ dependencies:
       - defusedxml==0.7.1
       - distributed==2026.11.0
       - entrypoints==0.4.2
+      - execnet==2.1.2
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - fonttools==4.69.1
@@ -108,6 +109,7 @@ dependencies:
       - Pygments==2.21.0
       - pyparsing==3.3.3
       - pytest==9.2.0
+      - pytest-xdist==3.9.0
       - python-dateutil==4.0.0
       - python-json-logger==4.2.0
       - PyYAML==6.0.4

@@ -27,14 +27,30 @@ def rng(request) -> np.random.Generator:
 SESSION_WORLD = dict(seed=0, n_conditions=3, n_poses=100, resolution=96, spp=1)
 
 
+def _rendered_once(tmp_path_factory, name: str, spec: dict):
+    """The dataset ``name`` of ``spec``, rendered once per test run: with several pytest-xdist
+    workers (`make test`'s TEST_JOBS) the first to ask renders it into the run's shared temporary
+    folder while the others wait on a lock, then all read the same files (the dataset store's own
+    checks see a complete dataset and render nothing)."""
+    import fcntl
+
+    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
+
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        root = tmp_path_factory.mktemp(name)
+    else:  # every worker's base folder lies in the run's one folder
+        root = tmp_path_factory.getbasetemp().parent / f"shared-{name}"
+        root.mkdir(exist_ok=True)
+    with open(root.parent / f"{root.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        generate_dataset(name, DatasetSpec(**spec), root=root, show_progress=False)
+    return load_dataset(name, root=root)
+
+
 @pytest.fixture(scope="session")
 def world(tmp_path_factory):
     """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`)."""
-    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
-
-    root = tmp_path_factory.mktemp("data")
-    generate_dataset("world", DatasetSpec(**SESSION_WORLD), root=root, show_progress=False)
-    return load_dataset("world", root=root)
+    return _rendered_once(tmp_path_factory, "world", SESSION_WORLD)
 
 
 # A small year of visits (notebook 09's kind of dataset): 5 dates, each its own path along the loop
@@ -46,11 +62,7 @@ SESSION_YEAR = dict(seed=0, conditions="year", n_conditions=5, n_poses=60, resol
 @pytest.fixture(scope="session")
 def year_world(tmp_path_factory):
     """The session's year of visits (:class:`sfaloc.world.dataset.Dataset`)."""
-    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
-
-    root = tmp_path_factory.mktemp("year")
-    generate_dataset("year", DatasetSpec(**SESSION_YEAR), root=root, show_progress=False)
-    return load_dataset("year", root=root)
+    return _rendered_once(tmp_path_factory, "year", SESSION_YEAR)
 
 
 # Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).

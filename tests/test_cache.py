@@ -91,3 +91,30 @@ def test_prune_keeps_what_todays_code_reaches_and_says_the_bytes(tmp_path, monke
     assert sorted(p.name for p in folder.iterdir()) == sorted(keep + drop)
     assert experiment.prune_cache(["quick"]) == (3, 30)
     assert sorted(p.name for p in folder.iterdir()) == sorted(keep)
+
+
+def test_git_revision_names_the_commit_and_whether_the_tree_is_clean(tmp_path, monkeypatch):
+    import subprocess
+
+    from sfaloc.cache import git_revision
+
+    assert git_revision(tmp_path) is None  # not a checkout (a tarball)
+    git = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["init", "-q"], check=True)
+    (tmp_path / "a.py").write_text("x = 1\n")
+    subprocess.run(git + ["add", "a.py"], check=True)
+    subprocess.run(git + ["commit", "-qm", "a"], check=True)
+    commit = subprocess.run(git + ["rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
+    assert git_revision(tmp_path) == {"commit": commit, "dirty": False}
+    (tmp_path / "a.py").write_text("x = 2\n")
+    assert git_revision(tmp_path) == {"commit": commit, "dirty": True}
+    # git status too slow (a fresh clone's notebooks through their clean filter): the commit stays, and why not the rest
+    real = subprocess.run
+
+    def slow_status(cmd, *a, **k):
+        if "status" in cmd:
+            raise subprocess.TimeoutExpired(cmd, k.get("timeout"))
+        return real(cmd, *a, **k)
+
+    monkeypatch.setattr(subprocess, "run", slow_status)
+    assert git_revision(tmp_path, timeout=5) == {"commit": commit, "dirty": None, "error": "git status took more than 5 s"}

@@ -154,19 +154,32 @@ def source_hash(*modules: str) -> str:
     return _hash_modules(modules, lambda f: f.read_bytes())
 
 
-def git_revision(root: Path | None = None) -> dict | None:
+def git_revision(root: Path | None = None, timeout: float = 120) -> dict | None:
     """The checkout's commit and whether it has uncommitted changes to tracked files, for
-    provenance: ``{"commit": <40 hex>, "dirty": bool}``; None outside a git checkout (a tarball)."""
+    provenance: ``{"commit": <40 hex>, "dirty": bool}``; None outside a git checkout (a tarball,
+    or no git). When the commit is known but git cannot say whether the tree is clean (its status
+    fails, or takes more than ``timeout`` seconds: it runs the notebooks' clean filter on any file
+    whose recorded stat it cannot trust, as in a fresh clone), ``"dirty"`` is None and ``"error"``
+    says why, rather than losing the commit too."""
     import subprocess
 
     root = Path(__file__).resolve().parents[2] if root is None else Path(root)
+    git = ["git", "-C", str(root)]
     try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=30, check=False)
-        if head.returncode != 0:
-            return None
-        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                                capture_output=True, text=True, timeout=30, check=False)
+        head = subprocess.run(git + ["rev-parse", "HEAD"], capture_output=True, text=True, timeout=30, check=False)
     except (OSError, subprocess.TimeoutExpired):
         return None
-    return {"commit": head.stdout.strip(), "dirty": bool(status.stdout.strip())}
+    if head.returncode != 0:
+        return None
+    out = {"commit": head.stdout.strip(), "dirty": None}
+    try:
+        status = subprocess.run(git + ["status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                                text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        return {**out, "error": f"git status took more than {timeout:g} s"}
+    except OSError as err:
+        return {**out, "error": f"git status failed: {err}"}
+    if status.returncode != 0:
+        last = (status.stderr.strip().splitlines() or [f"exit status {status.returncode}"])[-1]
+        return {**out, "error": f"git status failed: {last}"}
+    return {**out, "dirty": bool(status.stdout.strip())}
