@@ -20,10 +20,13 @@ import sys
 import time
 import warnings
 
-import numpy as np
+# sfaloc before numpy: its import pins the numeric kernels (sfaloc.numerics), which numpy reads
+# when it loads; imported after numpy, both libraries would be timed on the machine's own kernels
+from sfaloc import atomic
+
+import numpy as np  # noqa: E402
 
 warnings.filterwarnings("ignore")
-from sfaloc import atomic  # noqa: E402
 from sfaloc.sfa.mdp_compat import mdp  # noqa: E402
 from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA  # noqa: E402
 
