@@ -96,7 +96,8 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
         # cheaper than forming the whitening matrix and two products with it.
         lo, sc = chol
         rank = cov.shape[0]
-        dw, info = scipy.linalg.lapack.dsygst(dcov * sc[:, None] * sc[None, :], lo, itype=1, lower=1)
+        dw, info = scipy.linalg.lapack.dsygst((dcov * np.outer(sc, sc)).T, lo, itype=1, lower=1,
+                                              overwrite_a=1)  # symmetric: .T is no copy, as above
         if info != 0:
             raise RuntimeError(f"LAPACK dsygst failed (info={info})")
     else:
@@ -108,10 +109,9 @@ def solve_sfa(cov: np.ndarray, dcov: np.ndarray, output_dim: int | None = None,
         if ridge > 0:  # the noise's derivative, 2 ridge I in scaled units, seen through the whitening
             dw[np.diag_indices(rank)] += 2 * ridge / (s_kept + ridge)
     k = rank if k is None else k
-    # eigh reads the lower triangle only (all that dsygst writes)
+    # both eigensolvers read the lower triangle only (all that dsygst writes)
     if k < rank:
-        delta, v = scipy.linalg.eigh(dw, lower=True, subset_by_index=(0, k - 1), check_finite=False,
-                                     overwrite_a=True, driver="evx")
+        delta, v = smallest_eigenpairs(dw, k)
     else:
         delta, v = scipy.linalg.eigh(dw, lower=True, check_finite=False, overwrite_a=True,
                                      driver="evd" if rank > 1 else None)
@@ -138,9 +138,10 @@ def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray
     if not (dg > 0).all():
         return None
     sc = 1.0 / np.sqrt(dg)
-    a = cov * sc[:, None] * sc[None, :]
+    a = cov * np.outer(sc, sc)
     anorm = np.abs(a).sum(axis=0).max()
-    lo, info = scipy.linalg.lapack.dpotrf(a, lower=1, clean=1)
+    # a is symmetric, so a.T (Fortran order, what LAPACK reads) is a itself: no copy
+    lo, info = scipy.linalg.lapack.dpotrf(a.T, lower=1, clean=1, overwrite_a=1)
     if info != 0:
         return None
     # dpocon reads the upper triangle in Fortran order; pass L^T (upper) for uplo='U'
@@ -151,6 +152,45 @@ def _cholesky_factor(cov: np.ndarray, rank_threshold: float) -> tuple[np.ndarray
     if info != 0 or not rcond * dg.min() / dg.max() > 10 * thr:
         return None
     return lo, sc
+
+
+def smallest_eigenpairs(a: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` smallest eigenvalues (k,), ascending, and eigenvectors (n, k) of the symmetric
+    ``a`` (n, n), 1 <= k < n; only its lower triangle is read, and it may be overwritten.
+
+    LAPACK's steps of ``dsyevx`` with another middle: Householder reduction to a tridiagonal
+    matrix (``dsytrd``, with its blocked workspace), the k eigenpairs of that by MRRR
+    (``dstemr``), and the reflectors applied to the k vectors only (``dormqr``, as ``dormtr``
+    does for a lower reduction). ``dsyevx`` and ``dsyevr`` (for a subset, ``dsyevr`` also falls
+    back to it) find the k eigenvalues by bisection (``dstebz``) and their vectors by inverse
+    iteration (``dstein``), which took a third longer than ``dstemr`` for 20 of 450 here; the
+    reduction, which costs most, is the same.
+    """
+    lapack = scipy.linalg.lapack
+    n = a.shape[0]
+    lwork, info = lapack.dsytrd_lwork(n, lower=1)
+    if info != 0:
+        raise RuntimeError(f"LAPACK dsytrd_lwork failed (info={info})")
+    q, d, e, tau, info = lapack.dsytrd(a, lower=1, lwork=int(lwork), overwrite_a=1)
+    if info != 0:
+        raise RuntimeError(f"LAPACK dsytrd failed (info={info})")
+    e = np.append(e, 0.0)  # dstemr's off-diagonal has n entries, the last one workspace
+    work, iwork, info = lapack.dstemr_lwork(d, e, 2, 0.0, 0.0, 1, k)
+    if info != 0:
+        raise RuntimeError(f"LAPACK dstemr_lwork failed (info={info})")
+    m, w, z, info = lapack.dstemr(d, e, 2, 0.0, 0.0, 1, k, lwork=int(work), liwork=int(iwork),
+                                  overwrite_d=1)
+    if info != 0 or m != k:
+        raise RuntimeError(f"LAPACK dstemr failed (info={info}, {m} of {k} eigenpairs)")
+    v = np.asfortranarray(z[:, :k])
+    # Q = H(1) ... H(n-1) of the lower reduction is the QR-type product stored in q[1:, :n-1]
+    # (reflector i: 1 at row i + 1, the rest below it): it acts on rows 1.. of the vectors
+    refl = q[1:, : n - 1]
+    lw = lapack.dormqr("L", "N", refl, tau, v[1:], lwork=-1)[1][0]
+    v[1:], _, info = lapack.dormqr("L", "N", refl, tau, v[1:], lwork=max(int(lw), k))
+    if info != 0:
+        raise RuntimeError(f"LAPACK dormqr failed (info={info})")
+    return w[:k].copy(), v
 
 
 def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
@@ -186,4 +226,4 @@ def _eigh_whitening(cov: np.ndarray, k: int | None, rank_threshold: float,
     return white, s[keep]
 
 
-__all__ = ["solve_sfa", "Solution", "DEFAULT_RANK_THRESHOLD", "CONSTANT_VARIANCE", "REMEDIES"]
+__all__ = ["solve_sfa", "smallest_eigenpairs", "Solution", "DEFAULT_RANK_THRESHOLD", "CONSTANT_VARIANCE", "REMEDIES"]
