@@ -43,7 +43,7 @@ import numpy as np
 
 from sfaloc.sfa.base import SFAModel, as_chunks, check_finite, check_output, prefixed, unprefixed
 from sfaloc.sfa.expansion import expanded_dim, quadratic_expansion
-from sfaloc.sfa.moments import MomentAccumulator
+from sfaloc.sfa.moments import BLOCK_ROWS, MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
 DEFAULT_BATCH_SIZE = 8192
@@ -120,8 +120,12 @@ class LinearSFA(SFAModel):
 
     def _accumulate(self, chunks: Sequence[np.ndarray], func: Callable | None = None,
                     what: str = "x") -> None:
-        """Stream chunks (optionally mapped batch by batch by ``func``) into the moments."""
-        bs = self.batch_size
+        """Stream chunks (optionally mapped batch by batch by ``func``) into the moments.
+
+        Mapped batches are at most :data:`~sfaloc.sfa.moments.BLOCK_ROWS` rows: the mapped
+        block (a quadratic expansion) is then still in cache when the moments read it, and no
+        batch-sized array of it is ever allocated."""
+        bs = self.batch_size if func is None else min(self.batch_size, BLOCK_ROWS)
         for ci, c in enumerate(chunks):
             name = what if len(chunks) == 1 else f"{what}[{ci}]"
             t = c.shape[0]
@@ -314,14 +318,15 @@ class QuadraticSFA(SFAModel):
         self.sfa.fitted_ = False
         self.sfa._reset_accumulators()
         rng = np.random.default_rng(self.seed)
-        if self.noise_std > 0:
-            def func(b):
-                e = quadratic_expansion(np.asarray(b, dtype=np.float64))
+        # one buffer for every block's expansion (_accumulate maps blocks of at most BLOCK_ROWS
+        # rows): a fresh one per block would cost more in page faults than the products
+        buf = np.empty((BLOCK_ROWS, expanded_dim(d)))
+
+        def func(b):
+            e = quadratic_expansion(np.asarray(b, dtype=np.float64), out=buf[: len(b)])
+            if self.noise_std > 0:
                 e += self.noise_std * rng.standard_normal(e.shape)
-                return e
-        else:
-            def func(b):
-                return quadratic_expansion(np.asarray(b, dtype=np.float64))
+            return e
         self.sfa._accumulate(chunks, func)
         self.sfa.finish_fit()
         self.input_dim_ = int(d)
