@@ -127,31 +127,48 @@ def print_models(rows):
               f"{r['min_corr']:13.6f} {r['corr_sk']:7.4f}")
 
 
-def gram_floor(x, rows, repeats):
-    """What exact float64 SFA cannot avoid: the two Gram matrices (centred input and its time
-    derivative) and one symmetric eigensolve for the 20 slowest directions; and the fastest a
-    method paying only for those could be relative to MDP."""
+def exact_floor(x, rows, repeats, k=20):
+    """What exact float64 linear SFA (450 -> ``k``) cannot avoid, each part timed alone (best of
+    ``repeats``) as our solver runs it: the passes over the data (mean, shifted copy, time
+    derivative), the two covariance products (BLAS syrk, lower triangles), the Cholesky
+    factor of the scaled covariance and the reduction of the derivative covariance to a standard
+    eigenproblem (dpotrf, dsygst), the tridiagonal reduction and the k eigenpairs
+    (:func:`sfaloc.sfa.solver.smallest_eigenpairs`). Their sum over MDP's training time is the
+    most an exact float64 method can gain over MDP here; the same with float32 products instead,
+    at float32 accuracy, for comparison."""
     import scipy.linalg
+    from scipy.linalg.blas import dsyrk, ssyrk
+    from sfaloc.sfa.solver import smallest_eigenpairs
 
-    xc = x - x.mean(axis=0)
-    dx = np.diff(xc, axis=0)
-    t_gram, (c, cd) = best_time(lambda: (xc.T @ xc / len(xc), dx.T @ dx / len(dx)), repeats)
-    w = np.linalg.inv(np.linalg.cholesky(c))  # any whitening: the eigensolve's cost does not depend on it
-    m = w @ cd @ w.T
-    t_eig, _ = best_time(lambda: scipy.linalg.eigh(m, subset_by_index=(0, 19), driver="evx"), repeats)
+    def passes():
+        xc = x - x.mean(axis=0)
+        return xc, xc[1:] - xc[:-1]
+
+    t_pass, (xc, dx) = best_time(passes, repeats)
+    t_prod, (c, cd) = best_time(lambda: (dsyrk(1.0 / len(xc), xc.T, lower=1),
+                                         dsyrk(1.0 / len(dx), dx.T, lower=1)), repeats)
+    sc = 1.0 / np.sqrt(np.diag(c))
+    # Fortran order, as LAPACK reads them (the solver hands them over without copies too)
+    a, ad = np.asfortranarray(c * np.outer(sc, sc)), np.asfortranarray(cd * np.outer(sc, sc))
+    t_chol, (lo, _) = best_time(lambda: scipy.linalg.lapack.dpotrf(a, lower=1, clean=1), repeats)
+    t_red, (m, _) = best_time(lambda: scipy.linalg.lapack.dsygst(ad, lo, itype=1, lower=1), repeats)
+    t_eig, _ = best_time(lambda: smallest_eigenpairs(m.copy(order="F"), k), repeats)
     x32, dx32 = xc.astype(np.float32), dx.astype(np.float32)
-    t_gram32, _ = best_time(lambda: (x32.T @ x32, dx32.T @ dx32), repeats)
-    lin = rows[0]
-    floor = t_gram + t_eig
-    out = {"gram_float64_s": t_gram, "eigensolve_s": t_eig, "gram_float32_s": t_gram32,
-           "mdp_linear_train_s": lin["train_mdp"], "bound_float64": lin["train_mdp"] / floor,
-           "bound_float32": lin["train_mdp"] / (t_gram32 + t_eig)}
-    print(f"\nfloor of linear SFA 450->20 on {x.shape[0]} x {x.shape[1]}: the two float64 Gram products "
-          f"({1e3 * t_gram:.1f} ms) and the eigensolve for 20 of 450 directions ({1e3 * t_eig:.1f} ms) take "
-          f"{1e3 * floor:.1f} ms = {100 * floor / lin['train_mdp']:.0f} % of MDP's whole training "
-          f"({1e3 * lin['train_mdp']:.1f} ms), so an exact float64 method is at most "
-          f"{out['bound_float64']:.2f}x faster than MDP here (goal 2x); with float32 Grams "
-          f"({1e3 * t_gram32:.1f} ms) at most {out['bound_float32']:.2f}x, at float32 accuracy")
+    t_prod32, _ = best_time(lambda: (ssyrk(1.0, x32.T, lower=1), ssyrk(1.0, dx32.T, lower=1)), repeats)
+    parts = {"passes_s": t_pass, "products_s": t_prod, "cholesky_s": t_chol, "reduction_s": t_red,
+             "eigenpairs_s": t_eig}
+    floor = sum(parts.values())
+    mdp_s = rows[0]["train_mdp"]
+    out = {**parts, "floor_s": floor, "products_float32_s": t_prod32, "mdp_linear_train_s": mdp_s,
+           "ceiling_float64": mdp_s / floor, "ceiling_float32": mdp_s / (floor - t_prod + t_prod32),
+           "k": k}
+    print(f"\nexact float64 floor of linear SFA {x.shape[1]}->{k} on {x.shape[0]} x {x.shape[1]}: passes over "
+          f"the data (mean, shift, derivative) {1e3 * t_pass:.1f} ms, the two covariance products "
+          f"{1e3 * t_prod:.1f} ms, Cholesky {1e3 * t_chol:.1f} ms + reduction to a standard eigenproblem "
+          f"{1e3 * t_red:.1f} ms, tridiagonal reduction + {k} eigenpairs {1e3 * t_eig:.1f} ms: "
+          f"{1e3 * floor:.1f} ms = {100 * floor / mdp_s:.0f} % of MDP's training ({1e3 * mdp_s:.1f} ms), so an "
+          f"exact float64 method is at most {out['ceiling_float64']:.2f}x MDP's speed here; with float32 "
+          f"products ({1e3 * t_prod32:.1f} ms) at most {out['ceiling_float32']:.2f}x, at float32 accuracy")
     return out
 
 
@@ -217,7 +234,7 @@ def main(argv=None):
     rows = bench_models(x, a.repeats)
     print_models(rows)
     result = {"date": time.strftime("%Y-%m-%d"), "shape": list(x.shape), "models": rows,
-              "floor": gram_floor(x, rows, a.repeats), "sklearn_sfa": SkSFA is not None}
+              "floor": exact_floor(x, rows, a.repeats), "sklearn_sfa": SkSFA is not None}
     if not a.no_hierarchy:
         result["hierarchy"] = bench_hierarchy(rng, 2 if a.quick else 9, 279, a.n_rotations)
     if a.json:

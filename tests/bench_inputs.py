@@ -32,5 +32,6 @@ def write_bench(bench: Path, spp: int = 4) -> None:
               for n in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
     (bench / "sfa.json").write_text(json.dumps(
         {"date": "2026-12-16", "shape": [2511, 450], "models": models, "floor": {
-            "gram_float64_s": 0.035, "eigensolve_s": 0.014, "mdp_linear_train_s": 0.06,
-            "bound_float64": 1.7, "bound_float32": 3.2}}))
+            "passes_s": 0.002, "products_s": 0.027, "cholesky_s": 0.001, "reduction_s": 0.004,
+            "eigenpairs_s": 0.01, "floor_s": 0.044, "products_float32_s": 0.014, "mdp_linear_train_s": 0.05,
+            "ceiling_float64": 1.14, "ceiling_float32": 1.61, "k": 20}}))

@@ -179,11 +179,14 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
     rows.append(f"| our SFA vs MDP `SFANode`, training, {n} x {d} (linear 450->20 / quadratic 20->8 / two-step) | "
                 f"{tr[0]:.2f}x / {tr[1]:.2f}x / {tr[2]:.2f}x MDP's speed; outputs equal (min \\|corr\\| {corr:.6f}) | "
                 f"{_met(min(tr) >= 2 and corr >= 0.9999, '2x faster')} |")
-    floor = f["gram_float64_s"] + f["eigensolve_s"]
-    rows.append(f"| the float64 floor of that training (two Gram products + one eigensolve, which MDP does too) | "
-                f"{1e3 * floor:.1f} ms = {100 * floor / f['mdp_linear_train_s']:.0f} % of MDP's linear SFA: no exact "
-                f"float64 method of this kind can be more than {f['bound_float64']:.2f}x faster here "
-                f"(float32 Grams: {f['bound_float32']:.2f}x, at float32 accuracy) | — |")
+    rows.append(f"| the exact float64 floor of that linear training, each part timed alone: passes over the data "
+                f"(mean, shift, derivative) / the two covariance products / Cholesky + reduction to a standard "
+                f"eigenproblem / tridiagonal reduction + {f['k']} eigenpairs | "
+                f"{1e3 * f['passes_s']:.1f} / {1e3 * f['products_s']:.1f} / "
+                f"{1e3 * (f['cholesky_s'] + f['reduction_s']):.1f} / {1e3 * f['eigenpairs_s']:.1f} ms, "
+                f"{1e3 * f['floor_s']:.1f} ms = {100 * f['floor_s'] / f['mdp_linear_train_s']:.0f} % of MDP's linear "
+                f"SFA: no exact float64 method can be more than {f['ceiling_float64']:.2f}x MDP's speed here "
+                f"(float32 products: {f['ceiling_float32']:.2f}x, at float32 accuracy) | — |")
     if sfa.get("sklearn_sfa"):
         sk = [m[k]["train_sk"] / m[k]["train_ours"] for k in names]
         rows.append(f"| our SFA vs sklearn-sfa 0.1.6, training (same three models) | "

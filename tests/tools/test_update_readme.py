@@ -16,8 +16,9 @@ def inputs(ours_s=0.05, fourier_total_s=1.9e-4):
     models = [{"model": name, "train_ours": ours_s, "train_mdp": 0.06, "min_corr": 1.0, "train_sk": 0.4}
               for name in ("linear 450->20", "quadratic 20->230->8", "two-step 450->20->Q->8")]
     sfa = {"shape": [2511, 450], "models": models, "sklearn_sfa": True,
-           "floor": {"gram_float64_s": 0.035, "eigensolve_s": 0.014, "gram_float32_s": 0.019, "mdp_linear_train_s": 0.06,
-                     "bound_float64": 1.7, "bound_float32": 3.2},
+           "floor": {"passes_s": 0.002, "products_s": 0.027, "cholesky_s": 0.001, "reduction_s": 0.004,
+                     "eigenpairs_s": 0.01, "floor_s": 0.044, "products_float32_s": 0.014, "mdp_linear_train_s": 0.05,
+                     "ceiling_float64": 1.14, "ceiling_float32": 1.61, "k": 20},
            "hierarchy": {"n_panoramas": 2511, "train_s": 32.0, "peak_rss_gib": 0.5, "exec_ms_per_frame": 1.7}}
     stages = {"unwrap": 1e-4, "features": 4e-5, "sfa": 3e-5, "regression": 6e-6}
     stages["total"] = fourier_total_s
