@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sfaloc.sfa.moments import MomentAccumulator
+from sfaloc.sfa.moments import BLOCK_ROWS, MomentAccumulator
 
 
 def _walk(rng, n=500, d=4, offset=0.0):
@@ -112,3 +112,19 @@ def test_wrong_shapes_give_clear_errors(rng):
     with pytest.raises(ValueError, match="7 columns but earlier data had 3"):
         acc.update(np.zeros((5, 7)))
     assert acc.fix().n == 5
+
+
+@pytest.mark.parametrize("n", [BLOCK_ROWS, BLOCK_ROWS + 1, 2 * BLOCK_ROWS + 3])
+def test_a_long_update_is_swept_in_blocks_without_losing_a_derivative(rng, n):
+    """update sweeps a batch in blocks of BLOCK_ROWS rows: every derivative across a block's seam
+    counts, the next update (continues=True) joins the last block, and the sums fill both triangles."""
+    x = _walk(rng, n=n, d=5, offset=3.0)
+    acc = MomentAccumulator()
+    acc.update(x[: n - 2])
+    acc.update(x[n - 2 :], continues=True)
+    m = acc.fix()
+    cov, mean, dcov = _reference(x)
+    assert (m.n, m.n_diff) == (n, n - 1)
+    np.testing.assert_allclose(m.cov, cov, rtol=1e-11, atol=1e-12 * np.abs(cov).max())
+    np.testing.assert_allclose(m.dcov, dcov, rtol=1e-11)
+    assert np.array_equal(m.cov, m.cov.T) and np.array_equal(m.dcov, m.dcov.T)

@@ -222,3 +222,25 @@ def test_the_ridge_leaves_determined_fits_alone_and_keeps_the_output_contract(rn
     assert np.all(np.diff(m.delta_) >= 0)
     with pytest.raises(ValueError, match="ridge"):
         LinearSFA(4, ridge=-1.0)
+
+
+@pytest.mark.parametrize("spectrum", ["distinct", "clustered"])
+def test_smallest_eigenpairs_equal_eigh(rng, spectrum):
+    """The k smallest eigenpairs by tridiagonal reduction + MRRR: the eigenvalues of scipy's eigh,
+    ascending; orthonormal vectors with A v = v w, also where eigenvalues coincide (clustered:
+    three equal ones among the wanted, where only the subspace is defined)."""
+    from sfaloc.sfa.solver import smallest_eigenpairs
+
+    n, k = 40, 7
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    w = np.sort(rng.uniform(0.01, 5.0, n))
+    if spectrum == "clustered":
+        w[2:5] = w[2]
+    a = (q * w) @ q.T
+    a = (a + a.T) / 2
+    ref = scipy.linalg.eigh(a, subset_by_index=(0, k - 1), eigvals_only=True)
+    delta, v = smallest_eigenpairs(np.tril(a) + np.triu(np.full((n, n), np.nan), 1), k)  # reads the lower triangle only
+    np.testing.assert_allclose(delta, ref, rtol=1e-10, atol=1e-12)
+    assert np.all(np.diff(delta) >= 0) and v.shape == (n, k)
+    np.testing.assert_allclose(v.T @ v, np.eye(k), atol=1e-10)
+    np.testing.assert_allclose(a @ v, v * delta, atol=1e-10)
