@@ -244,3 +244,14 @@ def test_make_localizer_rejects_too_many_coefficients(synthetic):
     _, _, model, reg = synthetic
     with pytest.raises(ValueError, match="frequencies"):
         make_localizer("fourier", model, reg, OMNI, n_rows=10, n_coeffs=151, include_dc=False)
+
+
+def test_both_paths_are_timed_side_by_side(synthetic):
+    from sfaloc.localization.timing import stage_table, time_both_paths
+
+    loc, imgs, _, _ = synthetic
+    t = time_both_paths(loc, imgs[:3], rounds=2)
+    assert set(t["stages"]) == set(t["stages_reference"]) == {*loc.STAGES, "total"} and t["rounds"] == 2
+    assert t["ratio_to_reference"] > 0
+    res = {"frames": 3, "threads": 1, "fourier": {**t, "reference_agreement": {"max_diff_m": 1e-6, "frames": 3}}}
+    assert "robot path / reference: x" in stage_table(res) and "median of 2 alternating rounds" in stage_table(res)

@@ -5,10 +5,14 @@
 Runs in its own process because the BLAS thread count is fixed when numpy loads:
 :func:`measure_in_subprocess` starts this module with ``OPENBLAS_NUM_THREADS`` (and friends)
 set, so that single-threaded and 2-thread figures come from the same code side by side.
-Prints one JSON object: training seconds of each model, the median per-frame seconds of each
-localization stage (unwrap / features / SFA / regression) on omnidirectional images in memory,
-and for the Fourier model how far its robot path's positions are from the experiment's on the
-whole test recording (:func:`sfaloc.localization.localizer.prediction_agreement`).
+Prints one JSON object (its last line): training seconds of each model, the median per-frame
+seconds of each localization stage (unwrap / features / SFA / regression) on omnidirectional
+images in memory, and for the Fourier model how far its robot path's positions are from the
+experiment's on the whole test recording (:func:`sfaloc.localization.localizer.prediction_agreement`).
+For the Fourier model the robot path (``stages``) and the composition of the library's per-frame
+functions it replaces (``stages_reference``, :meth:`~sfaloc.localization.localizer.Localizer.reference_stages`)
+are timed in alternating rounds in the same process, so their ratio is measured side by side;
+``reference_agreement`` says how far apart their positions are. A table of both goes before the JSON.
 """
 from __future__ import annotations
 
@@ -49,14 +53,57 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
         res = run_method(f"{kind}-position", ds, train, test.index, params=p, seed=seed, use_cache=False)
         reg = fit_regression(res.train_outputs, res.train_positions)
         loc = make_localizer(kind, res.model, reg, out["omni_size"], p.n_rows, p.n_coeffs)
-        # The hierarchical model is much slower per image: time it on a quarter of the images once.
-        imgs, reps = (omni, repeats) if kind == "fourier" else (omni[: max(3, len(omni) // 4)], 1)
-        out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(imgs, reps)}
-        if kind == "fourier":  # its robot path samples the features' grid directly: how close is it?
-            out[kind]["agreement"] = prediction_agreement(
-                loc.localize_many(test.omni(f) for f in range(len(test))), res.pred, res.true)
+        if kind == "fourier":
+            out[kind] = {"train_s": res.seconds, **time_both_paths(loc, omni, max(repeats, FOURIER_ROUNDS))}
+            # its robot path samples the features' grid directly: how close is it to the experiment?
+            test_omni = [test.omni(f) for f in range(len(test))]
+            pred = loc.localize_many(test_omni)
+            out[kind]["agreement"] = prediction_agreement(pred, res.pred, res.true)
+            ref = np.array([dict(loc.reference_stages(o))["regression"] for o in test_omni])
+            out[kind]["reference_agreement"] = {"max_diff_m": float(np.abs(pred - ref).max()), "frames": len(test_omni)}
+        else:  # much slower per image: timed on a quarter of the images once
+            out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(omni[: max(3, len(omni) // 4)], 1)}
         out["n_train_images"] = int(len(res.train_positions))
     return out
+
+
+#: Rounds of the Fourier model's timing (each: every image once on each path); cheap, and more
+#: rounds steady the ratio on a machine shared with other work.
+FOURIER_ROUNDS = 10
+
+
+def time_both_paths(loc, omni_images, rounds: int) -> dict:
+    """Median seconds per image of each stage of ``loc``'s path and of its reference path.
+
+    ``rounds`` alternating rounds (the robot path over every image, then the reference path),
+    each giving a per-stage median; returns the medians over the rounds as ``stages`` and
+    ``stages_reference`` (dicts of :attr:`~sfaloc.localization.localizer.Localizer.STAGES` and
+    ``total``), the median over the rounds of their totals' ratio (``ratio_to_reference``) and
+    ``rounds``.
+    """
+    fast, ref = [], []
+    for _ in range(int(rounds)):
+        fast.append(loc.time_stages(omni_images, 1))
+        ref.append(loc.time_stages(omni_images, 1, reference=True))
+
+    def median(runs):
+        return {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+
+    return {"stages": median(fast), "stages_reference": median(ref), "rounds": int(rounds),
+            "ratio_to_reference": float(np.median([f["total"] / r["total"] for f, r in zip(fast, ref)]))}
+
+
+def stage_table(res: dict) -> str:
+    """The Fourier model's stage times of :func:`measure`'s result, both paths, in microseconds."""
+    f = res["fourier"]
+    names = list(f["stages"])
+    lines = [f"{'us per frame':<28}" + "".join(f"{k:>12}" for k in names)]
+    for label, key in (("robot path", "stages"), ("reference (library calls)", "stages_reference")):
+        lines.append(f"{label:<28}" + "".join(f"{1e6 * f[key][k]:>12.1f}" for k in names))
+    lines.append(f"robot path / reference: x{f['ratio_to_reference']:.2f} (median of {f['rounds']} alternating "
+                 f"rounds, {res['frames']} frames, {res['threads'] or 'default'} thread(s)); positions at most "
+                 f"{f['reference_agreement']['max_diff_m']:.1e} m apart on {f['reference_agreement']['frames']} test images")
+    return "\n".join(lines)
 
 
 def measure_in_subprocess(dataset: str, threads: int, n_train: int, frames: int, hierarchical: bool = True) -> dict:
@@ -89,6 +136,7 @@ def main(argv=None) -> int:
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    print(stage_table(res))
     print(json.dumps(res))
     return 0
 
