@@ -203,9 +203,12 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
     a = run["fourier"].get("agreement")
     agree = (f"; positions within {a['median_diff_m']:.2f} m (median) of the experiment's, mean error "
              f"{a['mean_error_robot_m']:.2f} vs {a['mean_error_experiment_m']:.2f} m") if a else ""
+    ref = run["fourier"].get("stages_reference")  # notebook 07 runs before 2026-12-24 timed the robot path alone
+    beside = (f"; the same stages as the library's per-frame functions {1e3 * ref['total']:.3f} ms "
+              f"(x{run['fourier']['ratio_to_reference']:.2f}, alternating rounds)") if ref else ""
     rows.append(f"| Fourier model, one omnidirectional image -> (x, y), {timing['threads']} thread (notebook 07, robot path) | "
                 f"{1e3 * st['total']:.3f} ms (unwrap {1e3 * st['unwrap']:.3f}, features {1e3 * st['features']:.3f}, "
-                f"SFA {1e3 * st['sfa']:.3f}, regression {1e3 * st['regression']:.3f}){agree} | "
+                f"SFA {1e3 * st['sfa']:.3f}, regression {1e3 * st['regression']:.3f}){beside}{agree} | "
                 f"{_met(st['total'] <= 2e-4, '<= 0.2 ms median')} |")
     return rows
 

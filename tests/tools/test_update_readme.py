@@ -40,6 +40,13 @@ def test_goals_are_judged_from_the_numbers():
     assert "ratio 6.0" in row(rows, "Fourier features at 6 spp")
     assert "2x faster: met" in row(rows, "our SFA vs MDP")
     assert "<= 0.2 ms median: **not met**" in row(rows, "Fourier model")
+    assert "library's per-frame functions" not in row(rows, "Fourier model")  # a run that timed the robot path alone
+    render, sfa, timing = inputs()
+    fourier = timing["runs"]["1"]["fourier"]
+    fourier.update(stages_reference={**fourier["stages"], "total": 3.8e-4}, ratio_to_reference=0.5)
+    rows = update_readme.performance_rows(render, sfa, timing, paper_spp=4)
+    assert "0.190 ms" in row(rows, "Fourier model")
+    assert "library's per-frame functions 0.380 ms (x0.50, alternating rounds)" in row(rows, "Fourier model")
 
 
 def test_a_paper_spp_the_benchmark_did_not_render_is_an_error():
