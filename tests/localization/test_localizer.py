@@ -240,6 +240,15 @@ def test_fast_path_takes_views(synthetic):
         loc.localize(img.tolist())
 
 
+def test_fourier_localizer_needs_a_fitted_two_step_model(synthetic):
+    from sfaloc.sfa import TwoStepSFA
+
+    reg = synthetic[3]
+    for model in (None, TwoStepSFA()):
+        with pytest.raises(ValueError, match="fitted TwoStepSFA"):
+            make_localizer("fourier", model, reg, OMNI, n_rows=10)
+
+
 def test_make_localizer_rejects_too_many_coefficients(synthetic):
     _, _, model, reg = synthetic
     with pytest.raises(ValueError, match="frequencies"):

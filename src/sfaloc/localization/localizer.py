@@ -185,6 +185,10 @@ def fold_two_step(model) -> tuple[np.ndarray, np.ndarray]:
     :func:`sfaloc.sfa.quadratic_expansion`) become the entries of the outer product they equal
     (y_i at [d, i], y_i y_j at [i, j]; [j, i] and the rest weigh 0).
     """
+    from sfaloc.sfa import TwoStepSFA
+
+    if not isinstance(model, TwoStepSFA) or not model.fitted_:
+        raise ValueError(f"the Fourier robot path needs a fitted TwoStepSFA, got {model!r}")
     s1, s2 = model.step1, model.step2.sfa
     d = s1.weights_.shape[1]
     w1 = np.vstack([s1.weights_, -(s1.mean_ @ s1.weights_)[None]])
@@ -212,7 +216,7 @@ class _FourierFrame:
         self.colour = np.empty((h, n_cols, 3), np.uint8)
         self.grey = np.empty((h, n_cols), np.uint8)
         self.small = np.empty((n_rows, n_cols), np.uint8) if self.resize else self.grey
-        self.rows = np.empty((n_rows, n_cols), np.float32)
+        self.rows = np.zeros((n_rows, n_cols), np.float32)
         # cv2.dft of real rows packs each row's spectrum as Re0, Re1, Im1, Re2, Im2, ...; written
         # one column to the right of a zero column, frequency k's (Re, Im) is columns 2k, 2k + 1
         # (the DC term paired with the zero), so every kept frequency is a pair of one view.
