@@ -29,9 +29,12 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
+# sfaloc before numpy: its import pins the numeric kernels (sfaloc.numerics), which numpy reads
+# when it loads (bench_sfa.py says more)
 from sfaloc import atomic
+
+import numpy as np  # noqa: E402
+
 from sfaloc.world.dataset import DatasetSpec, generate_dataset, profile_spec
 from sfaloc.world.dataset.views import BLOCK
 from sfaloc.world.dataset.generate import store_view

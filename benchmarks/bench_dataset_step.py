@@ -30,10 +30,13 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+# sfaloc before numpy: its import pins the numeric kernels (sfaloc.numerics), which numpy reads
+# when it loads (bench_sfa.py says more)
+from sfaloc import atomic
+
+import numpy as np  # noqa: E402
 import yaml
 
-from sfaloc import atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 NAME = "bench-step"

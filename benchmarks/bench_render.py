@@ -34,9 +34,12 @@ import math
 import os
 import time
 
-import numpy as np
-
+# sfaloc before numpy: its import pins the numeric kernels (sfaloc.numerics), which numpy reads
+# when it loads (bench_sfa.py says more)
 from sfaloc import atomic
+
+import numpy as np  # noqa: E402
+
 from sfaloc.world.conditions import Condition
 from sfaloc.localization.fourier import fourier_features
 from sfaloc.world.dataset import profile_spec

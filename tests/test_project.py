@@ -270,3 +270,20 @@ def test_importing_nbformat_compiles_no_grammar():
                           "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rfc3987_syntax', 'lark')))"],
                          capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "benchmarks").glob("bench_*.py")))
+def test_a_benchmark_imports_sfaloc_before_numpy(script):
+    """The numeric pins are set when sfaloc is imported and numpy reads them when it loads: a
+    benchmark that imports numpy first times the machine's own kernels, not the published ones."""
+    import ast
+
+    tree = ast.parse((ROOT / "benchmarks" / script).read_text(encoding="utf-8"))
+    order = []
+    for node in tree.body:  # the module's own imports, in order
+        if isinstance(node, ast.Import):
+            order += [a.name.split(".")[0] for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            order.append(node.module.split(".")[0])
+    if "numpy" in order:
+        assert "sfaloc" in order and order.index("sfaloc") < order.index("numpy"), f"{script}: {order}"
