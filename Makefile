@@ -226,7 +226,9 @@ test-fast: $(VENV_STAMP)  ## unit tests that need no Blender render
 NB_FIRST := 06-incremental.ipynb 10-readout.ipynb 09-year.ipynb 05-hierarchical.ipynb 07-timing.ipynb
 NB_ORDER := $(NB_FIRST) $(filter-out 00-overview.ipynb $(NB_FIRST),$(NB_NAMES))
 NBMAKE = $(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(XDIST)
-test-notebooks: $(VENV_STAMP)
+# The quick world is rendered first, as in the chain (build/quick/dataset.stamp): the notebooks
+# that run side by side would otherwise each find it missing and start to render it at once.
+test-notebooks: $(VENV_STAMP) build/quick/dataset.stamp
 	rm -rf $(NBTEST) && mkdir -p $(NBTEST)
 	cp $(NOTEBOOKS) $(NBTEST)/
 	$(VPY) -m sfaloc.artefact.student --out $(NBTEST)/student >/dev/null

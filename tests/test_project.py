@@ -287,3 +287,15 @@ def test_a_benchmark_imports_sfaloc_before_numpy(script):
             order.append(node.module.split(".")[0])
     if "numpy" in order:
         assert "sfaloc" in order and order.index("sfaloc") < order.index("numpy"), f"{script}: {order}"
+
+
+def test_make_test_renders_the_quick_world_before_the_notebooks_run_side_by_side():
+    """The notebooks run TEST_JOBS at a time: the quick world must be there before the first of
+    them starts, or several find it missing and start to render it at once (one fails)."""
+    plan = subprocess.run(["make", "-n", "-W", "params/quick.yaml", "test-notebooks"], cwd=ROOT, capture_output=True,
+                          text=True)
+    assert plan.returncode == 0, plan.stderr
+    lines = plan.stdout.splitlines()
+    dataset = next(i for i, l in enumerate(lines) if "sfaloc.world.dataset --profile quick" in l)
+    notebooks = next(i for i, l in enumerate(lines) if "--nbmake" in l)
+    assert dataset < notebooks
