@@ -19,6 +19,11 @@ PROFILE ?= quick
 export SOURCE_DATE_EPOCH := 1572825600
 export MDP_DISABLE_SKLEARN := 1
 export PYTHONHASHSEED := 0
+# Python's default, bytecode cached in __pycache__/ (ignored by git), also where the environment
+# turns it off (PYTHONDONTWRITEBYTECODE): otherwise every process compiles the package again and
+# pytest rewrites every test module again, about a fifth of `make test-fast` here. A folder that
+# cannot be written is simply not cached.
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: help reproduce quick run compare reference test test-fast test-notebooks bench lab student grade report-solutions lock readme release prune-cache clean distclean
 
