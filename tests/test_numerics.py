@@ -34,6 +34,12 @@ def _probe(env: dict) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+#: The session was started with the pins off on purpose (``SFALOC_NUMERICS=native``): what it
+#: runs is the machine's own, so the tests of this session's own kernels do not apply to it.
+NATIVE = os.environ.get(numerics.SWITCH) == "native"
+
+
+@pytest.mark.skipif(NATIVE, reason="SFALOC_NUMERICS=native: this session runs without the pins, on purpose")
 def test_this_session_runs_the_pinned_kernels():
     mode = numerics.pin()
     if not PINNABLE:
@@ -80,6 +86,7 @@ def test_a_cpu_without_the_kernels_says_so_once_and_carries_on(monkeypatch, caps
     monkeypatch.setattr(numerics, "_state", {})
     monkeypatch.setattr(numerics, "can_pin", lambda: (False, "this CPU (test) lacks avx2"))
     monkeypatch.delenv("SFALOC_NUMERICS_NOTE_SHOWN", raising=False)
+    monkeypatch.delenv(numerics.SWITCH, raising=False)  # the default, whatever the session was started with
     before = {k: os.environ.get(k) for k in numerics.PINS}
     assert numerics.pin() == "unpinnable"
     assert numerics.pin() == "unpinnable"
@@ -118,5 +125,5 @@ def test_a_child_that_imports_numpy_first_is_still_pinned():
         assert proc.stdout.split()[0] == "unpinnable"
         return
     mode, key = proc.stdout.split()
-    assert mode == "pinned" and key == numerics.configuration_key()
+    assert mode == "pinned" and (NATIVE or key == numerics.configuration_key())  # a native session has its own key
     assert "too late" not in proc.stderr
