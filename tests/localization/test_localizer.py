@@ -7,7 +7,7 @@ import pickle
 import numpy as np
 import pytest
 
-from sfaloc.localization.localizer import fold_two_step, make_localizer, prediction_agreement
+from sfaloc.localization.localizer import make_localizer, prediction_agreement
 
 # The fast Fourier path against reference_stages on the same image. Measured: the grey bytes
 # equal; the features within 1e-7 of their norm (cv2.dft in float32 against the reference's
@@ -175,8 +175,8 @@ def test_fast_path_keeps_answers_inside_the_area(synthetic):
             assert np.abs(fast).max() <= AREA_SIZE / 2 and np.isclose(np.abs(fast).max(), AREA_SIZE / 2)
 
 
-def test_fold_two_step_is_the_model(rng):
-    """fold_two_step's two products equal transform_one (and transform) on any input."""
+def test_the_folded_two_step_model_is_the_model(rng):
+    """TwoStepSFA.folded's two products equal transform_one (and transform) on any input."""
     import warnings
 
     from sfaloc.sfa import TwoStepSFA
@@ -185,7 +185,7 @@ def test_fold_two_step_is_the_model(rng):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = TwoStepSFA(linear_dim=6, output_dim=3).fit(x)
-    w1, w2 = fold_two_step(model)
+    w1, w2 = model.folded()
     assert w1.shape == (13, 6) and w2.shape == (49, 3)
     for row in x[::37]:
         y = np.append(row, 1.0) @ w1

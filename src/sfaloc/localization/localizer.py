@@ -25,7 +25,7 @@ tests/localization/test_localizer.py).
 Per frame the Fourier path then runs a few library calls on buffers it owns
 (:class:`_FourierFrame`, one per :class:`Localizer`, allocated once): the row spectra by one
 ``cv2.dft`` (float32, every row at once), their magnitudes at the kept frequencies by one
-``np.hypot``, the two SFA steps as two products (:func:`fold_two_step`) and the regression as a
+``np.hypot``, the two SFA steps as two products (:meth:`~sfaloc.sfa.TwoStepSFA.folded`) and the regression as a
 third. It computes what :meth:`Localizer.reference_stages` computes with the library's
 per-frame functions (:func:`~sfaloc.world.unwrap.unwrap`, :func:`~sfaloc.world.unwrap.to_grey`,
 :func:`~sfaloc.localization.fourier.row_magnitudes`, :meth:`~sfaloc.sfa.TwoStepSFA.transform_one`,
@@ -45,6 +45,7 @@ import numpy as np
 
 from sfaloc.localization.fourier import dft_basis, row_magnitudes
 from sfaloc.localization.readout import bound_to_area
+from sfaloc.sfa import TwoStepSFA
 from sfaloc.world.trajectory import AREA_SIZE
 from sfaloc.world.unwrap import PANO_HEIGHT, UnwrapMaps, make_unwrap_maps, to_grey, unwrap
 
@@ -174,33 +175,6 @@ class Localizer:
         return med
 
 
-def fold_two_step(model) -> tuple[np.ndarray, np.ndarray]:
-    """A fitted :class:`~sfaloc.sfa.TwoStepSFA` as two matrices, for one frame at a time.
-
-    Returns ``(w1, w2)``: ``w1`` (D + 1, d) and ``w2`` ((d + 1)^2, m), float64, with
-    ``y = [x, 1] @ w1`` the linear step's d outputs for one input x (D,) and
-    ``outer([y, 1], [y, 1]).ravel() @ w2`` the model's m outputs (``model.transform_one(x)``).
-    The biases (mean @ weights) become the rows that multiply the appended 1; the quadratic
-    step's monomials (y_i, then y_i y_j for i <= j in the order of
-    :func:`sfaloc.sfa.quadratic_expansion`) become the entries of the outer product they equal
-    (y_i at [d, i], y_i y_j at [i, j]; [j, i] and the rest weigh 0).
-    """
-    from sfaloc.sfa import TwoStepSFA
-
-    if not isinstance(model, TwoStepSFA) or not model.fitted_:
-        raise ValueError(f"the Fourier robot path needs a fitted TwoStepSFA, got {model!r}")
-    s1, s2 = model.step1, model.step2.sfa
-    d = s1.weights_.shape[1]
-    w1 = np.vstack([s1.weights_, -(s1.mean_ @ s1.weights_)[None]])
-    w = s2.weights_
-    q = np.zeros((d + 1, d + 1, w.shape[1]))
-    q[d, :d] = w[:d]
-    iu, ju = np.triu_indices(d)
-    q[iu, ju] = w[d:]
-    q[d, d] = -(s2.mean_ @ w)
-    return np.ascontiguousarray(w1), q.reshape((d + 1) ** 2, -1)
-
-
 class _FourierFrame:
     """The Fourier path's buffers and constants, built once for one :class:`Localizer`.
 
@@ -224,10 +198,12 @@ class _FourierFrame:
         self.dft_out = self.spectra[:, 1 : n_cols + 1]
         pairs = self.spectra[:, 2 * first : 2 * (first + n_coeffs)].reshape(n_rows, n_coeffs, 2)
         self.re, self.im = pairs[..., 0], pairs[..., 1]
-        # the features with a 1 appended (the bias row of fold_two_step), the same for the linear
+        # the features with a 1 appended (the bias row of TwoStepSFA.folded), the same for the linear
         # step's outputs; the regression is affine in the slow features, so the quadratic step's
         # product gives both: [slow features, raw position] = outer @ [w2, w2 @ coef + intercept]
-        w1, w2 = fold_two_step(loc.model)
+        if not isinstance(loc.model, TwoStepSFA) or not loc.model.fitted_:
+            raise ValueError(f"the Fourier robot path needs a fitted TwoStepSFA, got {loc.model!r}")
+        w1, w2 = loc.model.folded()
         reg = loc.regressor
         to_xy = w2 @ reg.coef_
         to_xy[-1] += reg.intercept_  # the row of outer's constant entry, 1 * 1

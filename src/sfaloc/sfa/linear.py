@@ -42,7 +42,7 @@ import warnings
 import numpy as np
 
 from sfaloc.sfa.base import SFAModel, as_chunks, check_finite, check_output, prefixed, unprefixed
-from sfaloc.sfa.expansion import expanded_dim, quadratic_expansion
+from sfaloc.sfa.expansion import _triu_pairs, expanded_dim, quadratic_expansion
 from sfaloc.sfa.moments import BLOCK_ROWS, MomentAccumulator
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD, solve_sfa
 
@@ -414,8 +414,8 @@ class TwoStepSFA(SFAModel):
         """Slow features of one input vector: (input_dim,) -> (output_dim,).
 
         The same result as ``transform(x[None])[0]`` up to rounding, without the
-        batching and per-step checks that cost more than the arithmetic for a single frame:
-        the robot's per-frame path (:mod:`sfaloc.localization.localizer`).
+        batching and per-step checks that cost more than the arithmetic for a single frame (the
+        robot's per-frame path, :mod:`sfaloc.localization.localizer`, goes further: :meth:`folded`).
         """
         self._check_fitted("transform_one")
         x = np.asarray(x)
@@ -424,6 +424,28 @@ class TwoStepSFA(SFAModel):
                              f"({self.input_dim_},) (use transform for a (T, D) array)")
         y = self.step1._project_one(x)
         return check_output(self.step2.sfa._project_one(quadratic_expansion(y[None])[0]), x)
+
+    def folded(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fitted model as two matrices, for one input at a time without any expansion.
+
+        Returns ``(w1, w2)``: ``w1`` (D + 1, d) and ``w2`` ((d + 1)^2, m), float64, with
+        ``y = [x, 1] @ w1`` the linear step's d outputs for one input x (D,) and
+        ``outer([y, 1], [y, 1]).ravel() @ w2`` the model's m outputs (:meth:`transform_one`).
+        The biases (mean @ weights) become the rows that multiply the appended 1; the quadratic
+        step's monomials (y_i, then y_i y_j for i <= j in :func:`quadratic_expansion`'s order)
+        become the entries of the outer product they equal (y_i at [d, i], y_i y_j at [i, j];
+        [j, i] and the rest weigh 0).
+        """
+        self._check_fitted("folded")
+        s1, s2 = self.step1, self.step2.sfa
+        d = s1.weights_.shape[1]
+        w1 = np.vstack([s1.weights_, -(s1.mean_ @ s1.weights_)[None]])
+        w = s2.weights_
+        q = np.zeros((d + 1, d + 1, w.shape[1]))
+        q[d, :d] = w[:d]
+        q[_triu_pairs(d)] = w[d:]
+        q[d, d] = -(s2.mean_ @ w)
+        return np.ascontiguousarray(w1), q.reshape((d + 1) ** 2, -1)
 
     def to_state(self):
         m1, a1 = self.step1.to_state()
