@@ -168,20 +168,33 @@ KEY_FIGURES = [
 ]
 
 
+def _notebook_number(name: str) -> str | None:
+    """The notebook number (``"06"``) a figure, table, results or provenance file name carries."""
+    m = re.match(r"(?:fig|table|results|provenance)-(\d\d)", name)
+    return m.group(1) if m else None
+
+
+def cell_links(pages: list[dict]) -> dict[str, str]:
+    """Per figure or table name, the link to the cell of its notebook's page that wrote it
+    (``NN-name.html#cell-id=...``; a name no cell writes literally has none): the captions of the
+    figures page and of the PDF."""
+    links = {}
+    for p in pages:
+        for name, anchor in p.get("made", {}).items():
+            if _notebook_number(name) == p["stem"][:2]:
+                links[name] = f"{p['href']}#{anchor}"
+    return links
+
+
 def _figure_files(figures: Path, report: Path, pages: list[dict]) -> dict:
     """Copy the figures folder's figures, tables and result files into ``report/figures/``;
     returns what the figures page lists (``figs``, ``tables``, ``files``)."""
     by_number = {p["stem"][:2]: p for p in pages}
 
     def notebook(name: str):
-        m = re.match(r"(?:fig|table|results|provenance)-(\d\d)", name)
-        return by_number.get(m.group(1)) if m else None
+        return by_number.get(_notebook_number(name))
 
-    def cell(name: str):
-        """The link to the cell that made ``name`` (None: a name the cell builds, not writes)."""
-        page = notebook(name)
-        anchor = page.get("made", {}).get(name) if page else None
-        return f"{page['href']}#{anchor}" if anchor else None
+    cell = cell_links(pages).get
 
     from sfaloc.artefact.plotting import split_wide
 
@@ -352,8 +365,7 @@ def _write_pdf(report: Path, claims: str, title: str, pages: list[dict], figures
 
     provenance = provenance_sentence(provenance_record(figures))
     notebooks = {p["stem"][:2]: p["title"] for p in pages}
-    cells = {name: f"{p['href']}#{anchor}" for p in pages for name, anchor in p.get("made", {}).items()}
-    return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks, cells)
+    return build_pdf(report, claims, title, INTRO, provenance, dict(KEY_FIGURES), notebooks, cell_links(pages))
 
 
 def check_report(folder: str | Path) -> list[str]:
