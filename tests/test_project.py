@@ -221,8 +221,9 @@ def test_the_prose_check_catches_a_typed_and_a_stale_number(tmp_path):
 
 
 #: Packages `make lock` leaves out on purpose (the Makefile's lock target says why: an import that
-#: costs every process that imports nbformat about 2 s) although an extra of a locked package names them.
-LEFT_OUT = {"rfc3987-syntax", "lark"}
+#: costs every process that imports nbformat about 2 s) although an extra of a locked package names
+#: them: read from the lock target's own filter, so that the list is written once.
+LEFT_OUT = set(re.search(r"grep -v -E '\^\(([^)]*)\)=='", (ROOT / "Makefile").read_text()).group(1).split("|"))
 
 
 def test_the_lock_is_the_whole_environment():
