@@ -257,6 +257,8 @@ def test_timing_bars_and_world_views(rng):
     fig = plotting.timing_bars(runs)
     assert len(fig.axes) == 2 and len(fig.axes[0].patches) == 4 * 4 and len(fig.axes[1].patches) == 4
     assert fig.axes[1].get_title() == "training on 200 images"
+    # every bar's lowest stage is above the log axis' bottom, so it is seen
+    assert fig.axes[0].get_ylim()[0] < min(1e3 * runs[t][m]["stages"]["unwrap"] for t in runs for m in ("fourier", "hierarchical"))
     _done(fig)
     fig = plotting.world_views({1: np.zeros((8, 8, 3), np.uint8), 2: np.ones((8, 8, 3), np.uint8)})
     assert [a.get_title() for a in fig.axes] == ["seed 1", "seed 2"]

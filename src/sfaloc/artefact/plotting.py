@@ -854,10 +854,14 @@ def timing_bars(runs: Mapping[int, dict]) -> "plt.Figure":
         vals = np.array([1e3 * runs[t][m]["stages"][k] for t in threads for m in models])
         axes[0].bar(labels, vals, bottom=bottom, label=k)
         bottom += vals
-    axes[0].set(yscale="log", ylabel="ms per frame", title="localizing one image, by stage")
+    first = np.array([1e3 * runs[t][m]["stages"]["unwrap"] for t in threads for m in models])
+    axes[0].set(yscale="log", ylabel="time per frame [ms]", title="localizing one image, by stage")
+    # a log axis starts above zero: below the shortest first segment, or the stage at the bottom
+    # of a bar (the unwrap, most of the Fourier path's time) would lie under the axis, unseen
+    axes[0].set_ylim(bottom=0.3 * first[first > 0].min() if (first > 0).any() else None)
     axes[0].legend(fontsize=7)
     axes[1].bar(labels, [runs[t][m]["train_s"] for t in threads for m in models], color="C5")
-    axes[1].set(yscale="log", ylabel="s", title=f"training on {runs[threads[0]]['n_train_images']} images")
+    axes[1].set(yscale="log", ylabel="training time [s]", title=f"training on {runs[threads[0]]['n_train_images']} images")
     fig.tight_layout()
     return fig
 
