@@ -19,9 +19,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from sfaloc import atomic  # before numpy: the project's numeric pins (sfaloc.numerics)
+
 import numpy as np
 
-from sfaloc import atomic
 from sfaloc.numerics import describe_cpu
 from sfaloc.paths import shown
 from sfaloc.process import ArgumentParser
@@ -73,8 +74,13 @@ CASES = [
 #: the lawn and meadow 2 / 4 / 6 levels greener give mean 0.26 / 0.52 / 0.77 in the default view
 #: (v1: a 10 % greener lawn and meadow up to 1.7), repainting one box p99 13 in the view that sees
 #: it (v1). The mean catches a change spread over the image, the percentile one confined to an
-#: object.
-TOLERANCE = {"mean": 0.4, "p99": 8.0}
+#: object. Measured again for version 4 (2026-12-24), whose ground below the band is not rendered
+#: (a fifth of the default view was grass there): the camera moved by 1e-5 gives at most mean
+#: 0.126, p99 2 (1e-4: 0.31, 6.2); the grass 2 / 4 / 6 levels greener mean 0.13 / 0.27 / 0.40.
+#: So the mean's bound is now 0.2, between the stand-in for another CPU and a lawn 4 levels
+#: greener (a change of 1e-4 m is no longer told from such a lawn by the mean; the percentile
+#: still lets it pass).
+TOLERANCE = {"mean": 0.2, "p99": 8.0}
 
 
 def golden_dir(version: int = RENDER_VERSION) -> Path:

@@ -90,3 +90,24 @@ def test_a_field_added_later_leaves_the_identity_of_older_conditions_alone():
     assert plain.identity_dict() == {k: v for k, v in plain.to_dict().items() if k != "grass_length"}
     assert long_meadow.identity_dict()["grass_length"] == 0.6
     assert Condition.from_dict(plain.identity_dict()) == plain  # read back with its neutral default
+
+
+def test_cloud_cover_after_kasten_and_czeplak():
+    """overcast_factors: the sun's and the sky's light relative to a clear sky, from the global
+    light 1 - 0.75 c^3.4 and the sky's share 0.3 + 0.7 c^2 (c = oktas / 8): clear is (1, 1),
+    full cover no sun and 0.25 / 0.3 of the sky light; the light in all never exceeds a clear
+    sky's and falls as the cover grows; out-of-range covers are clamped."""
+    from sfaloc.world.render.lighting import overcast_factors
+
+    assert overcast_factors(0.0) == (1.0, 1.0)
+    direct, diffuse = overcast_factors(1.0)
+    assert direct == 0.0 and diffuse == pytest.approx(0.25 / 0.3)
+    totals = []
+    for c in [i / 20 for i in range(21)]:
+        direct, diffuse = overcast_factors(c)
+        total = 0.7 * direct + 0.3 * diffuse  # a clear sky's shares
+        assert total == pytest.approx(1 - 0.75 * c ** 3.4)
+        assert 0.3 * diffuse / total == pytest.approx(0.3 + 0.7 * c * c)
+        totals.append(total)
+    assert all(b <= a for a, b in zip(totals, totals[1:])) and totals[0] == 1.0
+    assert overcast_factors(1.5) == overcast_factors(1.0) and overcast_factors(-0.2) == (1.0, 1.0)

@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 
 from sfaloc.world.conditions import Condition
+from sfaloc.world.render.cameras import held_out_below_deg
 from sfaloc.world.scene import Scene, SceneObject, make_scene
-from sfaloc.world.unwrap import pixel_directions, to_grey
+from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, pixel_directions, to_grey
 
 pytestmark = [pytest.mark.slow, pytest.mark.blender]
 
@@ -109,6 +110,11 @@ def region(az_deg: float, half_width_deg: float, el_lo: float, el_hi: float) -> 
 
 
 DISC = ~np.isnan(_EL)
+# what is rendered: the ground below held_out_below_deg is black since RENDER_VERSION 4
+# (sfaloc.world.render.cameras); image statistics are taken over the rest
+with np.errstate(invalid="ignore"):
+    RENDERED = DISC & (_EL >= held_out_below_deg(RES))
+LOWEST = ELEV_BOTTOM_DEG  # deg: regions of the ground read down to the panorama's lowest row
 
 
 def window_of(o: SceneObject, margin_deg: float = 4.0) -> np.ndarray:
@@ -125,7 +131,7 @@ def window_of(o: SceneObject, margin_deg: float = 4.0) -> np.ndarray:
 def test_wet_ground_darkens_the_ground_and_leaves_the_sky(renderer_of):
     r = renderer_of("lab")
     dry, wet = view(r, Condition(**LAB_LIGHT)), view(r, Condition(**LAB_LIGHT, wetness=1.0))
-    ground, sky = region(0, 180, -90, -8), region(0, 180, 52, 90)
+    ground, sky = region(0, 180, LOWEST, -8), region(0, 180, 52, 90)
     ratio = to_grey(wet.astype(np.uint8))[ground].mean() / to_grey(dry.astype(np.uint8))[ground].mean()
     sky_diff = np.abs(wet - dry)[sky].mean()
     print(f"wet / dry ground grey {ratio:.3f}; sky mean |diff| {sky_diff:.3f}")
@@ -136,7 +142,8 @@ def test_a_long_meadow_is_darker_and_more_varied_and_the_lawn_stays_mown(rendere
     r = renderer_of("lab")
     pose = (6.5, 0.0, 0.0)  # 1 m inside the lawn's east edge, the meadow beyond it
     cut, long = (view(r, Condition(**LAB_LIGHT, grass_length=g), pose) for g in (0.0, 1.0))
-    meadow, lawn = region(0, 35, -18, -4), region(180, 35, -60, -25)  # ahead: meadow; behind, near: lawn
+    # ahead: the meadow; behind, 1.6-3.8 m away: the lawn (both down to where the ground is held out)
+    meadow, lawn = region(0, 35, LOWEST, -4), region(180, 35, LOWEST, -6)
     grey_cut, grey_long = (to_grey(img.astype(np.uint8)).astype(float) for img in (cut, long))
     ratio = grey_long[meadow].mean() / grey_cut[meadow].mean()
     spread = grey_long[meadow].std() / grey_cut[meadow].std()
@@ -189,14 +196,20 @@ def test_a_transient_object_shows_only_when_present(renderer_of, name):
     again = view(r, Condition(**LAB_LIGHT))
     window = window_of(r.scene.by_name(name))
     d = np.abs(present - absent).max(axis=2)
-    inside, outside = d[window].mean(), d[DISC & ~window].mean()
+    inside, outside = d[window].mean(), d[RENDERED & ~window].mean()
     changed = (d[window] > 20).mean()
     d_others = np.abs(others - absent).max(axis=2)[window].mean()
     print(f"{name}: mean |diff| where it stands {inside:.2f} ({changed:.1%} of it changed > 20), "
           f"elsewhere {outside:.3f}; the other transients there: {d_others:.3f}")
     # the window is wide (the object's shadow, and the denoiser's reach, are inside it); the others'
-    # light and shadow reach a little into it
-    assert changed > 0.02 and inside > 5 * outside and outside < 0.3 and d_others < 1.0
+    # light and shadow reach a little into it. Bounds from measurements (96 px, 2 spp, 2026-12-24;
+    # car / bicycle / bin / pool / person): elsewhere 0.25 / 0.26 / 0.21 / 0.16 / 0.22 with
+    # RENDER_VERSION 3, 0.46 / 0.29 / 0.36 / 0.17 / 0.25 with 4; the others there 0.41 / 0.34 /
+    # 0.50 / 0.41 / 0.24 with 3, 1.54 / 1.08 / 1.47 / 0.40 / 0.20 with 4. Version 4 lights the
+    # scene with the sky through bounce rays only, so an object that comes into view changes the
+    # noise of every path that meets it, not only its light and shadow (make bench: the spread
+    # of a local change). Each bound is about 1.3 times the largest value of version 4.
+    assert changed > 0.02 and inside > 5 * outside and outside < 0.6 and d_others < 2.0
     assert again.tobytes() == absent.tobytes()  # hidden again: exactly as before
 
 
@@ -274,10 +287,10 @@ DECEMBER_EVENING = Condition(light_energy=3.5, sun_elevation_deg=6.0, sun_azimut
 
 
 def _film_stats(img: np.ndarray) -> tuple[float, float, float]:
-    """(mean grey, fraction saturated, fraction black) inside the image circle."""
+    """(mean grey, fraction saturated, fraction black) of what is rendered in the image circle."""
     u8 = img.astype(np.uint8)
-    g = to_grey(u8)[DISC]
-    return float(g.mean()), float((u8[DISC] == 255).any(axis=1).mean()), float((g < 8).mean())
+    g = to_grey(u8)[RENDERED]
+    return float(g.mean()), float((u8[RENDERED] == 255).any(axis=1).mean()), float((g < 8).mean())
 
 
 def test_auto_exposure_keeps_both_extremes_usable(renderer_of):
@@ -323,3 +336,40 @@ def test_auto_exposure_is_deterministic_and_off_is_todays_film(renderer_of):
     assert math.isclose(r._sc.view_settings.exposure, lighting.EXPOSURE, abs_tol=1e-6)
     assert r._sc.view_settings.view_transform == "AgX"
     assert default_auto == lighting.EXPOSURE  # the target is the default's own metering
+
+
+@pytest.mark.parametrize("elevation", [8.0, 35.0, 60.0])
+def test_cloud_cover_never_brings_more_light_to_open_ground(renderer_of, elevation):
+    """World v3 (RENDER_VERSION 4): cloud cover takes light away (Kasten & Czeplak; the film
+    exposure fixed, so what is compared is the light): open ground towards the sun, where no
+    shadow falls, is darker under any cover than under a clear sky, at a low, a middle and a high
+    sun. (Before, an overcast view was the brighter one. A whole view may still be brighter under
+    cloud: sunlit cloud is brighter than blue sky and the sky fills the shadows.)"""
+    r = renderer_of("bare_lab")
+    ground = region(200, 30, LOWEST, -2)  # towards the sun: the lab has nothing there
+    grey = {}
+    for cover in (0.0, 0.5, 0.8, 1.0):
+        g = to_grey(view(r, Condition(light_energy=5.0, sun_elevation_deg=elevation, sun_azimuth_deg=200.0,
+                                      overcast=cover)).astype(np.uint8)).astype(float)
+        grey[cover] = g[ground].mean()
+    print(f"sun {elevation} deg, open ground's mean grey by cover: "
+          + ", ".join(f"{c}: {v:.1f}" for c, v in grey.items()))
+    assert grey[0.0] > 20
+    for cover in (0.5, 0.8, 1.0):
+        assert grey[cover] < grey[0.0]
+
+
+def test_the_ground_below_the_band_is_held_out_and_the_top_view_sees_through(renderer_of):
+    """Pixels more than a pixel below held_out_below_deg are black (not rendered: 0, or 1 where
+    the film's curve lifts black by a level), those of the
+    panorama's band are rendered, and the top view (80 m up) sees the ground under the shell."""
+    r = renderer_of("garden")
+    img = view(r, Condition(), (2.0, 1.0, 0.3))
+    step = 240.0 / RES  # deg per pixel of the fisheye
+    with np.errstate(invalid="ignore"):
+        below = DISC & (_EL < held_out_below_deg(RES) - step)
+        band = DISC & (_EL >= ELEV_BOTTOM_DEG) & (_EL <= 30.0)
+    assert below.sum() > 100 and img[below].max() <= 1
+    assert (img[band].max(axis=1) > 0).mean() > 0.999
+    top, _ = r.render_top_view(96)
+    assert (top.max(axis=2) == 0).mean() < 0.001

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from sfaloc.world.scene import AREA_HALF, KINDS, Scene, SceneObject, make_scene
+from sfaloc.world.scene import AREA_HALF, KINDS, SHED_CLEARANCE, Scene, SceneObject, _rect_gap, make_scene
 
 
 def test_deterministic_for_a_seed():
@@ -87,6 +87,32 @@ def _overlap(a, b) -> bool:
             if max(pa) <= min(pb) or max(pb) <= min(pa):
                 return False
     return True
+
+
+def test_the_shed_stands_clear_of_hedges_wall_and_fence():
+    """In every world of seeds 0-199 (most of which had a hedge running into the shed before
+    world v3), the shed overlaps none of them and keeps SHED_CLEARANCE from each, and its bins
+    find their place beside it."""
+    for seed in range(200):
+        s = make_scene(seed)
+        shed = s.by_name("shed")
+        for o in s.objects:
+            if o.kind in ("hedge", "wall", "fence"):
+                assert not _overlap(shed, o), (seed, o.name)
+                assert _rect_gap(shed, o) >= SHED_CLEARANCE - 1e-9, (seed, o.name)
+        assert {"bin0", "bin1"} <= {o.name for o in s.objects}, seed
+
+
+@pytest.mark.parametrize("b, gap", [
+    (SceneObject("b", "box", (3.0, 0.0, 0.0), (1.0, 1.0, 1.0)), 2.0),  # side by side
+    (SceneObject("b", "box", (3.0, 3.0, 0.0), (1.0, 1.0, 1.0)), math.hypot(2.0, 2.0)),  # corner to corner
+    (SceneObject("b", "box", (0.5 + 2.0 + 0.5 * math.sqrt(2), 0.0, 0.0), (1.0, 1.0, 1.0), math.pi / 4), 2.0),  # corner to side
+    (SceneObject("b", "box", (0.9, 0.0, 0.0), (1.0, 1.0, 1.0), 0.3), 0.0),  # overlapping
+    (SceneObject("b", "box", (0.0, 0.0, 0.0), (0.2, 0.2, 1.0)), 0.0),  # inside
+])
+def test_the_gap_between_two_footprints(b, gap):
+    a = SceneObject("a", "box", (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    assert _rect_gap(a, b) == pytest.approx(gap) and _rect_gap(b, a) == pytest.approx(gap)
 
 
 def test_transients_leave_the_rest_of_the_world_as_it_was():

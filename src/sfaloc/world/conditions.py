@@ -21,8 +21,10 @@ neutral defaults (a default ``Condition()`` is a paper-style lighting condition)
 
 * ``sun_elevation_deg`` / ``sun_azimuth_deg``: if both are set, they replace the lamp direction
   from ``light_y`` (azimuth counter-clockwise from +x, degrees; the light comes *from* there);
-* ``overcast`` 0..1: moves light from the sun to the sky (sun strength x (1 - 0.85 overcast),
-  sky brighter and greyer, softer shadows);
+* ``overcast`` 0..1: the fraction of the sky under cloud (oktas / 8): less light in all and
+  more of it from the sky, after Kasten & Czeplak's measured relations (no sun and 0.83 of the
+  clear sky's sky light at 1; :func:`sfaloc.world.render.lighting.overcast_factors`), the sky
+  greyer, softer shadows;
 * ``fog`` 0..1: distance fade towards a grey-white haze (density 0.06 / m at fog = 1: half of
   an object's contrast is lost at 11.5 m);
 * ``season_colour`` 0..1: grass and foliage from summer green (0) to autumn brown (1);

@@ -37,7 +37,7 @@ POSE_KINDS = ("route", "between", "beside", "heading")
 #: Each kind: the fields of the base condition it replaces (ours). The exposure stays the base's,
 #: as in the lighting recordings (no automatic exposure), so a darker or brighter scene shows.
 CONDITION_KINDS: dict[str, dict] = {
-    "overcast": {"overcast": 0.9},  # light moved from the sun to a bright grey sky, soft shadows
+    "overcast": {"overcast": 0.9},  # a grey sky, little sun, soft shadows, less light in all
     "fog": {"fog": 0.6},  # half of an object's contrast lost at about 19 m
     "snow": {"snow": 0.8},  # ground and upward surfaces whitened
     "autumn": {"season_colour": 1.0, "leaf_cover": 0.5},  # brown foliage and grass, half the leaves gone

@@ -20,13 +20,15 @@ person between lawn and hedges (8-9.5 m). Their sizes, colours and places are ou
 constants below (``CAR_*``, ``BICYCLE_*``, ``BIN_*``, ``POOL_*``, ``PERSON_*``); each keeps
 ``TRANSIENT_GAP`` from the footprint of everything else (``MOVE_CLEARANCE`` more from movable
 objects, which a condition may shift) and from the robot area, and one that finds no such spot
-in ``PLACE_TRIES`` draws is left out (rare: two seeds in 40 lose their bins, where the shed
-stands deep in a hedge; one the pool).
+in ``PLACE_TRIES`` draws is left out (rare: 8 seeds in 200 lose their paddling pool).
 
-A known flaw of the layout, kept because mending it changes every world (and so every dataset
-and result): the shed is placed on the diagonal without looking at the hedges, and in most
-worlds one end of a hedge runs into it (173 of seeds 0-199; in seed 0, the paper's world, 8 %
-of the shed's footprint, in seed 1 39 %; counted 2026-12-16). Both are drawn, intersecting.
+The shed stands clear of the hedges, the wall and the fence (world v3, ``RENDER_VERSION`` 4 of
+:mod:`sfaloc.world.render`): drawn on a corner's diagonal 14.5-17 m out, it is moved out along
+the diagonal until it keeps ``SHED_CLEARANCE`` from each of their footprints. Before, it was
+placed without looking, and one end of a hedge ran into it in 173 of seeds 0-199 (in seed 0,
+the paper's world, 8 % of its footprint). Now 169 of those 200 sheds are moved, the farthest
+to 19.2 m; their bins, which had found no room in 6 worlds, all find it, and a house that the
+moved shed now stands on is left out (150 houses in seeds 0-19, 154 before).
 
 Object conventions (:class:`SceneObject`):
 
@@ -181,6 +183,9 @@ BIN_COLOURS = [(0.04, 0.05, 0.05), (0.05, 0.12, 0.40), (0.30, 0.16, 0.06), (0.06
 POOL_SIZE, POOL_COLOUR, POOL_WATER = (1.6, 1.6, 0.3), (0.10, 0.35, 0.75), (0.30, 0.55, 0.62)
 PERSON_SIZE, PERSON_DIST = (0.3, 0.55, 1.75), (8.5, 9.5)  # depth, shoulders, height; standing
 SHIRT_COLOURS = [(0.55, 0.08, 0.06), (0.70, 0.60, 0.15), (0.10, 0.30, 0.15), (0.75, 0.75, 0.75)]
+SHED_CLEARANCE = 0.5  # m, the least gap between the shed and a hedge, the wall or the fence
+SHED_STEP = 0.1  # m, the shed moves out along its diagonal in these steps until it keeps it
+SHED_MAX_DIST = 21.0  # m from the centre: the farthest the shed is moved (never reached in seeds 0-199)
 TRANSIENT_GAP = 0.15  # m, the least gap between a transient object and anything else
 MOVE_CLEARANCE = 0.7  # m, added towards movable objects (a "moved objects" condition moves them <= 0.6 m)
 PLACE_TRIES = 200  # random spots tried per transient object before it is left out
@@ -221,6 +226,30 @@ def _rect_distance(o: SceneObject, x: float, y: float) -> float:
     c, s = math.cos(o.rotation), math.sin(o.rotation)
     lx, ly = c * dx + s * dy, -s * dx + c * dy
     return math.hypot(max(abs(lx) - o.size[0] / 2, 0.0), max(abs(ly) - o.size[1] / 2, 0.0))
+
+
+def _corners(o: SceneObject) -> list[tuple[float, float]]:
+    """The four corners ``(x, y)`` (m) of ``o``'s rotated footprint rectangle."""
+    c, s = math.cos(o.rotation), math.sin(o.rotation)
+    hx, hy = o.size[0] / 2, o.size[1] / 2
+    x, y = o.position[0], o.position[1]
+    return [(x + c * lx - s * ly, y + s * lx + c * ly) for lx, ly in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+
+
+def _rect_gap(a: SceneObject, b: SceneObject) -> float:
+    """The least distance (m) between the footprint rectangles of ``a`` and ``b``, 0 where they
+    overlap. Overlap by separating axes (the rectangles' four edge normals); apart, the nearest
+    points of two convex polygons include a corner of one of them."""
+    ca, cb = _corners(a), _corners(b)
+    for ang in (a.rotation, a.rotation + math.pi / 2, b.rotation, b.rotation + math.pi / 2):
+        ux, uy = math.cos(ang), math.sin(ang)
+        pa = [px * ux + py * uy for px, py in ca]
+        pb = [px * ux + py * uy for px, py in cb]
+        if max(pa) < min(pb) or max(pb) < min(pa):
+            break  # a separating axis: apart
+    else:
+        return 0.0
+    return min(min(_rect_distance(b, x, y) for x, y in ca), min(_rect_distance(a, x, y) for x, y in cb))
 
 
 def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()) -> bool:
@@ -307,13 +336,21 @@ def make_scene(seed: int = 0) -> Scene:
     add(SceneObject("wall", "wall", (wx, wy, 0.0), (0.3, u(10, 16), u(1.6, 2.4)), wyaw,
                     (0.60, 0.30, 0.20), "brick"))
 
-    # shed in a corner, 14.5-17 m out on the diagonal
+    # shed in a corner, 14.5-17 m out on the diagonal, then moved out along it until it keeps
+    # SHED_CLEARANCE from the hedges, the wall and the fence (the draws are those of before, so
+    # that the rest of the world is drawn as before)
     corner = int(rng.integers(4))
     ca = math.pi / 4 + corner * math.pi / 2
     d = u(14.5, 17.0)
-    sx, sy = d * math.cos(ca), d * math.sin(ca)
-    add(SceneObject("shed", "shed", (sx, sy, 0.0), (2.6, 2.0, 2.4), ca + u(-0.3, 0.3),
-                    (0.25, 0.35, 0.22), "wood", params={"roof_colour": [0.15, 0.15, 0.15]}), 2.2)
+    shed_yaw = ca + u(-0.3, 0.3)
+    fixed = [o for o in objs if o.kind in ("hedge", "wall", "fence")]
+    while True:
+        shed = SceneObject("shed", "shed", (d * math.cos(ca), d * math.sin(ca), 0.0), (2.6, 2.0, 2.4),
+                           shed_yaw, (0.25, 0.35, 0.22), "wood", params={"roof_colour": [0.15, 0.15, 0.15]})
+        if d >= SHED_MAX_DIST or all(_rect_gap(shed, o) >= SHED_CLEARANCE for o in fixed):
+            break
+        d += SHED_STEP
+    add(shed, 2.2)
 
     # houses: 2 per side at 17-27 m, different colours and heights
     colours = [HOUSE_COLOURS[i] for i in rng.permutation(len(HOUSE_COLOURS))]

@@ -273,7 +273,7 @@ def draw_year(n: int, seed: int, site: Site = SITE, start: dt.date = YEAR_START,
         present = tuple(name for name, kind in sorted(transients)
                         if rng.uniform() < transient_probability(kind, month))
         # the sun's strength follows its elevation within the paper's energy range; the sky
-        # (overcast) then moves light from the sun to the sky in the renderer
+        # (overcast) then dims the sun more than the sky in the renderer (lighting.overcast_factors)
         energy = ENERGY_RANGE[0] + (ENERGY_RANGE[1] - ENERGY_RANGE[0]) * math.sin(math.radians(max(el, 0.0)))
         cond = Condition(light_energy=float(energy), sun_elevation_deg=float(max(el, 0.5)),
                          sun_azimuth_deg=float((90.0 - az) % 360.0), overcast=overcast, fog=fog,

@@ -51,7 +51,8 @@ from sfaloc.world.unwrap import band_mask, min_omni_size, validate_omni_size
 #: rendered pixel (geometry, materials, lights, camera, engine settings, bpy version); a pure
 #: refactor keeps it. The dataset identity uses it, and tests/world/test_golden_render.py fails
 #: when the pixels change without a bump (then: `.venv/bin/python tools/golden_render.py --write`).
-RENDER_VERSION = 3  # 3: a dataset's recordings and extra views each have their own sampling seed
+RENDER_VERSION = 4  # 3: each recording its own sampling seed; 4: world v3 (the shed clear of the hedges, an
+#   overcast sky after Kasten & Czeplak, the sky not a lamp, no light tree, the ground below the band held out)
 
 __all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer", "cycles_capabilities"]
 
@@ -168,6 +169,7 @@ class Renderer:
                 self._transient[o.name] = (root, o)
         self._sun = lighting.make_sun(bpy, sc)
         self._cam = cameras.make_robot_camera(bpy, sc)
+        cameras.make_ground_shell(bpy, sc, self._cam, self.resolution)
         self._top = cameras.make_top_camera(bpy, sc, self.scene.ground_half)
         sc.camera = self._cam
 

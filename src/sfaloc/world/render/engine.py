@@ -7,9 +7,10 @@ quiet output and the temporary folders.
   processes and thread counts. Light paths: at most 2 bounces (1 diffuse), and up to
   ``TRANSPARENT_BOUNCES`` transparent surfaces passed (a leafless crown is a closed surface made
   transparent: a ray through it passes its front and back face, so 8 let it through four crowns
-  in a row; transparent surfaces cost nothing where there are none). OpenImageDenoise at
-  FAST quality and prefilter (Blender's default HIGH costs much more per frame; ``make bench``
-  measures the render cost).
+  in a row; transparent surfaces cost nothing where there are none). No light tree: the sun is
+  the one lamp (the sky is not sampled as one: :mod:`~sfaloc.world.render.lighting`).
+  OpenImageDenoise at FAST quality and prefilter (Blender's default HIGH costs much more per
+  frame; ``make bench`` measures the render cost).
 * :func:`render_linear`: a small render in linear light (scene-referred values, no view
   transform) for the automatic exposure's metering, through a 16-bit PNG.
 * Temporary folders: every renderer works in its own ``$TMPDIR/sfaloc-render-<pid>-XXXXXXXX``
@@ -225,6 +226,7 @@ def _configure_cycles(sc, spp: int, seed: int, threads: int) -> None:
     cy.denoising_quality = "FAST"  # HIGH (the default) costs much more per frame
     cy.denoising_prefilter = "FAST"
     cy.denoising_use_gpu = False
+    cy.use_light_tree = False  # the sun is the one lamp (RENDER_VERSION 4)
     cy.max_bounces = 2
     cy.diffuse_bounces = 1
     cy.glossy_bounces = 1

@@ -1,14 +1,26 @@
 """The light and what a condition changes: sun lamp, sky, fog, film exposure, moved objects.
 
 Lamp (the paper's lighting, our choice of lamp type; see :mod:`sfaloc.world.conditions`): a SUN
-lamp of strength ``light_energy`` (times ``1 - 0.85 overcast``), colour ``(red, 1, 1)`` (warmer
-at a low sun, below), shining
+lamp of strength ``light_energy`` (times the direct factor of the cloud cover, below), colour
+``(red, 1, 1)`` (warmer at a low sun, below), shining
 from ``(0, light_y, LAMP_HEIGHT = 6 m)`` towards the area centre (or from
 ``sun_elevation_deg``/``sun_azimuth_deg`` when given), plus a dim sky light (``SKY_STRENGTH``),
 film exposure ``EXPOSURE`` under AgX. :func:`apply_condition` sets all of it for a
 :class:`~sfaloc.world.conditions.Condition`, the season, snow, fog, wetness and leaf-cover
 inputs of the materials included (:class:`sfaloc.world.render.shaders.Shaders`), and moves the
 movable objects and puts the transient ones in or out of sight (:func:`place_transients`).
+
+Cloud cover (``Condition.overcast`` = N / 8, N the cover in oktas; :func:`overcast_factors`):
+the measured relations of Kasten & Czeplak (1980, Solar Energy 24: 177-189; ten years of
+hourly records at Hamburg) between cloud cover and the light on a horizontal surface: the
+global light is ``1 - 0.75 (N/8)^3.4`` of a clear sky's, and the sky's (diffuse) share of it
+``0.3 + 0.7 (N/8)^2``. Our clear condition is taken as their clear sky (share 0.3): the lamp is
+scaled by the direct part relative to clear, the sky (as seen and as it lights) by the diffuse
+part. A full overcast then has no sun and 0.83 of the clear sky's sky light, a quarter of the
+clear day's light in all; the lamp's disc widens by up to 40 deg as cloud thins the sun. Before
+world v3 (``RENDER_VERSION`` < 4) the lamp kept 0.15 of its strength and the sky was made up to
+four times brighter, so an overcast scene came out brighter than a clear one (measured: the
+panorama band's mean 114 vs 107 at the paper's sun, 67 vs 48 at a sun 8 deg high).
 
 The sun's elevation (only when the condition gives ``sun_elevation_deg``, as a year's conditions
 do; the paper's lamp keeps the fixed sky): the sky's brightness, as seen and as it lights the
@@ -57,6 +69,9 @@ LOW_SUN_DEG = 15.0  # below this elevation the horizon, the clouds and the lamp 
 LOW_SUN_HORIZON = (1.4, 0.75, 0.3)  # horizon colour multiplier with the sun at the horizon
 LOW_SUN_TINT = (1.0, 0.7, 0.4)  # lamp and cloud colour multiplier with the sun at the horizon
 CLOUD_COLOUR = (0.85, 0.86, 0.88)
+# cloud cover (Condition.overcast), after Kasten & Czeplak (1980; module docstring)
+KC_GLOBAL, KC_POWER = 0.75, 3.4  # global light under cover N/8: 1 - 0.75 (N/8)^3.4 of the clear sky's
+KC_DIFFUSE_CLEAR = 0.3  # the sky's share of the global light: 0.3 + 0.7 (N/8)^2
 # automatic exposure (Condition.auto_exposure)
 METER_POSE = (0.0, 0.0, 0.0)  # x, y (m), yaw (rad) of the metering view: the area centre
 METER_PX, METER_SPP = 64, 1  # the metering render (not denoised)
@@ -88,6 +103,18 @@ def low_sun_tint(sun_elevation_deg: float | None, tint: tuple[float, float, floa
     return tuple(1.0 + (t - 1.0) * w for t in tint)
 
 
+def overcast_factors(overcast: float) -> tuple[float, float]:
+    """``(direct, diffuse)``: the sun's and the sky's light under cloud cover ``overcast`` (0..1,
+    the fraction of the sky covered: oktas / 8), each relative to its clear-sky value (module
+    docstring, Kasten & Czeplak 1980): global light ``1 - KC_GLOBAL overcast^KC_POWER`` of the
+    clear sky's, of which ``KC_DIFFUSE_CLEAR + (1 - KC_DIFFUSE_CLEAR) overcast^2`` comes from
+    the sky. So ``(1, 1)`` when clear, ``(0, 0.83)`` when overcast: never more light in all."""
+    o = min(1.0, max(0.0, float(overcast)))
+    g = 1.0 - KC_GLOBAL * o ** KC_POWER
+    share = KC_DIFFUSE_CLEAR + (1.0 - KC_DIFFUSE_CLEAR) * o * o
+    return g * (1.0 - share) / (1.0 - KC_DIFFUSE_CLEAR), g * share / KC_DIFFUSE_CLEAR
+
+
 def mean_luminance(linear_rgb: np.ndarray, mask: np.ndarray) -> float:
     """Mean Rec. 709 luminance of the linear RGB pixels where ``mask`` is True."""
     y = linear_rgb.astype(np.float64) @ np.asarray(LUMINANCE, dtype=np.float64)
@@ -110,10 +137,11 @@ class Sky:
         self.horizon, self.zenith = tuple(scene.sky_horizon), tuple(scene.sky_zenith)
         w = bpy.data.worlds.new("sky")
         sc.world = w
-        # the sky is smooth: a small importance map suffices (AUTOMATIC bakes 1024 x 512 on every
-        # change of the world shader, which costs seconds per condition)
-        w.cycles.sampling_method = "MANUAL"
-        w.cycles.sample_map_resolution = 64
+        # The sky is not sampled as a lamp (RENDER_VERSION 4): it lights the surfaces through the
+        # diffuse bounce rays that reach it, and every light sample goes to the sun. The same
+        # image on average; at 4 spp less noise than importance sampling the sky (the sun's
+        # shadows are what is noisy) and less time per frame (`make bench`).
+        w.cycles.sampling_method = "NONE"
         nt = w.node_tree
         for n in list(nt.nodes):
             nt.nodes.remove(n)
@@ -178,7 +206,8 @@ def apply_condition(cond: Condition, sun, sky: Sky, shaders) -> None:
     sun.rotation_mode = "QUATERNION"
     sun.rotation_quaternion = d.to_track_quat("Z", "Y")  # light's -Z points along -d
     lamp = sun.data
-    lamp.energy = cond.light_energy * (1.0 - 0.85 * cond.overcast)
+    direct, diffuse = overcast_factors(cond.overcast)
+    lamp.energy = cond.light_energy * direct
     el = cond.sun_elevation_deg
     tr, tg, tb = low_sun_tint(el, LOW_SUN_TINT)
     lamp.color = (cond.red * tr, tg, tb)
@@ -189,9 +218,9 @@ def apply_condition(cond: Condition, sun, sky: Sky, shaders) -> None:
     sky.gradient.inputs[6].default_value = (*(min(1.0, c * t) for c, t in zip(sky.horizon, horizon)), 1.0)
     sky.gradient.inputs[7].default_value = (*sky.zenith, 1.0)
     sky.clouds.inputs[7].default_value = (*(c * t for c, t in zip(CLOUD_COLOUR, (tr, tg, tb))), 1.0)
-    sky_light = SKY_STRENGTH * (1.0 + 3.0 * cond.overcast) * bright
+    sky_light = SKY_STRENGTH * diffuse * bright
     sky.strength.inputs[2].default_value = sky_light
-    sky.strength.inputs[3].default_value = SKY_VISIBLE * (1.0 + 0.3 * cond.overcast) * bright
+    sky.strength.inputs[3].default_value = SKY_VISIBLE * diffuse * bright
     sky.grey.inputs["Factor"].default_value = cond.overcast
     sky.cloud_ramp.inputs["From Min"].default_value = 0.5 - 0.35 * cond.overcast
     sky.fog.inputs["Factor"].default_value = cond.fog

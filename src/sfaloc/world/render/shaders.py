@@ -281,6 +281,9 @@ class Shaders:
         if kind not in BASES:
             raise ValueError(f"no material graph for {kind!r}; known: {', '.join(BASES)}")
         m = self._bpy.data.materials.new(f"{kind}{len(self._materials)}")
+        # the fog's haze is an emission on every surface: not a lamp to sample (RENDER_VERSION 4),
+        # else in fog every mesh joins the lights and a frame costs half as much again
+        m.cycles.emission_sampling = "NONE"
         g = _Graph(m, self._group)
         N, L, cond = g.new, g.link, g.cond
         base = BASES[kind](g, tuple(colour), foliage)
