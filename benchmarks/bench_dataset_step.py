@@ -13,7 +13,7 @@ the seconds per view of each and their ratio (median over the rounds). Each revi
 own scene and lighting (the renderer changed in between), so the images differ; the work per
 view is the same. Two recordings x 279 views take ~3 min per render here (``make bench``
 runs it: 13 min). ``--patch`` measures HEAD with a patch applied instead of the working tree
-(``benchmarks/renderer-v3.patch``: the best candidate for a faster frame, not adopted).
+(a candidate for a faster frame kept as a patch, not adopted).
 
 Revisions it knows: those with ``python -m sfaloc.world.dataset`` (profiles under
 ``SFALOC_PARAMS``, data under ``SFALOC_DATA``) and the older ones with ``python -m
@@ -91,7 +91,7 @@ def main() -> None:
     ap.add_argument("--poses", type=int, default=279, help="views per recording (default 279, the paper's)")
     ap.add_argument("--rounds", type=int, default=2, help="baseline/this-tree pairs (default 2)")
     ap.add_argument("--patch", type=Path, help="measure HEAD with this patch applied (a candidate that was not "
-                                                "adopted, such as benchmarks/renderer-v3.patch) instead of the "
+                                                "adopted) instead of the "
                                                 "working tree")
     ap.add_argument("--json", help="also write the figures to this JSON file")
     a = ap.parse_args()

@@ -19,12 +19,14 @@ Prints, side by side in one run:
   (a block of views in one call), with the two fidelity measures: the mean absolute difference
   of the 600 x 60 RGB panorama to a high-sample reference render (64 spp, best denoiser; 0..255)
   and the heading-vs-place ratio above; and a third, the spread of a local change (how much of a
-  car coming into view the denoiser carries into the band more than 45 deg away from it). The
-  candidates (render only the band the panorama reads, light tree off, no denoising prefilter,
-  adaptive sampling, 3 spp; and, in new renderers since Cycles reads the world's sampling only
-  when it first syncs a scene, 3 spp with blue-noise sampling, the fast GI approximation, the
-  sky not sampled as a lamp, alone and with the others) are
-  tried here and not adopted by the dataset unless they keep the measures (README, Performance).
+  car coming into view reaches the band more than 45 deg away from it). The candidates (render
+  only the band the panorama reads, no denoising prefilter, adaptive sampling, 3 spp; and, in
+  new renderers since Cycles reads some settings only when it first syncs a scene, 3 spp with
+  blue-noise sampling and the fast GI approximation) are tried here and not adopted by the
+  dataset unless they keep the measures (docs/performance.md). Beside them, measured the same
+  way, the renderer before today's (version 3: the sky sampled as a lamp, the light tree, the
+  ground below the band rendered): what version 4 changed;
+* a frame's time by weather: overcast and fog, each paired against the clear light.
 """
 from __future__ import annotations
 
@@ -85,6 +87,7 @@ def distance_check(r: Renderer, maps) -> tuple[float, float]:
 
 BLOCK_POSES = [(0.3 * i - 2.0, 0.2 * i, 0.7 * i) for i in range(6)]  # one block of a recording
 BAND_MARGIN_DEG = 5.0  # the band candidate renders the panorama's band plus this on either side
+PREVIOUS = "the renderer before today's (version 3: sky a lamp, light tree on, ground rendered)"
 
 
 def _block_time(r: Renderer) -> float:
@@ -193,34 +196,64 @@ def breakdown(r: Renderer, rounds: int = 2) -> dict:
             "per_call_setup_saved_s": single - block}
 
 
-SPREAD_POSE = (-7.0, 4.0, 0.0)  # sees make_scene(0)'s car (a transient object) 5.6 m away
+#: Poses that see make_scene(0)'s car (a transient object) 5-12 m away; the spread is their mean
+SPREAD_POSES = [(-7.0, 4.0, 0.0), (-3.0, 2.0, 0.4), (2.0, -3.0, 1.9)]
 SPREAD_AWAY_DEG = 45.0  # the spread is measured this far and more in azimuth from the car
 
 
 def spread(r: Renderer) -> float:
     """Mean |difference| (0..255) of the band the panorama reads, more than SPREAD_AWAY_DEG in
-    azimuth away from the car, between the view at SPREAD_POSE with the car and without it: how far
-    the denoiser carries a local change (path tracing alone changes almost nothing there, as the
-    car's light and shadow do not reach it). Lower is better; ``r``'s condition is put back."""
+    azimuth away from the car, between the view with the car and without it, over SPREAD_POSES:
+    how far a local change reaches (through the denoiser, and through the noise of the paths
+    that meet the car; its light and shadow hardly reach there). Lower is better; ``r``'s
+    condition is put back."""
     import dataclasses
 
     from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, ELEV_TOP_DEG, pixel_directions
 
     cond = r.condition
-    x, y, yaw = SPREAD_POSE
     car = r.scene.by_name("car").position
     el, az = pixel_directions(r.resolution)
-    off = np.degrees(np.abs(np.angle(np.exp(1j * (az + yaw - math.atan2(car[1] - y, car[0] - x))))))
-    with np.errstate(invalid="ignore"):
-        away = (el >= ELEV_BOTTOM_DEG) & (el <= ELEV_TOP_DEG) & (off > SPREAD_AWAY_DEG)
+    diffs = []
     try:
-        views = []
-        for present in ((), ("car",)):
-            r.apply_condition(dataclasses.replace(cond, present=present))
-            views.append(r.render_view(x, y, yaw).astype(float))
+        for x, y, yaw in SPREAD_POSES:
+            off = np.degrees(np.abs(np.angle(np.exp(1j * (az + yaw - math.atan2(car[1] - y, car[0] - x))))))
+            with np.errstate(invalid="ignore"):
+                away = (el >= ELEV_BOTTOM_DEG) & (el <= ELEV_TOP_DEG) & (off > SPREAD_AWAY_DEG)
+            views = []
+            for present in ((), ("car",)):
+                r.apply_condition(dataclasses.replace(cond, present=present))
+                views.append(r.render_view(x, y, yaw).astype(float))
+            diffs.append(float(np.abs(views[1] - views[0])[away].mean()))
     finally:
         r.apply_condition(cond)
-    return float(np.abs(views[1] - views[0])[away].mean())
+    return float(np.mean(diffs))
+
+
+WEATHER = {"overcast": {"overcast": 1.0}, "fog": {"fog": 1.0}}  # each timed against the bench's clear light
+
+
+def weather(r: Renderer, rounds: int = 2) -> dict:
+    """s per frame of a block under the bench's (clear) condition and under each of WEATHER,
+    alternately in ``rounds`` rounds (medians; the ratio is of each round's pair); ``r``'s
+    condition is put back."""
+    import dataclasses
+
+    cond = r.condition
+    times = {"clear": []} | {k: [] for k in WEATHER}
+    ratios = {k: [] for k in WEATHER}
+    try:
+        for _ in range(rounds):
+            for name, change in [("clear", {})] + list(WEATHER.items()):
+                r.apply_condition(dataclasses.replace(cond, **change))
+                r.render_views(BLOCK_POSES[:1])  # the new condition's first sync
+                times[name].append(_block_time(r))
+            for name in WEATHER:
+                ratios[name].append(times[name][-1] / times["clear"][-1])
+    finally:
+        r.apply_condition(cond)
+    return {"s_per_frame": {k: float(np.median(v)) for k, v in times.items()},
+            "vs_clear": {k: float(np.median(v)) for k, v in ratios.items()}}
 
 
 def _fidelity(r: Renderer, maps, refs) -> dict:
@@ -247,12 +280,10 @@ def candidates(r: Renderer, maps, refs, rounds: int = 2) -> list[dict]:
     band = lambda: _shown(shell)  # noqa: E731
     trials = [("today: a block of views in one call", []),
               ("band only (sky and low ground stored black)", [band]),
-              ("light tree off", [lambda: _cycles(r, use_light_tree=False)]),
               ("no denoising prefilter", [lambda: _cycles(r, denoising_prefilter="NONE")]),
               ("adaptive sampling (threshold 0.05)", [lambda: _cycles(r, use_adaptive_sampling=True,
                                                                       adaptive_threshold=0.05, adaptive_min_samples=2)]),
-              (f"{r.spp - 1} spp", [lambda: _cycles(r, samples=r.spp - 1)]),
-              ("band only + light tree off", [band, lambda: _cycles(r, use_light_tree=False)])]
+              (f"{r.spp - 1} spp", [lambda: _cycles(r, samples=r.spp - 1)])]
 
     @contextlib.contextmanager
     def applied(changes):
@@ -283,23 +314,28 @@ def _report(name: str, times, ratios, fid: dict) -> dict:
     return row
 
 
-def _sky_not_a_lamp(r: Renderer) -> None:
-    r._sc.world.cycles.sampling_method = "NONE"
+def _version_3_light(r: Renderer) -> None:
+    """The light of RENDER_VERSION 3 on a new renderer of today's: the sky sampled as a lamp
+    (a 64 x 32 importance map), the light tree on, the ground below the band rendered, and the
+    surfaces' emission (the fog's haze) sampled as lamps."""
+    w = r._sc.world.cycles
+    w.sampling_method, w.sample_map_resolution = "MANUAL", 64
+    r._sc.cycles.use_light_tree = True
+    r._bpy.data.objects["ground_shell"].hide_render = True
+    for m in r._bpy.data.materials:
+        m.cycles.emission_sampling = "AUTO"
 
 
 #: Candidates that Cycles reads only when it first syncs a scene (the world's sampling), and the
 #: sampling-pattern and GI settings, measured the same safe way: each is set on a new Renderer
 #: before its first render, and timed against a new Renderer of today's frame, alternately (bpy has
-#: one scene per process).
+#: one scene per process). The last row is no candidate but the renderer before today's
+#: (version 3), measured the same way: what version 4 changed, in speed and fidelity.
 FRESH = [
     ("3 spp with blue-noise sampling", [lambda r: setattr(r._sc.cycles, "sampling_pattern", "BLUE_NOISE"),
                                         lambda r: setattr(r._sc.cycles, "samples", r.spp - 1)]),
     ("fast GI approximation (ambient occlusion replaces the bounce)", [lambda r: setattr(r._sc.cycles, "use_fast_gi", True)]),
-    ("sky not sampled as a lamp (lit through bounce rays only)", [_sky_not_a_lamp]),
-    ("sky not a lamp + light tree off", [_sky_not_a_lamp, lambda r: setattr(r._sc.cycles, "use_light_tree", False)]),
-    ("sky not a lamp + light tree off + ground below -15 deg black",
-     [_sky_not_a_lamp, lambda r: setattr(r._sc.cycles, "use_light_tree", False),
-      lambda r: setattr(_band_shell(r, sky=False), "hide_render", False)]),
+    (PREVIOUS, [_version_3_light]),
 ]
 
 
@@ -344,7 +380,7 @@ def main() -> None:
     print(f"{'setting':<22}{'s/frame (wall)':>16}{'frames/s':>10}{'s/frame (cpu/threads)':>24}")
     settings = [("quick 150px", 150, 2), ("quick 150px", 150, 4)] + [("paper 300px", 300, s) for s in a.spp]
     checks, renders = {}, []
-    split, trials = None, []
+    split, trials, weathers = None, [], None
     paper_spp = profile_spec("paper")[1].spp
     if paper_spp not in a.spp:
         a.spp.append(paper_spp)
@@ -370,6 +406,9 @@ def main() -> None:
                       "lower is better):", flush=True)
                 refs = reference(r, make_unwrap_maps(300))
                 trials = candidates(r, make_unwrap_maps(300), refs)
+                weathers = weather(r)
+                print("frame time by weather (paired against the clear light): "
+                      + ", ".join(f"{k} x{v:.2f}" for k, v in weathers["vs_clear"].items()), flush=True)
     if trials:
         def make():
             r = Renderer(scene, resolution=300, spp=paper_spp, threads=a.threads, seed=SEED,
@@ -404,7 +443,8 @@ def main() -> None:
             "date": time.strftime("%Y-%m-%d"), "threads": a.threads, "frames": a.frames, "renders": renders,
             "unwrap_ms": 1e3 * t_unwrap, "unwrap_features_ms": 1e3 * t_feat,
             "distance_check": [{"spp": spp, "same_place": same, "neighbour": near} for spp, (same, near) in checks.items()],
-            "paper_spp": paper_spp, "breakdown": split, "candidates": trials})
+            "paper_spp": paper_spp, "breakdown": split, "candidates": trials,
+            "weather": weathers})
         print(f"results -> {a.json}")
 
 

@@ -73,12 +73,19 @@ def _met(ok: bool, goal: str) -> str:
 FIDELITY_TOLERANCE = 0.005
 
 
+PREVIOUS_RENDERER = "the renderer before today's"  # how bench_render names the row of the previous version
+FOG_GOAL = 1.5  # a fog frame costs at most this many clear frames (issue 29)
+
+
 def frame_rows(render: dict) -> list[str]:
-    """Rows of bench_render's breakdown of a paper frame and its candidates for a faster one (none
-    when the JSON has no breakdown: ``--no-candidates``). A candidate keeps the fidelity when
-    neither measure is worse than today's frame's by more than ``FIDELITY_TOLERANCE`` (0.5 %: a
-    candidate that changes no pixel, such as adaptive sampling at 4 spp, measures the same up to
-    rounding); the spread of a local change, where the JSON has it, is shown beside them."""
+    """Rows of bench_render's breakdown of a paper frame, its candidates for a faster one (none
+    when the JSON has no breakdown: ``--no-candidates``), the previous renderer measured the same
+    way, and the frame's time by weather. A candidate keeps the fidelity when no measure is
+    worse than today's frame's by more than ``FIDELITY_TOLERANCE`` (0.5 %: a candidate that
+    changes no pixel, such as adaptive sampling at 4 spp, measures the same up to rounding): the
+    MAD to the reference and the spread of a local change (where the JSON has it) not higher,
+    the heading/place ratio not lower. The previous renderer's row says which measures today's
+    frame keeps against it."""
     split, trials = render.get("breakdown"), render.get("candidates") or []
     if not split:
         return []
@@ -89,17 +96,37 @@ def frame_rows(render: dict) -> list[str]:
             f"sync + set-up {split['setup_s']:.3f} s, path tracing {split['path_tracing_s']:.3f} s, denoising "
             f"{split['denoising_s']:.3f} s, PNG round trip {split['png_round_trip_s']:.4f} s | — |"]
     today = next((t for t in trials if t["candidate"].startswith("today")), None)
+    tol = FIDELITY_TOLERANCE
+
+    def no_worse(a: dict, b: dict) -> dict[str, bool]:  # is each measure of a no worse than b's?
+        out = {"MAD": a["mad_to_reference"] <= b["mad_to_reference"] * (1 + tol),
+               "heading/place ratio": a["ratio"] >= b["ratio"] * (1 - tol)}
+        if "spread" in a and "spread" in b:
+            out["spread"] = a["spread"] <= b["spread"] * (1 + tol)
+        return out
+
     for t in trials:
         if t is today:
             continue
-        kept = (t["mad_to_reference"] <= today["mad_to_reference"] * (1 + FIDELITY_TOLERANCE)
-                and t["ratio"] >= today["ratio"] * (1 - FIDELITY_TOLERANCE))
         spread = (f", spread of a local change {t['spread']:.3f} ({today['spread']:.3f})"
                   if "spread" in t and "spread" in today else "")
+        measures = (f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
+                    f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread}")
+        if t["candidate"].startswith(PREVIOUS_RENDERER):
+            kept = no_worse(today, t)
+            verdict = ", ".join(f"{k} {'kept' if ok else '**worse**'}" for k, ok in kept.items())
+            rows.append(f"| today's frame against {t['candidate']} | today x{1 / t['speed_vs_today']:.2f} faster; "
+                        f"{measures} | today's fidelity within {100 * tol:.1f} %: {verdict} |")
+            continue
+        kept = all(no_worse(t, today).values())
         rows.append(f"| candidate for a faster frame: {t['candidate']} | x{t['speed_vs_today']:.2f} vs today's block; "
-                    f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
-                    f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread} | "
-                    f"fidelity kept (within {100 * FIDELITY_TOLERANCE:.1f} %): {'yes' if kept else '**no**'} |")
+                    f"{measures} | fidelity kept (within {100 * tol:.1f} %): {'yes' if kept else '**no**'} |")
+    w = render.get("weather")
+    if w:
+        ratios = w["vs_clear"]
+        rows.append(f"| paper frame by weather, paired against the clear light (s/frame: clear "
+                    f"{w['s_per_frame']['clear']:.3f}) | " + ", ".join(f"{k} x{v:.2f}" for k, v in ratios.items())
+                    + f" | {_met(ratios['fog'] <= FOG_GOAL, f'fog <= {FOG_GOAL}x clear')} |")
     return rows
 
 

@@ -82,6 +82,18 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
     assert "fidelity kept (within 0.5 %): **no**" in row(rows, "candidate for a faster frame: band only")
     assert "fidelity kept (within 0.5 %): yes" in row(rows, "candidate for a faster frame: same pixels")
     assert not any("today:" in r for r in rows)
+    # the spread counts: a candidate that spreads a change further does not keep the fidelity
+    render["candidates"][2]["spread"] = 0.07
+    assert "fidelity kept (within 0.5 %): **no**" in row(update_readme.frame_rows(render), "candidate for a faster frame: same pixels")
+    # the previous renderer: today's frame judged against it, measure by measure; the weather row
+    previous = {"candidate": "the renderer before today's (version 3)", "speed_vs_today": 0.8,
+                "mad_to_reference": 2.1, "ratio": 4.9, "spread": 0.05}
+    render = {**render, "candidates": [today, previous],
+              "weather": {"s_per_frame": {"clear": 0.3, "overcast": 0.28, "fog": 0.5}, "vs_clear": {"overcast": 0.93, "fog": 1.6}}}
+    rows = update_readme.frame_rows(render)
+    prev = row(rows, "today's frame against the renderer before today's")
+    assert "today x1.25 faster" in prev and "MAD kept, heading/place ratio kept, spread **worse**" in prev
+    assert "overcast x0.93, fog x1.60 | fog <= 1.5x clear: **not met** |" in row(rows, "paper frame by weather")
     assert update_readme.frame_rows({"renders": []}) == []  # bench_render --no-candidates
     step = {**STEP, "rounds": [{"baseline_s_per_view": 0.36, "this_tree_s_per_view": 0.30},
                                {"baseline_s_per_view": 0.34, "this_tree_s_per_view": 0.32},
