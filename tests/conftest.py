@@ -65,8 +65,22 @@ def year_world(tmp_path_factory):
     return _rendered_once(tmp_path_factory, "year", SESSION_YEAR)
 
 
+# The small world that a render on a Dask cluster, and a render resumed after a signal, must equal
+# byte for byte: 3 recordings (so that a cluster worker changes condition between tasks) of 12
+# views at 96 px, 1 sample (tests/world/test_cluster.py, tests/world/test_dataset.py). Rendered
+# once per run instead of once per test module and per test that compares with it.
+SESSION_SMALL = dict(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
+
+
+@pytest.fixture(scope="session")
+def small_world(tmp_path_factory):
+    """The session's small dataset ``small`` (:class:`sfaloc.world.dataset.Dataset`); its folder is
+    shared by the tests: read it, or copy it to change it."""
+    return _rendered_once(tmp_path_factory, "small", SESSION_SMALL)
+
+
 # Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).
-_RENDERING_FIXTURES = {"world", "year_world", "reference", "renderer", "views"}
+_RENDERING_FIXTURES = {"world", "year_world", "small_world", "reference", "renderer", "views"}
 
 
 def pytest_collection_modifyitems(items):

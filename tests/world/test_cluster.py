@@ -37,11 +37,11 @@ def _journaled(folder: Path) -> int:
 
 
 @pytest.fixture(scope="module")
-def serial(tmp_path_factory):
-    """The small dataset rendered in-process: what every cluster render must equal."""
-    root = tmp_path_factory.mktemp("serial")
-    generate_dataset("small", SMALL, show_progress=False, root=root)
-    return _files(root / "small")
+def serial(small_world):
+    """The small dataset rendered in-process (the session's, tests/conftest.py): what every cluster
+    render must equal."""
+    assert small_world.spec == SMALL and small_world.path.name == "small"
+    return _files(small_world.path)
 
 
 @pytest.fixture(scope="module")
@@ -219,7 +219,7 @@ def test_the_command_line_refuses_bad_cluster_options(args, says, tmp_path):
 
 def test_an_unreachable_scheduler_is_one_line_with_the_way_out(tmp_path):
     done = _cli("--profile", "quick", "--scheduler", f"tcp://127.0.0.1:{_free_port()}",
-                env={"SFALOC_DATA": str(tmp_path), "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"})
+                env={"SFALOC_DATA": str(tmp_path), "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "0.5s"})
     assert done.returncode == 2, done.stderr
     assert "cannot reach the Dask scheduler" in done.stderr and "dask scheduler" in done.stderr
     assert "Traceback" not in done.stderr
