@@ -25,6 +25,14 @@ def _files(folder: Path) -> dict:
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
+def _copy_of(reference, data_root: Path) -> Path:
+    """A copy of the module's complete tiny dataset in ``data_root`` (what a finished render there
+    leaves: test_deterministic_and_resume_is_bit_identical), for a test to change."""
+    import shutil
+
+    return shutil.copytree(reference[0], data_root / "tiny")
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """One uninterrupted tiny dataset, rendered once for the module."""
@@ -98,7 +106,7 @@ def test_deterministic_and_resume_is_bit_identical(reference, data_root):
 @pytest.mark.slow
 def test_damaged_file_is_detected_and_redone(reference, data_root):
     _, ref_files, _ = reference
-    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    _copy_of(reference, data_root)
     png = data_root / "tiny" / "omni" / "c01" / "f001.png"
     png.write_bytes(png.read_bytes()[:100])  # truncated
     npz = data_root / "tiny" / "recording-00.npz"
@@ -113,7 +121,7 @@ def test_damaged_file_is_detected_and_redone(reference, data_root):
 
 @pytest.mark.slow
 def test_other_dataset_in_folder_is_refused_untouched(reference, data_root):
-    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    _copy_of(reference, data_root)
     before = _files(data_root / "tiny")
     other = DatasetSpec(**{**TINY.to_dict(), "n_poses": 4})
     with pytest.raises(DatasetError, match="different dataset.*n_poses"):
@@ -220,7 +228,7 @@ def test_killed_render_leaves_nothing_that_looks_complete(tmp_path, monkeypatch)
 
 @pytest.mark.slow
 def test_assembly_change_reassembles_without_rendering(reference, data_root, monkeypatch):
-    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    _copy_of(reference, data_root)
     frames = sorted((data_root / "tiny" / "omni").rglob("f*.png"))
     stamps = [p.stat().st_mtime_ns for p in frames]
     from sfaloc.world.dataset import assemble
@@ -243,7 +251,7 @@ def test_assembly_change_reassembles_without_rendering(reference, data_root, mon
 def test_a_damaged_view_is_reported_and_rendered_again(reference, data_root):
     """verify checks the rendered views too (against their journals), and a rerun restores them."""
     _, ref_files, _ = reference
-    generate_dataset("tiny", TINY, show_progress=False, root=data_root)
+    _copy_of(reference, data_root)
     view = data_root / "tiny" / "omni" / "c00" / "f002.png"
     view.write_bytes(view.read_bytes()[:-8] + b"garbage!")  # same size, other bytes
     (data_root / "tiny" / "omni" / "c01" / "f000.png").unlink()
@@ -502,14 +510,16 @@ def test_cli_verify_of_a_missing_dataset(tmp_path):
 @pytest.mark.blender
 @pytest.mark.parametrize("sig, status, words", [(signal.SIGTERM, 143, "stopped by SIGTERM"),
                                                 (signal.SIGINT, 130, "interrupted (Ctrl-C)")])
-def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path, sig, status, words):
+def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(small_world, tmp_path, sig, status, words):
     """A CI cancel or `timeout` sends SIGTERM, a user Ctrl-C (SIGINT): the CLI stops with 143 or
     130 and one line, the renderer's and Blender's temporary folders are gone, the finished views
-    stay journalled, and the next run completes the dataset byte-identical to an uninterrupted one."""
-    spec = "dataset: {name: t, seed: 3, n_conditions: 2, n_poses: 12, resolution: 96, spp: 1}\n"
+    stay journalled, and the next run completes the dataset byte-identical to an uninterrupted one
+    (the session's small world, rendered in-process: tests/conftest.py)."""
+    spec = "dataset: {name: small, seed: 3, n_conditions: 3, n_poses: 12, resolution: 96, spp: 1}\n"
+    assert small_world.spec == DatasetSpec(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
     env = {**_profile(tmp_path, spec), "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()
-    folder = tmp_path / "data" / "t"
+    folder = tmp_path / "data" / "small"
     proc = subprocess.Popen([sys.executable, "-m", "sfaloc.world.dataset", "--profile", "mine"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, **env})
@@ -525,10 +535,7 @@ def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(tmp_path, sig, st
     assert [p.name for p in folder.rglob(".*")] == []  # no temp file of an interrupted write
     done = _cli("--profile", "mine", env=env)
     assert done.returncode == 0, done.stderr
-    ref = tmp_path / "ref"
-    generate_dataset("t", DatasetSpec(seed=3, n_conditions=2, n_poses=12, resolution=96, spp=1), root=ref,
-                     show_progress=False)
-    assert _files(folder) == _files(ref / "t")
+    assert _files(folder) == _files(small_world.path)
 
 
 def test_the_source_hash_is_provenance_only():
@@ -555,18 +562,20 @@ def test_cli_verify_notes_other_source_but_passes(reference, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.blender
-def test_recordings_that_drive_their_own_paths(data_root):
+def test_recordings_that_drive_their_own_paths(year_world, data_root):
     """A year whose recordings drive their own paths: each its own poses and number of views, its
-    odometry drifting from the truth, every view journaled and checked per recording."""
+    odometry drifting from the truth, every view journaled and checked per recording (the
+    session's year of visits, tests/conftest.py: rendered once for this test and the localization's)."""
+    import shutil
+
     from sfaloc.world.dataset import make_plan
 
-    spec = DatasetSpec(seed=0, n_conditions=3, n_poses=12, resolution=96, spp=1, conditions="year", route_noise=0.3,
-                       odometry_noise=1.0)
+    spec = year_world.spec
+    assert spec.conditions == "year" and spec.route_noise == 0.3 and spec.odometry_noise == 1.0
     _, routes, _, _ = make_plan(spec)
     counts = [len(r) for r in routes]
     assert len(set(counts)) > 1, counts  # this seed's drives take different numbers of views
-    generate_dataset("own", spec, show_progress=False, root=data_root)
-    ds = load_dataset("own", root=data_root)
+    ds = load_dataset(year_world.path.name, root=year_world.path.parent)
     assert [len(r) for r in ds.recordings] == counts == ds.manifest["n_frames"]
     for rec, route in zip(ds.recordings, routes):
         assert rec.panoramas.shape == (len(route), 60, 600)
@@ -580,8 +589,10 @@ def test_recordings_that_drive_their_own_paths(data_root):
     assert not ds.same_poses
     with pytest.raises(ValueError, match="drive their own paths"):
         ds.positions
+    assert verify_dataset(ds.path.name, root=ds.path.parent) == []
+    shutil.copytree(ds.path, data_root / "own")  # the session's folder is shared: damage a copy
     assert verify_dataset("own", root=data_root) == []
-    last = max(range(3), key=lambda c: counts[c])
+    last = max(range(len(counts)), key=lambda c: counts[c])
     (data_root / "own" / "omni" / f"c{last:02d}" / f"f{counts[last] - 1:03d}.png").unlink()
     problems = verify_dataset("own", root=data_root)
     assert any(f"omni/c{last:02d}: view(s) f{counts[last] - 1:03d}.png missing" in p for p in problems), problems
