@@ -5,10 +5,11 @@
 
 Reads the last results of renderer version 2 (one sampling seed for every view), kept in
 ``reference/renderer-v2/`` (notebook 06's and 09's error-per-n tables, as published in
-``reference/paper/`` before version 3), and today's published results (``reference/paper/``), and
+``reference/paper/`` before version 3), and the results of version 3 (kept the same way in
+``reference/renderer-v3/``, as published at 6adcb7f, before version 4 changed the world), and
 writes, between the ``noise-change`` markers of ``docs/evidence.md``, one row per method at the
 largest n: the mean error on the unseen condition (or visit) under each version, the change, and
-today's 95 % half-width over the splits (notebook 06) or spread over the year's splits (09), the
+version 3's 95 % half-width over the splits (notebook 06) or spread over the year's splits (09), the
 scale a change should be read against. A method that one version does not have shows "—".
 """
 from __future__ import annotations
@@ -24,7 +25,7 @@ from sfaloc.artefact.prose import read_csv, replace_block
 ROOT = Path(__file__).resolve().parents[1]
 
 OLD = ROOT / "reference" / "renderer-v2"
-NEW = ROOT / "reference" / "paper"
+NEW = ROOT / "reference" / "renderer-v3"
 DOC = ROOT / "docs" / "evidence.md"
 START, END = "<!-- noise-change:start -->", "<!-- noise-change:end -->"
 #: (table, the column of n, the spread column's suffix, what the spread is, what is tested)

@@ -1,5 +1,5 @@
 """tools/noise_change.py: the published statement of what renderer version 3's own sampling noise
-per recording moved is what the kept version-2 tables and today's reference give."""
+per recording moved is what the kept version-2 tables and the kept version-3 tables give."""
 import csv
 
 from tests.tools_loader import load_tool
