@@ -56,7 +56,7 @@ CASES = [
     ("top", Condition(objects_seed=3), "top"),
     ("wet", Condition(wetness=1.0, overcast=0.7, present=("car",)), (-9.2, 2.5, 0.0)),
     ("leafless", Condition(leaf_cover=0.0, season_colour=0.8, snow=0.4, present=("bin0", "bin1")),
-     (14.6, 13.8, 2.2)),
+     (15.59, 14.79, 2.2)),  # behind the bins; moved with the shed by world v3 (RENDER_VERSION 4)
     ("present", Condition(present=TRANSIENTS), (-7.4, 1.2, 0.0)),
     ("auto_low_sun", Condition(light_energy=3.5, sun_elevation_deg=6.0, sun_azimuth_deg=220.0, overcast=1.0,
                                leaf_cover=0.3, present=("person", "pool"), auto_exposure=True), (6.9, -3.0, 1.0)),

@@ -34,6 +34,15 @@ def test_renders_match_the_goldens_of_this_render_version(golden, renders):
     print(f"golden renders match ({mode})")
 
 
+def test_every_case_sees_the_garden(renders):
+    """A golden that shows nothing guards nothing: each case's view is mostly lit and varied (a
+    camera that ends up inside an object, as the bins' case did when world v3 moved the shed,
+    renders black)."""
+    for name, img in renders.items():
+        grey = img.astype(float).mean(axis=2)
+        assert (grey > 8).mean() > 0.3 and grey.std() > 10, name
+
+
 def test_goldens_are_small_and_record_their_origin(golden):
     from sfaloc.world.render import RENDER_VERSION
 
