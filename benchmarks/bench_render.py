@@ -119,43 +119,15 @@ def _cycles(r: Renderer, **settings):
             setattr(cy, k, v)
 
 
-def _band_shell(r: Renderer, sky: bool = True):
-    """The band candidate: a holdout shell 5 cm around the camera, seen by camera rays only,
-    covering the sky above the panorama's top elevation (unless not ``sky``) and the ground below
-    its bottom one (plus BAND_MARGIN_DEG): those pixels are stored black and cost one short ray.
-    Hidden until used."""
-    import bmesh
+def _sky_shell(r: Renderer):
+    """The band candidate: today's renderer already holds out the ground below the band
+    (:func:`sfaloc.world.render.cameras.make_ground_shell`); a second holdout shell of the same
+    kind covers the sky above the panorama's top elevation plus BAND_MARGIN_DEG, so that only
+    the band is path-traced. Hidden until used."""
+    from sfaloc.world.render.cameras import make_holdout_shell
+    from sfaloc.world.unwrap import ELEV_TOP_DEG
 
-    from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, ELEV_TOP_DEG
-
-    bpy = r._bpy
-    me, bm = bpy.data.meshes.new("band_shell"), bmesh.new()
-    radius, n = 0.05, 128
-
-    def cap(elevations):
-        rings = [[bm.verts.new((radius * math.cos(math.radians(e)) * math.cos(a),
-                                radius * math.cos(math.radians(e)) * math.sin(a),
-                                -radius * math.sin(math.radians(e))))  # the camera looks along its -z
-                  for a in np.linspace(0, 2 * math.pi, n, endpoint=False)] for e in elevations]
-        for r0, r1 in zip(rings[:-1], rings[1:]):
-            for i in range(n):
-                bm.faces.new((r0[i], r0[(i + 1) % n], r1[(i + 1) % n], r1[i]))
-
-    if sky:
-        cap(np.linspace(ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, 16))
-    cap(np.linspace(-89.9, ELEV_BOTTOM_DEG - BAND_MARGIN_DEG, 24))
-    bm.to_mesh(me)
-    bm.free()
-    mat = bpy.data.materials.new("band_shell")
-    nt = mat.node_tree
-    nt.nodes.clear()
-    nt.links.new(nt.nodes.new("ShaderNodeHoldout").outputs[0], nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
-    me.materials.append(mat)
-    ob = bpy.data.objects.new("band_shell", me)
-    r._sc.collection.objects.link(ob)
-    for ray in ("diffuse", "glossy", "transmission", "volume_scatter", "shadow"):
-        setattr(ob, f"visible_{ray}", False)
-    ob.parent = r._cam
+    ob = make_holdout_shell(r._bpy, r._sc, r._cam, "sky_shell", ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, rings=16)
     ob.hide_render = True
     return ob
 
@@ -276,7 +248,7 @@ def candidates(r: Renderer, maps, refs, rounds: int = 2) -> list[dict]:
     def fidelity() -> dict:
         return _fidelity(r, maps, refs)
 
-    shell = _band_shell(r)
+    shell = _sky_shell(r)
     band = lambda: _shown(shell)  # noqa: E731
     trials = [("today: a block of views in one call", []),
               ("band only (sky and low ground stored black)", [band]),

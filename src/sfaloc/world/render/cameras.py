@@ -57,24 +57,32 @@ def held_out_below_deg(resolution: int) -> float:
 
 def make_ground_shell(bpy, sc, cam, resolution: int):
     """The holdout shell below :func:`held_out_below_deg` around the robot camera ``cam`` (module
-    docstring), parented to it: a band of quads from that elevation down to the nadir,
-    ``SHELL_RADIUS_M`` from the camera, in the camera's frame (it looks along its -z)."""
+    docstring): :func:`make_holdout_shell` from that elevation down to the nadir."""
+    return make_holdout_shell(bpy, sc, cam, "ground_shell", held_out_below_deg(resolution), -89.9, rings=24)
+
+
+def make_holdout_shell(bpy, sc, cam, name: str, elev_from_deg: float, elev_to_deg: float, rings: int):
+    """A holdout shell parented to the robot camera ``cam``: ``rings`` rings of 128 quads from
+    elevation ``elev_from_deg`` to ``elev_to_deg`` (deg, in the camera's frame: it looks along
+    its -z), ``SHELL_RADIUS_M`` from it, seen by camera rays only and held out (black) for those
+    shorter than ``SHELL_SEEN_WITHIN_M`` (the robot camera's), transparent for longer ones (the
+    top view's). The ground's (:func:`make_ground_shell`) and, in ``make bench``, the sky's."""
     import bmesh
 
-    me, bm = bpy.data.meshes.new("ground_shell"), bmesh.new()
+    me, bm = bpy.data.meshes.new(name), bmesh.new()
     n = 128  # quads around: the ring's edge is a 128-gon, 0.03 % of the radius from a circle
-    rings = []
-    for e in np.radians(np.linspace(held_out_below_deg(resolution), -89.9, 24)):
-        rings.append([bm.verts.new((SHELL_RADIUS_M * math.cos(e) * math.cos(a),
+    verts = []
+    for e in np.radians(np.linspace(elev_from_deg, elev_to_deg, rings)):
+        verts.append([bm.verts.new((SHELL_RADIUS_M * math.cos(e) * math.cos(a),
                                     SHELL_RADIUS_M * math.cos(e) * math.sin(a),
                                     -SHELL_RADIUS_M * math.sin(e)))
                       for a in np.linspace(0.0, 2 * math.pi, n, endpoint=False)])
-    for r0, r1 in zip(rings[:-1], rings[1:]):
+    for r0, r1 in zip(verts[:-1], verts[1:]):
         for i in range(n):
             bm.faces.new((r0[i], r0[(i + 1) % n], r1[(i + 1) % n], r1[i]))
     bm.to_mesh(me)
     bm.free()
-    mat = bpy.data.materials.new("ground_shell")
+    mat = bpy.data.materials.new(name)
     nt = mat.node_tree
     nt.nodes.clear()
     # holdout for the robot camera's rays (0.05 m long), transparent for the top view's (80 m)
@@ -87,7 +95,7 @@ def make_ground_shell(bpy, sc, cam, resolution: int):
     nt.links.new(nt.nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[2])
     nt.links.new(mix.outputs[0], nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     me.materials.append(mat)
-    ob = bpy.data.objects.new("ground_shell", me)
+    ob = bpy.data.objects.new(name, me)
     sc.collection.objects.link(ob)
     for ray in ("diffuse", "glossy", "transmission", "volume_scatter", "shadow"):
         setattr(ob, f"visible_{ray}", False)
