@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import SESSION_SMALL  # tests/conftest.py: the session's small world
 from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset
 from sfaloc.world.dataset.views import blocks
 
@@ -19,7 +20,7 @@ distributed = pytest.importorskip("distributed")
 
 # Three recordings (so that a worker changes condition between tasks) of 12 views: long enough
 # (~2-4 s on two workers) for a worker to be killed while there is work left.
-SMALL = DatasetSpec(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
+SMALL = DatasetSpec(**SESSION_SMALL)
 
 
 def _files(folder: Path) -> dict:

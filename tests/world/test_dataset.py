@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import SESSION_SMALL  # tests/conftest.py: the session's small world
 from sfaloc.world.dataset import DatasetError, DatasetSpec, generate_dataset, load_dataset, store, verify_dataset
 
 TINY = DatasetSpec(seed=3, n_conditions=2, n_poses=3, resolution=96, spp=1)
@@ -515,8 +516,8 @@ def test_sigterm_mid_render_cleans_up_and_the_next_run_resumes(small_world, tmp_
     130 and one line, the renderer's and Blender's temporary folders are gone, the finished views
     stay journalled, and the next run completes the dataset byte-identical to an uninterrupted one
     (the session's small world, rendered in-process: tests/conftest.py)."""
-    spec = "dataset: {name: small, seed: 3, n_conditions: 3, n_poses: 12, resolution: 96, spp: 1}\n"
-    assert small_world.spec == DatasetSpec(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
+    spec = "dataset: {name: small, " + ", ".join(f"{k}: {v}" for k, v in SESSION_SMALL.items()) + "}\n"
+    assert small_world.spec == DatasetSpec(**SESSION_SMALL)
     env = {**_profile(tmp_path, spec), "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()
     folder = tmp_path / "data" / "small"
