@@ -275,7 +275,8 @@ def candidates(r: Renderer, maps, refs, rounds: int = 2) -> list[dict]:
             times.append(t)
         with applied(changes):
             fid = fidelity()
-        out.append(_report(name, times, ratios, fid))
+        # the previous renderer is no candidate: make readme judges today's frame against it
+        out.append({**_report(name, times, ratios, fid), "previous": name == PREVIOUS})
     return out
 
 
@@ -330,7 +331,8 @@ def fresh_candidates(make, maps, refs, rounds: int = 2) -> list[dict]:
             t, fid = timed(changes)
             ratios.append(base / t)
             times.append(t)
-        out.append(_report(name, times, ratios, fid))
+        # the previous renderer is no candidate: make readme judges today's frame against it
+        out.append({**_report(name, times, ratios, fid), "previous": name == PREVIOUS})
     return out
 
 

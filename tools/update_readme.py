@@ -73,7 +73,6 @@ def _met(ok: bool, goal: str) -> str:
 FIDELITY_TOLERANCE = 0.005
 
 
-PREVIOUS_RENDERER = "the renderer before today's"  # how bench_render names the row of the previous version
 FOG_GOAL = 1.5  # a fog frame costs at most this many clear frames (issue 29)
 
 
@@ -112,7 +111,7 @@ def frame_rows(render: dict) -> list[str]:
                   if "spread" in t and "spread" in today else "")
         measures = (f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
                     f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread}")
-        if t["candidate"].startswith(PREVIOUS_RENDERER):
+        if t.get("previous"):  # bench_render's row of the renderer before today's
             kept = no_worse(today, t)
             verdict = ", ".join(f"{k} {'kept' if ok else '**worse**'}" for k, ok in kept.items())
             rows.append(f"| today's frame against {t['candidate']} | today x{1 / t['speed_vs_today']:.2f} faster; "

@@ -87,7 +87,7 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
     assert "fidelity kept (within 0.5 %): **no**" in row(update_readme.frame_rows(render), "candidate for a faster frame: same pixels")
     # the previous renderer: today's frame judged against it, measure by measure; the weather row
     previous = {"candidate": "the renderer before today's (version 3)", "speed_vs_today": 0.8,
-                "mad_to_reference": 2.1, "ratio": 4.9, "spread": 0.05}
+                "mad_to_reference": 2.1, "ratio": 4.9, "spread": 0.05, "previous": True}
     render = {**render, "candidates": [today, previous],
               "weather": {"s_per_frame": {"clear": 0.3, "overcast": 0.28, "fog": 0.5}, "vs_clear": {"overcast": 0.93, "fog": 1.6}}}
     rows = update_readme.frame_rows(render)
