@@ -121,10 +121,10 @@ def _cycles(r: Renderer, **settings):
 
 def _sky_shell(r: Renderer):
     """The band candidate: today's renderer already holds out the ground below the band
-    (:func:`sfaloc.world.render.cameras.make_ground_shell`); a second holdout shell of the same
+    (``sfaloc.world.render.cameras.make_ground_shell``); a second holdout shell of the same
     kind covers the sky above the panorama's top elevation plus BAND_MARGIN_DEG, so that only
     the band is path-traced. Hidden until used."""
-    from sfaloc.world.render.cameras import make_holdout_shell
+    from sfaloc.world.render import make_holdout_shell
     from sfaloc.world.unwrap import ELEV_TOP_DEG
 
     ob = make_holdout_shell(r._bpy, r._sc, r._cam, "sky_shell", ELEV_TOP_DEG + BAND_MARGIN_DEG, 89.9, rings=16)

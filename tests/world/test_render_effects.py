@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from sfaloc.world.conditions import Condition
-from sfaloc.world.render.cameras import held_out_below_deg
+from sfaloc.world.render import held_out_below_deg
 from sfaloc.world.scene import Scene, SceneObject, make_scene
 from sfaloc.world.unwrap import ELEV_BOTTOM_DEG, pixel_directions, to_grey
 

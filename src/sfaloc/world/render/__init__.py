@@ -41,6 +41,7 @@ import numpy as np
 
 from sfaloc.world.conditions import Condition
 from sfaloc.world.render import cameras, engine, lighting
+from sfaloc.world.render.cameras import held_out_below_deg, make_holdout_shell
 from sfaloc.world.render.engine import BpyMissingError, cycles_capabilities
 from sfaloc.world.render.meshes import Meshes
 from sfaloc.world.render.shaders import Shaders
@@ -54,7 +55,8 @@ from sfaloc.world.unwrap import band_mask, min_omni_size, validate_omni_size
 RENDER_VERSION = 4  # 3: each recording its own sampling seed; 4: world v3 (the shed clear of the hedges, an
 #   overcast sky after Kasten & Czeplak, the sky not a lamp, no light tree, the ground below the band held out)
 
-__all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer", "cycles_capabilities"]
+__all__ = ["RENDER_VERSION", "BpyMissingError", "Renderer", "cycles_capabilities", "held_out_below_deg",
+           "make_holdout_shell"]
 
 
 def _integer(v) -> bool:
