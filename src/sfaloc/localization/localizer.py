@@ -25,7 +25,7 @@ tests/localization/test_localizer.py).
 Per frame the Fourier path then runs a few library calls on buffers it owns
 (:class:`_FourierFrame`, one per :class:`Localizer`, allocated once): the row spectra by one
 ``cv2.dft`` (float32, every row at once), their magnitudes at the kept frequencies by one
-``np.hypot``, the two SFA steps as two products (:meth:`~sfaloc.sfa.TwoStepSFA.folded`) and the regression as a
+``np.abs`` of a complex view, the two SFA steps as two products (:meth:`~sfaloc.sfa.TwoStepSFA.folded`) and the regression as a
 third. It computes what :meth:`Localizer.reference_stages` computes with the library's
 per-frame functions (:func:`~sfaloc.world.unwrap.unwrap`, :func:`~sfaloc.world.unwrap.to_grey`,
 :func:`~sfaloc.localization.fourier.row_magnitudes`, :meth:`~sfaloc.sfa.TwoStepSFA.transform_one`,
@@ -33,7 +33,10 @@ per-frame functions (:func:`~sfaloc.world.unwrap.unwrap`, :func:`~sfaloc.world.u
 rounding: the same grey bytes, features within 1e-7 of their norm, positions within about
 1e-5 m (measured and tested: tests/localization/test_localizer.py), in about 0.7 of the time
 per frame (``python -m sfaloc.localization.timing`` times both side by side). What is left is
-mostly the remap itself and reading the frame into cache.
+mostly the remap itself and reading the frame into cache. Grey first (converting only the
+rectangles that hold the band's ring, about half of a 300 px frame) and then a one-channel remap
+was tried and measured slower here (80 against 75 us for the unwrap stage, one paired run; not kept):
+``cv2.cvtColor`` costs about 0.5 ns a pixel, more than the colour remap saves.
 """
 from __future__ import annotations
 
@@ -196,8 +199,9 @@ class _FourierFrame:
         # (the DC term paired with the zero), so every kept frequency is a pair of one view.
         self.spectra = np.zeros((n_rows, n_cols + 2), np.float32)
         self.dft_out = self.spectra[:, 1 : n_cols + 1]
-        pairs = self.spectra[:, 2 * first : 2 * (first + n_coeffs)].reshape(n_rows, n_coeffs, 2)
-        self.re, self.im = pairs[..., 0], pairs[..., 1]
+        # (Re, Im) of the kept frequencies side by side in float32: one complex64 view, whose
+        # np.abs is the magnitude (2.5 against 4.9 us for np.hypot of the two strided halves, measured)
+        self.pairs = self.spectra[:, 2 * first : 2 * (first + n_coeffs)].view(np.complex64)
         # the features with a 1 appended (the bias row of TwoStepSFA.folded), the same for the linear
         # step's outputs; the regression is affine in the slow features, so the quadratic step's
         # product gives both: [slow features, raw position] = outer @ [w2, w2 @ coef + intercept]
@@ -223,7 +227,7 @@ class _FourierFrame:
         # every view above must be one (reshape copies silently where it cannot view), and
         # cv2.dft must write into its strided destination rather than a new array
         spectra = cv2.dft(self.rows, self.dft_out, cv2.DFT_ROWS)
-        if not all(np.shares_memory(v, b) for v, b in ((self.re, self.spectra), (self.magnitudes, self.x1),
+        if not all(np.shares_memory(v, b) for v, b in ((self.pairs, self.spectra), (self.magnitudes, self.x1),
                                                         (spectra, self.spectra))):
             raise RuntimeError("the Fourier path's buffers are not views of each other; check numpy/OpenCV")
 
@@ -237,7 +241,7 @@ class _FourierFrame:
         yield "unwrap", self.small
         np.copyto(self.rows, self.small)
         cv2.dft(self.rows, self.dft_out, cv2.DFT_ROWS)
-        np.hypot(self.re, self.im, out=self.magnitudes)
+        np.abs(self.pairs, out=self.magnitudes)
         yield "features", self.features
         np.dot(self.x1, self.w1, out=self.linear)
         np.multiply.outer(self.y1, self.y1, out=self.outer)
