@@ -239,6 +239,13 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
                 f"{1e3 * st['total']:.3f} ms (unwrap {1e3 * st['unwrap']:.3f}, features {1e3 * st['features']:.3f}, "
                 f"SFA {1e3 * st['sfa']:.3f}, regression {1e3 * st['regression']:.3f}){beside}{agree} | "
                 f"{_met(st['total'] <= 2e-4, '<= 0.2 ms median')} |")
+    fl = run["fourier"].get("unwrap_floor")  # notebook 07 runs before 2026-12-24 (afternoon) did not time it
+    if fl:
+        rows.append(f"| the robot path's unwrap stage, each part timed alone (notebook 07): reading a frame from memory "
+                    f"/ the colour remap into 300 x 30 with the frame in cache / grey | {1e6 * fl['read_s']:.1f} / "
+                    f"{1e6 * fl['remap_hot_s']:.1f} / {1e6 * fl['grey_hot_s']:.1f} us: a floor of "
+                    f"{1e6 * fl['floor_s']:.1f} us on OpenCV's remap; the stage itself {1e6 * fl['stage_cold_s']:.1f} us "
+                    f"from memory | frame {_met(st['total'] <= 4e-5, '<= 40 us')} |")
     return rows
 
 

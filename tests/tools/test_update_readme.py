@@ -48,6 +48,15 @@ def test_goals_are_judged_from_the_numbers():
     rows = update_readme.performance_rows(render, sfa, timing, paper_spp=4)
     assert "0.190 ms" in row(rows, "Fourier model")
     assert "library's per-frame functions 0.380 ms (x0.50, alternating rounds)" in row(rows, "Fourier model")
+    assert not any(r.startswith("| the robot path's unwrap stage") for r in rows)  # a run that did not time its floor
+    fourier["unwrap_floor"] = {"read_s": 2e-5, "remap_hot_s": 4.4e-5, "grey_hot_s": 5e-6, "floor_s": 6.9e-5,
+                               "stage_cold_s": 7.2e-5, "cold_frames": 373}
+    floor = row(update_readme.performance_rows(render, sfa, timing, paper_spp=4), "the robot path's unwrap stage")
+    assert "20.0 / 44.0 / 5.0 us: a floor of 69.0 us" in floor and "the stage itself 72.0 us" in floor
+    assert "frame <= 40 us: **not met**" in floor
+    fourier["stages"]["total"] = 3.9e-5
+    floor = row(update_readme.performance_rows(render, sfa, timing, paper_spp=4), "the robot path's unwrap stage")
+    assert "frame <= 40 us: met" in floor
 
 
 def test_a_paper_spp_the_benchmark_did_not_render_is_an_error():

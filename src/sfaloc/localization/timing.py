@@ -21,6 +21,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -61,6 +62,7 @@ def measure(dataset: str, n_train: int, frames: int, repeats: int = 3, seed: int
             out[kind]["agreement"] = prediction_agreement(pred, res.pred, res.true)
             ref = np.array([dict(loc.reference_stages(o))["regression"] for o in test_omni])
             out[kind]["reference_agreement"] = {"max_diff_m": float(np.abs(pred - ref).max()), "frames": len(test_omni)}
+            out[kind]["unwrap_floor"] = unwrap_floor(loc, omni)
         else:  # much slower per image: timed on a quarter of the images once
             out[kind] = {"train_s": res.seconds, "stages": loc.time_stages(omni[: max(3, len(omni) // 4)], 1)}
         out["n_train_images"] = int(len(res.train_positions))
@@ -93,6 +95,59 @@ def time_both_paths(loc, omni_images, rounds: int) -> dict:
             "ratio_to_reference": float(np.median([f["total"] / r["total"] for f, r in zip(fast, ref)]))}
 
 
+#: Bytes of frames cycled through to time a frame that is in no cache: more than any last-level
+#: cache this code has met (32 MiB here), so each frame comes from memory, as a camera's does.
+COLD_BYTES = 96 * 2**20
+
+
+def unwrap_floor(loc, omni_images, rounds: int = 5) -> dict:
+    """What the Fourier robot path's unwrap stage costs at least, as it is built, each part timed alone.
+
+    The stage reads a fresh frame (a camera's is in no cache) and remaps its colour into the
+    300 x 30 grid, then converts the 9 000 samples to grey. Timed here, medians of ``rounds``
+    rounds: ``read_s``, reading one (R, R, 3) frame from memory in address order (copies of
+    ``omni_images`` that together exceed :data:`COLD_BYTES`); ``remap_hot_s``, the colour remap of
+    a frame already in cache; ``grey_hot_s``, the grey conversion of the samples; ``floor_s``, their
+    sum: no unwrap on OpenCV's colour remap goes below it on this machine; and ``stage_cold_s``,
+    the path's own unwrap stage on those frames from memory.
+    """
+    import cv2
+
+    fr = loc._frame
+    maps = loc.maps
+    n_copies = -(-COLD_BYTES // omni_images[0].nbytes)
+    frames = [omni_images[i % len(omni_images)].copy() for i in range(n_copies)]
+
+    def median_s(fn, imgs):
+        ts = []
+        for img in imgs:
+            t = time.perf_counter()
+            fn(img)
+            ts.append(time.perf_counter() - t)
+        return float(np.median(ts))
+
+    def remap(img):
+        cv2.remap(img, maps.fixed1, maps.fixed2, cv2.INTER_LINEAR, fr.colour, cv2.BORDER_REPLICATE)
+
+    def read(img):
+        img.reshape(-1)[::64].max()  # one byte per 64-byte cache line, as the path's _prefetch
+
+    def stage(img):
+        next(iter(fr.stages(img)))  # the generator's first stage: the unwrap
+
+    hot = [frames[0]] * 200
+    parts = {"read_s": [], "remap_hot_s": [], "grey_hot_s": [], "stage_cold_s": []}
+    for _ in range(int(rounds)):
+        parts["read_s"].append(median_s(read, frames))
+        parts["remap_hot_s"].append(median_s(remap, hot))
+        parts["grey_hot_s"].append(median_s(lambda img: cv2.cvtColor(fr.colour, cv2.COLOR_RGB2GRAY, fr.grey), hot))
+        parts["stage_cold_s"].append(median_s(stage, frames))
+    out = {k: float(np.median(v)) for k, v in parts.items()}
+    out["floor_s"] = out["read_s"] + out["remap_hot_s"] + out["grey_hot_s"]
+    out["cold_frames"] = n_copies
+    return out
+
+
 def stage_table(res: dict) -> str:
     """The Fourier model's stage times of :func:`measure`'s result, both paths, in microseconds."""
     f = res["fourier"]
@@ -103,6 +158,11 @@ def stage_table(res: dict) -> str:
     lines.append(f"robot path / reference: x{f['ratio_to_reference']:.2f} (median of {f['rounds']} alternating "
                  f"rounds, {res['frames']} frames, {res['threads'] or 'default'} thread(s)); positions at most "
                  f"{f['reference_agreement']['max_diff_m']:.1e} m apart on {f['reference_agreement']['frames']} test images")
+    fl = f.get("unwrap_floor")
+    if fl:
+        lines.append(f"unwrap stage from memory {1e6 * fl['stage_cold_s']:.1f} us; its floor {1e6 * fl['floor_s']:.1f} us = "
+                     f"reading the frame {1e6 * fl['read_s']:.1f} + colour remap in cache {1e6 * fl['remap_hot_s']:.1f} "
+                     f"+ grey {1e6 * fl['grey_hot_s']:.1f} ({fl['cold_frames']} frames cycled)")
     return "\n".join(lines)
 
 
