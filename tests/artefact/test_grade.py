@@ -98,11 +98,14 @@ def test_a_notebook_past_its_time_limit_gets_one_row(course):
     (slow / "dan").mkdir(parents=True)
     nbformat.write(_submission(source, {1: "import time\ntime.sleep(600)\narea = 4.0"}), slow / "dan" / "99-tiny.ipynb")
     out = tmp_path / "slow.csv"
+    # 3 s: the cell sleeps 600 s, so any limit is past; 3 s still lets the kernel start and reach the
+    # sleeping cell on an idle machine, so that it is a running kernel the limit stops (8 s took 9 s
+    # of the test-fast loop for the same verdict)
     proc = subprocess.run([sys.executable, "-m", "sfaloc.artefact.grade", str(slow), "--source", str(src),
-                           "--out", str(out), "--timeout", "8"], capture_output=True, text=True, timeout=120)
+                           "--out", str(out), "--timeout", "3"], capture_output=True, text=True, timeout=120)
     rows = list(csv.DictReader(out.open()))
     assert proc.returncode == 1
-    assert [(r["exercise"], r["status"]) for r in rows] == [("-", "did not finish in 8 s (time limit; --timeout)")]
+    assert [(r["exercise"], r["status"]) for r in rows] == [("-", "did not finish in 3 s (time limit; --timeout)")]
 
 
 def test_grade_refuses_a_folder_without_submissions(tmp_path):
