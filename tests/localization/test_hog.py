@@ -44,7 +44,9 @@ def test_turning_the_robot_or_scaling_the_light_leaves_it_unchanged(rng):
 
 
 def test_shape_blocks_and_band_rows(rng):
-    p = rng.integers(0, 256, (300, 60, 600)).astype(np.uint8)  # more than one block of 256
+    # more than one block of 256 (CHUNK counts panoramas); 60 columns, not a panorama's 600: blocks
+    # split the panoramas and bands the rows, the columns only sum into each band (10 times faster)
+    p = rng.integers(0, 256, (300, 60, 60)).astype(np.uint8)
     f = hog_features(p, n_bands=6, n_bins=4)
     assert f.shape == (300, 24) and f.dtype == np.float64
     np.testing.assert_array_equal(f[290], hog_features(p[290:291], n_bands=6, n_bins=4)[0])
