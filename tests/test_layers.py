@@ -1,6 +1,7 @@
 """The package's layers, as an import contract: each layer imports only the ones below it, and no
 two modules import each other (directly or round a loop), counting imports inside functions."""
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -53,6 +54,7 @@ def _exists(module: str) -> bool:
     return (PKG.parent / rel).with_suffix(".py").is_file() or (PKG.parent / rel / "__init__.py").is_file()
 
 
+@functools.cache  # parsing every module takes ~0.5 s; the tests read the graph, none changes it
 def _graph() -> dict[str, set[str]]:
     return {_module(p): _imports(p) for p in sorted(PKG.rglob("*.py"))}
 
