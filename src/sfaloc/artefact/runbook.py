@@ -39,8 +39,6 @@ from sfaloc.profiles import dataset_names, model_section, notebook_section
 def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give another notebook"):
     """The notebook at ``path`` (nbformat 4 node); raises ValueError naming the file, what is
     wrong with it (missing, a folder, not UTF-8, not JSON, not a Jupyter notebook) and ``remedy``."""
-    import nbformat
-
     where = f"notebook {shown(path)}"
     if not path.exists():
         raise ValueError(f"{where} does not exist; give the path of a .ipynb file, e.g. notebooks/01-dataset.ipynb")
@@ -59,6 +57,8 @@ def read_notebook(path: Path, remedy: str = "restore it (git checkout) or give a
                          f"damaged or truncated; {remedy}") from None
     if not isinstance(data, dict) or "nbformat" not in data:
         raise ValueError(f"{where} is JSON but not a Jupyter notebook (no 'nbformat' version); {remedy}")
+    import nbformat  # here, not above: the checks before need none of its ~0.2 s import
+
     try:
         return nbformat.reads(text, as_version=4)
     except Exception as err:  # nbformat raises several kinds (ValidationError, NBFormatError, KeyError...)
@@ -236,12 +236,13 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     """Execute ``notebook`` with ``profile`` into ``out``; returns a process exit code.
 
     Raises ValueError (before anything is written) for bad input, see :func:`check_run`."""
-    import papermill
-    from papermill.exceptions import PapermillExecutionError
-
     notebook = Path(notebook).resolve()
     out = Path(out).resolve()
     params = check_run(notebook, profile, out)
+    # after the checks: a notebook refused before its parameters are read needs no papermill (~0.4 s)
+    import papermill
+    from papermill.exceptions import PapermillExecutionError
+
     made = atomic.make_dirs(out.parent)
     atomic.sweep_stale(out.parent)  # temporaries of runs killed outright
     # The page keeps what the notebook prints; the console gets its progress (sfaloc.progress.note),
