@@ -46,8 +46,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sfaloc import atomic
-from sfaloc.artefact.plotting import Table, parse_tables, split_row  # noqa: F401  (the one Markdown table reader)
-from sfaloc.artefact.plotting import provenance_record as run_record
+# the readers of plotting's tables and provenance, without plotting's matplotlib (0.5 s of every start)
+from sfaloc.artefact.tables import Table, parse_tables, split_row  # noqa: F401  (the one Markdown table reader)
+from sfaloc.artefact.tables import provenance_record as run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- results:start -->", "<!-- results:end -->"
@@ -370,7 +371,7 @@ def exit_code(results: list[TableResult], strict_timing: bool = False) -> int:
 
 # --- where results come from -------------------------------------------------------------------
 
-# (run_record: sfaloc.artefact.plotting.provenance_record, the reader beside the provenance's writer)
+# (run_record: sfaloc.artefact.tables.provenance_record, the reader of plotting.set_context's provenance)
 
 
 def load_record(reference: Path) -> dict:

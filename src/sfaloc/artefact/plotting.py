@@ -6,8 +6,6 @@ import json
 import io
 import math
 import os
-import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -18,6 +16,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from sfaloc import atomic
+# The readers of what this module writes live beside it without matplotlib (tools/compare_results.py
+# imports them in a fraction of the time); they are plotting's names as before.
+from sfaloc.artefact.tables import Table, parse_tables, provenance_record, split_row  # noqa: F401
 from sfaloc.localization.methods import find
 from sfaloc.paths import figures_dir
 
@@ -131,31 +132,6 @@ def machine() -> dict:
     from sfaloc.world.render import cycles_capabilities
 
     return {**describe(), "cycles": cycles_capabilities()}
-
-
-def provenance_record(figures_dir: Path) -> dict:
-    """How a figures folder was made, read back from the ``provenance-*.json`` that :func:`set_context`
-    writes: ``machine`` (the one machine
-    record they share, or None if they disagree or lack one), ``source`` (commit), ``datasets``
-    (name -> checksum) and ``notebooks``."""
-    machines, sources, datasets, notebooks = [], [], {}, []
-    for prov in sorted(figures_dir.glob("provenance-*.json")):
-        try:
-            d = json.loads(prov.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if not isinstance(d, dict):
-            continue
-        notebooks.append(str(d.get("notebook", prov.stem)))
-        machines.append(d.get("machine"))
-        sources.append(d.get("source"))
-        ds = d.get("dataset")
-        for one in (ds if isinstance(ds, list) else [ds] if ds else []):
-            if isinstance(one, dict) and "name" in one:
-                datasets[str(one["name"])] = one.get("checksum")
-    machine = machines[0] if machines and all(m == machines[0] for m in machines) else None
-    source = sources[0] if sources and all(s == sources[0] for s in sources) else None
-    return {"machine": machine, "source": source, "datasets": datasets, "notebooks": notebooks}
 
 
 def provenance_sentence(record: dict, code: str = "{}") -> str:
@@ -333,62 +309,6 @@ def split_wide(md: str, max_columns: int = WIDE_COLUMNS) -> str:
             f" (with the first {key})*" if key > 1 else " (with the first)*")
         parts.append(head + "\n\n" + markdown_table([header[c] for c in cols], [[r[c] for c in cols] for r in body]))
     return "\n\n".join(p.rstrip("\n") for p in parts) + "\n"
-
-
-# --- reading the Markdown tables save_table writes (the report, its PDF and tools/compare_results.py) ---
-
-@dataclass
-class Table:
-    """A Markdown table: header names and rows of cell strings (as written, stripped)."""
-
-    header: list[str]
-    rows: list[list[str]]
-
-
-def split_row(line: str) -> list[str]:
-    """Cells of one Markdown table line ``| a | b |``; ``\\|`` is a literal bar inside a cell."""
-    s = line.strip()
-    if s.startswith("|"):
-        s = s[1:]
-    if s.endswith("|") and not s.endswith("\\|"):
-        s = s[:-1]
-    cells, cur, i = [], [], 0
-    while i < len(s):
-        if s[i] == "\\" and i + 1 < len(s) and s[i + 1] == "|":
-            cur.append("|")
-            i += 2
-            continue
-        if s[i] == "|":
-            cells.append("".join(cur).strip())
-            cur = []
-        else:
-            cur.append(s[i])
-        i += 1
-    cells.append("".join(cur).strip())
-    return cells
-
-
-def _is_separator(cells: list[str]) -> bool:
-    return bool(cells) and all(re.fullmatch(r":?-{3,}:?", c) for c in cells)
-
-
-def parse_tables(text: str) -> list[Table]:
-    """Every Markdown table in ``text``, in order (a table: header, ``|---|`` line, rows)."""
-    lines = text.splitlines()
-    tables, i = [], 0
-    while i < len(lines):
-        if (lines[i].lstrip().startswith("|") and i + 1 < len(lines)
-                and _is_separator(split_row(lines[i + 1]))):
-            header = split_row(lines[i])
-            rows, j = [], i + 2
-            while j < len(lines) and lines[j].lstrip().startswith("|"):
-                rows.append(split_row(lines[j]))
-                j += 1
-            tables.append(Table(header, rows))
-            i = j
-        else:
-            i += 1
-    return tables
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
