@@ -1,5 +1,7 @@
 """Cache keys: what a result depends on. The code identity ignores comments and docstrings and
 sees any change of code; the digest is canonical JSON."""
+import functools
+
 import pytest
 
 from sfaloc import cache
@@ -65,9 +67,12 @@ def test_an_edit_to_any_module_a_result_imports_changes_its_key(monkeypatch):
     before, model_before = experiment.code_hash("fourier-position"), experiment.code_hash("fourier-position", False)
     model_mods = set(cache.import_closure(*experiment._MODEL_ENTRIES)) | {"sfaloc.localization.experiment"}
     real = cache._tree_identity
+    # the unedited files' identities, each computed once instead of once per edited module (a
+    # function of the bytes alone: the same answers, a tenth of the syntax trees to parse)
+    unedited = functools.cache(real)
     for name in cache.import_closure(*experiment._RESULT_ENTRIES):
         target = cache._module_file(name).read_bytes()
-        monkeypatch.setattr(cache, "_tree_identity", lambda b, t=target: "edited" if b == t else real(b))
+        monkeypatch.setattr(cache, "_tree_identity", lambda b, t=target: "edited" if b == t else unedited(b))
         assert experiment.code_hash("fourier-position") != before, f"an edit to {name} keeps the cached results"
         assert (experiment.code_hash("fourier-position", False) != model_before) == (name in model_mods), name
     monkeypatch.setattr(cache, "_tree_identity", real)
