@@ -226,10 +226,15 @@ test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies 
 test-fast: $(VENV_STAMP)  ## unit tests that need no Blender render
 	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider -m "not blender" -q $(XDIST)
 
-# The longest notebooks first, so that the workers finish together; 10 right after 06, whose
-# trained networks it reads from the cache (the workers split the list in two and take from its end).
-NB_FIRST := 06-incremental.ipynb 10-readout.ipynb 09-year.ipynb 05-hierarchical.ipynb 07-timing.ipynb
-NB_ORDER := $(NB_FIRST) $(filter-out 00-overview.ipynb $(NB_FIRST),$(NB_NAMES))
+# pytest-xdist's worksteal gives the first half of the list to one worker and the second half to
+# the other, each run in order; a worker that runs out takes from the end of the other's queue. So
+# each half starts with long notebooks (09 the longest on quick, then 06 and 08) and ends with short
+# ones to be taken; 10 right after 06, on the same worker, as it reads 06's trained networks from the
+# cache. Measured on quick with a cold cache: 133 s for the 11 notebooks, against 160 s with 06, 10
+# and 09 all in the first half. A notebook not named here goes at the end.
+NB_HALF1 := 06-incremental.ipynb 10-readout.ipynb 08-dataset-seeds.ipynb 03-reordering.ipynb 04-fourier.ipynb
+NB_HALF2 := 09-year.ipynb 05-hierarchical.ipynb 07-timing.ipynb 11-harder-tests.ipynb 02-sfa.ipynb 01-dataset.ipynb
+NB_ORDER := $(NB_HALF1) $(NB_HALF2) $(filter-out 00-overview.ipynb $(NB_HALF1) $(NB_HALF2),$(NB_NAMES))
 NBMAKE = $(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider $(XDIST)
 # The quick world is rendered first, as in the chain (build/quick/dataset.stamp): the notebooks
 # that run side by side would otherwise each find it missing and start to render it at once.
