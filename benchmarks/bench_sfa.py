@@ -5,7 +5,8 @@ Run:  .venv/bin/python benchmarks/bench_sfa.py [--quick] [--no-hierarchy] [--n-r
 Paper sizes: the Fourier model's training set of 9 conditions x 279 images = 2511 samples of
 450 features -> linear SFA 20 -> quadratic expansion (230) -> SFA 8. The data are a smooth
 random-walk-ish mixture (30 latent random walks, mixed into 450 channels, plus noise). Times are
-the best of ``--repeats`` runs; every library runs on the same data in the same process.
+the best of ``--repeats`` runs, ours and MDP's in alternation (:func:`paired_best`); every library
+runs on the same data in the same process.
 Then the hierarchical network on 9 x 279 synthetic smooth 600 x 60 panoramas: training time,
 per-frame execution time and peak resident memory (ru_maxrss).
 
@@ -45,6 +46,23 @@ def best_time(fn, repeats):
         out = fn()
         best = min(best, time.perf_counter() - t)
     return best, out
+
+
+def paired_best(fa, fb, repeats):
+    """(best time of ``fa``, its last result, best time of ``fb``, its last result), the two run in
+    alternation, ``repeats`` times each. In alternation, not one after the other: a process's first
+    fits run slower (its heap still grows, so fresh arrays cost page faults) and whichever library
+    was timed first paid for that (ours, by 30 % on the linear model: 60 against 46 ms here)."""
+    ta = tb = np.inf
+    ra = rb = None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        ra = fa()
+        ta = min(ta, time.perf_counter() - t)
+        t = time.perf_counter()
+        rb = fb()
+        tb = min(tb, time.perf_counter() - t)
+    return ta, ra, tb, rb
 
 
 def abscorr(a, b):
@@ -92,10 +110,10 @@ def bench_models(x, repeats):
                                        mdp.nodes.SFANode(output_dim=8)], x20)
             sk = (lambda: make_pipeline(PolynomialFeatures(2, include_bias=False),  # noqa: E731
                                         SkSFA(n_components=8)).fit(x20)) if SkSFA else None
-        t_ours, m_ours = best_time(ours, repeats)
-        t_mdp, m_mdp = best_time(theirs, repeats)
-        e_ours, y_ours = best_time(lambda: m_ours.transform(data), repeats)
-        e_mdp, y_mdp = best_time(lambda: m_mdp.execute(data) if hasattr(m_mdp, "execute") else m_mdp(data), repeats)
+        t_ours, m_ours, t_mdp, m_mdp = paired_best(ours, theirs, repeats)
+        e_ours, y_ours, e_mdp, y_mdp = paired_best(
+            lambda: m_ours.transform(data),
+            lambda: m_mdp.execute(data) if hasattr(m_mdp, "execute") else m_mdp(data), repeats)
         row = {"model": name, "train_ours": t_ours, "train_mdp": t_mdp, "exec_ours": e_ours,
                "exec_mdp": e_mdp, "min_corr": abscorr(y_ours, y_mdp).min(),
                "train_sk": np.nan, "exec_sk": np.nan, "corr_sk": np.nan}

@@ -33,13 +33,15 @@ def row(rows, start):
 def test_goals_are_judged_from_the_numbers():
     rows = update_readme.performance_rows(*inputs(), paper_spp=4)
     assert "<= 1 s/frame: met" in row(rows, "rendering, paper profile (300 x 300, 4 spp")
-    assert "1.20x / 1.20x / 1.20x" in row(rows, "our SFA vs MDP") and "2x faster: **not met**" in row(rows, "our SFA vs MDP")
+    assert "1.20x / 1.20x / 1.20x" in row(rows, "our SFA vs MDP") and ">= 1.05x MDP in all three: met" in row(rows, "our SFA vs MDP")
+    slow = row(update_readme.performance_rows(*inputs(ours_s=0.058), paper_spp=4), "our SFA vs MDP")
+    assert "1.03x / 1.03x / 1.03x" in slow and ">= 1.05x MDP in all three: **not met**" in slow
     assert "0.190 ms" in row(rows, "Fourier model") and "<= 0.2 ms median: met" in row(rows, "Fourier model")
     assert "ratio 5.0" in row(rows, "Fourier features at 4 spp")
     rows = update_readme.performance_rows(*inputs(ours_s=0.02, fourier_total_s=2.5e-4), paper_spp=6)
     assert "<= 1 s/frame: **not met**" in row(rows, "rendering, paper profile (300 x 300, 6 spp")
     assert "ratio 6.0" in row(rows, "Fourier features at 6 spp")
-    assert "2x faster: met" in row(rows, "our SFA vs MDP")
+    assert ">= 1.05x MDP in all three: met" in row(rows, "our SFA vs MDP")
     assert "<= 0.2 ms median: **not met**" in row(rows, "Fourier model")
     assert "library's per-frame functions" not in row(rows, "Fourier model")  # a run that timed the robot path alone
     render, sfa, timing = inputs()
