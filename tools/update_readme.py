@@ -467,8 +467,9 @@ def prepare(fig: Path, bench: Path, readme_path: Path, docs: Path,
 
 def _provenance(fig: Path) -> str:
     """One generated line: which commit and machine the figures come from (their provenance files,
-    :func:`sfaloc.artefact.plotting.provenance_record`; a commit only if every notebook ran at it)."""
-    from sfaloc.artefact.plotting import provenance_record, provenance_sentence
+    :func:`sfaloc.artefact.tables.provenance_record`; a commit only if every notebook ran at it)."""
+    from sfaloc.artefact.plotting import provenance_sentence
+    from sfaloc.artefact.tables import provenance_record
 
     return provenance_sentence(provenance_record(fig), code="`{}`")[:-1] + " (`figures/provenance-*.json`)."
 

@@ -5,7 +5,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from sfaloc.artefact import plotting
+from sfaloc.artefact import plotting, tables
 
 
 @pytest.fixture
@@ -438,11 +438,11 @@ def test_a_wide_table_is_shown_in_parts_with_its_key_columns_and_pairs_together(
     md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n" + "".join(
         "| " + " | ".join(r) + " |\n" for r in rows)
     parts = [p for p in plotting.split_wide(md, max_columns=7).split("\n\n") if p.startswith("|")]
-    headers = [plotting.split_row(p.split("\n")[0]) for p in parts]
+    headers = [tables.split_row(p.split("\n")[0]) for p in parts]
     # "method" alone does not tell the rows apart: "method, n" are the key, first in every part
     assert all(h[:2] == ["method", "n"] for h in headers)
     assert [h[2:] for h in headers] == [cols[2:6], cols[6:10], cols[10:14], cols[14:16]]
     assert "*Columns 3-6 of 16 (with the first 2)*" in plotting.split_wide(md, max_columns=7)
-    assert plotting.split_row(parts[-1].split("\n")[2]) == ["x", "1", "12", "13"]
+    assert tables.split_row(parts[-1].split("\n")[2]) == ["x", "1", "12", "13"]
     narrow = "| a | b |\n|---|---|\n| 1 | 2 |\n"
     assert plotting.split_wide(narrow) == narrow

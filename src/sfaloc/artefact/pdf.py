@@ -45,8 +45,8 @@ def _label(name: str) -> str:
 
 def _md_table(text: str) -> tuple[list[str], list[list[str]]]:
     """Header and rows of the first Markdown table in ``text``
-    (:func:`sfaloc.artefact.plotting.parse_tables`)."""
-    from sfaloc.artefact.plotting import parse_tables
+    (:func:`sfaloc.artefact.tables.parse_tables`)."""
+    from sfaloc.artefact.tables import parse_tables
 
     tables = parse_tables(text)
     if not tables:

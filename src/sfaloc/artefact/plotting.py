@@ -16,9 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from sfaloc import atomic
-# The readers of what this module writes live beside it without matplotlib (tools/compare_results.py
-# imports them in a fraction of the time); they are plotting's names as before.
-from sfaloc.artefact.tables import Table, parse_tables, provenance_record, split_row  # noqa: F401
+# The readers of what this module writes live in sfaloc.artefact.tables, without matplotlib.
+from sfaloc.artefact.tables import parse_tables
 from sfaloc.localization.methods import find
 from sfaloc.paths import figures_dir
 
@@ -135,7 +134,7 @@ def machine() -> dict:
 
 
 def provenance_sentence(record: dict, code: str = "{}") -> str:
-    """Which run a figures folder comes from, in one sentence (``record``: :func:`provenance_record`):
+    """Which run a figures folder comes from, in one sentence (``record``: :func:`sfaloc.artefact.tables.provenance_record`):
     its commit, if every notebook ran at the same one, and its CPU. ``code`` formats the commit
     (``"`{}`"`` for Markdown)."""
     src, machine = record.get("source") or {}, record.get("machine") or {}

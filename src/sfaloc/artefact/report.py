@@ -361,7 +361,8 @@ def _write_pdf(report: Path, claims: str, title: str, pages: list[dict], figures
     tables, numbered, each caption naming its notebook and linking to the cell that made it in the
     HTML report beside it; the provenance line says which run."""
     from sfaloc.artefact.pdf import build_pdf
-    from sfaloc.artefact.plotting import provenance_record, provenance_sentence
+    from sfaloc.artefact.plotting import provenance_sentence
+    from sfaloc.artefact.tables import provenance_record
 
     provenance = provenance_sentence(provenance_record(figures))
     notebooks = {p["stem"][:2]: p["title"] for p in pages}

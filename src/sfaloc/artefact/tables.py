@@ -4,8 +4,7 @@ tools/compare_results.py read them) and the provenance files of
 :func:`~sfaloc.artefact.plotting.set_context`.
 
 Apart from plotting so that a reader needs no matplotlib: tools/compare_results.py starts in
-0.3 s instead of 0.8 s. plotting imports these names, so ``plotting.parse_tables`` and the others
-are the same functions as before.
+0.3 s instead of 0.8 s. Every reader (the report, its PDF, make readme, compare) imports them from here.
 """
 from __future__ import annotations
 
