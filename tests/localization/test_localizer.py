@@ -255,8 +255,10 @@ def test_make_localizer_rejects_too_many_coefficients(synthetic):
         make_localizer("fourier", model, reg, OMNI, n_rows=10, n_coeffs=151, include_dc=False)
 
 
-def test_both_paths_are_timed_side_by_side(synthetic):
-    from sfaloc.localization.timing import stage_table, time_both_paths
+def test_both_paths_are_timed_side_by_side_and_the_unwrap_against_its_floor(synthetic):
+    """Notebook 07's timings: both paths in alternating rounds; and the unwrap stage's floor, its
+    parts, their sum and the stage itself on frames from memory (more than a last-level cache holds)."""
+    from sfaloc.localization.timing import COLD_BYTES, stage_table, time_both_paths, unwrap_floor
 
     loc, imgs, _, _ = synthetic
     t = time_both_paths(loc, imgs[:3], rounds=2)
@@ -264,19 +266,9 @@ def test_both_paths_are_timed_side_by_side(synthetic):
     assert t["ratio_to_reference"] > 0
     res = {"frames": 3, "threads": 1, "fourier": {**t, "reference_agreement": {"max_diff_m": 1e-6, "frames": 3}}}
     assert "robot path / reference: x" in stage_table(res) and "median of 2 alternating rounds" in stage_table(res)
-
-
-def test_the_unwrap_stage_is_timed_against_its_floor(synthetic):
-    """Notebook 07's floor of the unwrap stage: its parts, their sum, and the stage itself timed on
-    frames from memory (more of them than a last-level cache holds)."""
-    from sfaloc.localization.timing import COLD_BYTES, stage_table, time_both_paths, unwrap_floor
-
-    loc, imgs, _, _ = synthetic
     fl = unwrap_floor(loc, imgs[:4], rounds=1)
     assert fl["cold_frames"] * imgs[0].nbytes >= COLD_BYTES
     assert all(fl[k] > 0 for k in ("read_s", "remap_hot_s", "grey_hot_s", "stage_cold_s"))
     assert fl["floor_s"] == pytest.approx(fl["read_s"] + fl["remap_hot_s"] + fl["grey_hot_s"])
-    t = time_both_paths(loc, imgs[:3], rounds=1)
-    res = {"frames": 3, "threads": 1, "fourier": {**t, "unwrap_floor": fl,
-                                                  "reference_agreement": {"max_diff_m": 1e-6, "frames": 3}}}
+    res["fourier"]["unwrap_floor"] = fl
     assert f"({fl['cold_frames']} frames cycled)" in stage_table(res)

@@ -231,11 +231,20 @@ class _FourierFrame:
                                                         (spectra, self.spectra))):
             raise RuntimeError("the Fourier path's buffers are not views of each other; check numpy/OpenCV")
 
+    # The unwrap stage's parts after _prefetch, methods so that notebook 07 times the path's own
+    # calls alone (sfaloc.localization.timing.unwrap_floor): the colour remapped into the grid,
+    # the samples converted to grey.
+    def remap(self, omni: np.ndarray) -> None:
+        cv2.remap(omni, self.maps.fixed1, self.maps.fixed2, cv2.INTER_LINEAR, self.colour, cv2.BORDER_REPLICATE)
+
+    def to_grey(self) -> None:
+        cv2.cvtColor(self.colour, cv2.COLOR_RGB2GRAY, self.grey)
+
     def stages(self, omni: np.ndarray):
         """The four stages of one checked (R, R, 3) uint8 image (see :meth:`Localizer.stages`)."""
         _prefetch(omni)
-        cv2.remap(omni, self.maps.fixed1, self.maps.fixed2, cv2.INTER_LINEAR, self.colour, cv2.BORDER_REPLICATE)
-        cv2.cvtColor(self.colour, cv2.COLOR_RGB2GRAY, self.grey)
+        self.remap(omni)
+        self.to_grey()
         if self.resize:
             cv2.resize(self.grey, self.small.shape[::-1], self.small, interpolation=cv2.INTER_AREA)
         yield "unwrap", self.small

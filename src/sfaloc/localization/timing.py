@@ -111,10 +111,9 @@ def unwrap_floor(loc, omni_images, rounds: int = 5) -> dict:
     sum: no unwrap on OpenCV's colour remap goes below it on this machine; and ``stage_cold_s``,
     the path's own unwrap stage on those frames from memory.
     """
-    import cv2
+    from sfaloc.localization.localizer import _prefetch
 
-    fr = loc._frame
-    maps = loc.maps
+    fr = loc._frame  # the path's own buffers and parts (localizer._FourierFrame)
     n_copies = -(-COLD_BYTES // omni_images[0].nbytes)
     frames = [omni_images[i % len(omni_images)].copy() for i in range(n_copies)]
 
@@ -126,21 +125,15 @@ def unwrap_floor(loc, omni_images, rounds: int = 5) -> dict:
             ts.append(time.perf_counter() - t)
         return float(np.median(ts))
 
-    def remap(img):
-        cv2.remap(img, maps.fixed1, maps.fixed2, cv2.INTER_LINEAR, fr.colour, cv2.BORDER_REPLICATE)
-
-    def read(img):
-        img.reshape(-1)[::64].max()  # one byte per 64-byte cache line, as the path's _prefetch
-
     def stage(img):
         next(iter(fr.stages(img)))  # the generator's first stage: the unwrap
 
     hot = [frames[0]] * 200
     parts = {"read_s": [], "remap_hot_s": [], "grey_hot_s": [], "stage_cold_s": []}
     for _ in range(int(rounds)):
-        parts["read_s"].append(median_s(read, frames))
-        parts["remap_hot_s"].append(median_s(remap, hot))
-        parts["grey_hot_s"].append(median_s(lambda img: cv2.cvtColor(fr.colour, cv2.COLOR_RGB2GRAY, fr.grey), hot))
+        parts["read_s"].append(median_s(_prefetch, frames))
+        parts["remap_hot_s"].append(median_s(fr.remap, hot))
+        parts["grey_hot_s"].append(median_s(lambda img: fr.to_grey(), hot))
         parts["stage_cold_s"].append(median_s(stage, frames))
     out = {k: float(np.median(v)) for k, v in parts.items()}
     out["floor_s"] = out["read_s"] + out["remap_hot_s"] + out["grey_hot_s"]
