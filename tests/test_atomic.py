@@ -1,4 +1,6 @@
 """Atomic writes leave either the old or the new complete file, and npz bytes are reproducible."""
+import signal
+
 import numpy as np
 import pytest
 
@@ -26,6 +28,33 @@ def test_failed_write_leaves_old_file_and_no_temp(tmp_path):
     assert target.read_text().strip().endswith("}")
     assert '"v": 1' in target.read_text()
     assert [p.name for p in tmp_path.iterdir()] == ["t.json"]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_while_the_temporary_is_made_leaves_no_temporary(tmp_path, monkeypatch, signum):
+    """SIGTERM or Ctrl-C that comes just after the temporary file exists, before the writer holds
+    its name: the command still stops (143 or 130), the old file is kept, and no temporary is left
+    (a Ctrl-C in `make reproduce`'s dataset step once left one of a frame)."""
+    from sfaloc import process
+
+    target = tmp_path / "t.json"
+    atomic.write_json(target, {"v": 1})
+    real_mkstemp = atomic.tempfile.mkstemp
+
+    def mkstemp_then_stop(*args, **kwargs):
+        made = real_mkstemp(*args, **kwargs)
+        signal.raise_signal(signum)  # the handler runs here, before mkstemp's caller sees the name
+        return made
+
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", mkstemp_then_stop)
+    previous = process.exit_on_sigterm()
+    try:
+        with pytest.raises(process.Terminated) as info:
+            atomic.write_json(target, {"v": 2})
+    finally:
+        process.restore_signals(previous)
+    assert info.value.code == 128 + signum
+    assert [p.name for p in tmp_path.iterdir()] == ["t.json"] and '"v": 1' in target.read_text()
 
 
 def _dead_pid() -> int:

@@ -26,9 +26,7 @@ import zipfile
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-import numpy as np
-
-from sfaloc.process import pid_alive
+from sfaloc.process import pid_alive, sigterm_deferred
 
 #: The name of a temporary file of :func:`atomic_path`: ``.<stem>.<8 random>.<pid>.tmp<suffix>``.
 TEMP_NAME = re.compile(r"^\..*\.[a-z0-9_]{8}\.(?P<pid>[1-9][0-9]*)\.tmp(\.[^.]*)?$")
@@ -63,16 +61,18 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ``path`` is left untouched.
     """
     path = Path(path)
+    tmp_path = None
     try:
-        tmp_path = _temp_file(path)
-    except OSError as err:  # no inode left for the temporary file
-        raise disk_full(path, err) if _is_full(err) else err
-    try:
+        # A stop (SIGTERM, Ctrl-C) that came between creating the file and naming it here would
+        # leave the file behind: it waits until tmp_path is set, and is then raised, below.
+        with sigterm_deferred():
+            tmp_path = _temp_file(path)
         yield tmp_path
         os.replace(tmp_path, path)
     except BaseException as err:
-        tmp_path.unlink(missing_ok=True)
-        if _is_full(err):
+        if tmp_path is not None:
+            tmp_path.unlink(missing_ok=True)
+        if _is_full(err):  # in the write, or no inode left for the temporary file
             raise disk_full(path, err) from None
         raise
 
@@ -172,6 +172,8 @@ def write_npz(path: str | os.PathLike, **arrays: np.ndarray) -> Path:
     same arrays would write different files. We write the same format (a zip of ``.npy``
     members, readable by ``numpy.load``) with a fixed timestamp and sorted member order.
     """
+    import numpy as np  # here: commands that write only text and json start without numpy
+
     with atomic_path(path) as tmp:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
             for name in sorted(arrays):
