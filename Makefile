@@ -61,13 +61,14 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
 	@# The installer is uv (pinned; in its own folder, so the venv holds the lock and nothing else):
-	@# it fetches and unpacks in parallel and leaves the bytecode to be compiled at first import.
-	@# Measured here: 11 s for the lock with an empty download cache, against 75 s for pip, and the
-	@# same wheels, file for file (sha256 of every installed file).
+	@# it fetches, unpacks and compiles the bytecode in parallel. Measured here: 15 s for the lock,
+	@# against 75 s for pip, and the same wheels, file for file (sha256 of every installed file).
+	@# The bytecode is compiled now, as pip does, because this environment's PYTHONDONTWRITEBYTECODE
+	@# reaches the processes that the tests start with it set, which would otherwise compile it again.
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --target $(VENV)/installer uv==$(UV_VERSION)
 	@# --no-deps: the lock is the whole environment (a pip freeze), so uv installs exactly it and
 	@# resolves nothing; that also keeps out the two packages `make lock` leaves out (below).
-	$(UV) pip install --quiet --python $(VPY) --no-deps -r requirements.lock
+	$(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock
 	$(UV) pip install --quiet --python $(VPY) --no-deps -e .
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
 	$(VPY) -m sfaloc.kernel --install >/dev/null
