@@ -22,7 +22,7 @@ datasets:
   paper-year: {seed: 0, conditions: year, n_conditions: 24, n_poses: 100, resolution: 128, spp: 2, route_noise: 0.3,
                odometry_noise: 1.0}
 # How comparisons are worded (sfaloc.localization.analysis), declared before any run: two methods are
-# "equivalent" when the 95 % interval of their paired difference lies inside +-0.10 m, half the spacing
+# "equivalent" when the 95 % interval of their paired difference lies inside +-0.10 m, about half the spacing
 # of the paper's 279 poses on the loop (~0.18 m), a difference a robot on the route would not notice.
 analysis:
   equivalence_margin_m: 0.10
