@@ -79,3 +79,36 @@ def test_ctrl_c_is_a_clean_stop_like_sigterm_and_the_handlers_are_put_back():
     finally:
         process.restore_signals(previous)
     assert signal.getsignal(signal.SIGINT) == before_int and signal.getsignal(signal.SIGTERM) == before_term
+
+
+def test_a_deferred_section_in_another_thread_does_not_hold_back_the_main_threads_stop():
+    """Signal handlers run in the main thread, so only its sections defer: a worker thread that
+    writes a file (an atomic write is a deferred section) while the main thread is stopped must
+    not keep the stop for itself (raised in the worker, the main thread would run on)."""
+    import threading
+
+    inside, release = threading.Event(), threading.Event()
+    worker_raised = []
+
+    def worker():
+        try:
+            with sigterm_deferred():
+                inside.set()
+                release.wait(10)
+        except Terminated:
+            worker_raised.append(True)
+
+    previous = exit_on_sigterm()
+    t = threading.Thread(target=worker)
+    try:
+        t.start()
+        assert inside.wait(10)
+        with pytest.raises(Terminated) as stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)
+        assert stop.value.code == 143
+    finally:
+        release.set()
+        t.join(10)
+        process.restore_signals(previous)
+    assert not worker_raised

@@ -12,6 +12,7 @@ import argparse
 import contextlib
 import os
 import signal
+import threading
 from typing import Iterator
 
 
@@ -60,8 +61,14 @@ def sigterm_deferred() -> Iterator[None]:
 
     For calls into a library that runs Python code of its own and takes an exception raised there
     for its own failure: Blender's operators end the process at once on one (no ``finally``, no
-    message). Blocking the signal cannot do this: a render thread of the library receives it."""
+    message). Blocking the signal cannot do this: a render thread of the library receives it.
+
+    Only a section of the main thread defers: the handler runs there, so no other thread is ever
+    interrupted by it, and a worker's section must not hold back the main thread's stop."""
     global _deferred, _pending
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     _deferred += 1
     try:
         yield

@@ -110,3 +110,24 @@ def test_sweep_removes_only_the_folders_of_dead_processes(tmp_path):
     removed = engine.sweep_stale_folders(tmp_path)
     assert sorted(removed) == sorted([dead, legacy_old])
     assert all(p.exists() for p in (alive, mine, legacy_new, other, file_like))
+
+
+def test_a_stop_just_after_the_folder_is_made_still_removes_it(tmp_path):
+    """SIGTERM or Ctrl-C that comes right after the renderer's temporary folder exists, before it
+    is registered for removal: the process still stops (143) and the folder is gone."""
+    code = ("import signal, tempfile\n"
+            "from sfaloc.process import exit_on_sigterm\n"
+            "from sfaloc.world.render import engine\n"
+            "real = tempfile.mkdtemp\n"
+            "def mkdtemp_then_stop(*a, **k):\n"
+            "    made = real(*a, **k)\n"
+            "    signal.raise_signal(signal.SIGTERM)\n"
+            "    return made\n"
+            "engine.tempfile.mkdtemp = mkdtemp_then_stop\n"
+            "exit_on_sigterm()\n"
+            "engine.make_temp_folder()\n"
+            "print('not stopped')\n")
+    done = subprocess.run([sys.executable, "-c", code], env=_env(tmp_path), capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 143 and "not stopped" not in done.stdout, done.stderr
+    assert _leftovers(tmp_path) == []

@@ -166,8 +166,10 @@ def make_temp_folder() -> str:
     before with :func:`remove_temp_folder`. Sweeps stale ones first."""
     global _atexit_registered, _saved_sigterm
     sweep_stale_folders()
-    path = tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-")
-    with _lock:
+    # A stop (SIGTERM, Ctrl-C) between making the folder and registering it would leave it behind:
+    # it waits until the folder is registered, and the exit handler then removes it.
+    with sigterm_deferred(), _lock:
+        path = tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-")
         _live[path] = os.getpid()
         if not _atexit_registered:
             atexit.register(_remove_all_at_exit)
