@@ -65,11 +65,15 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	@# against 75 s for pip, and the same wheels, file for file (sha256 of every installed file).
 	@# The bytecode is compiled now, as pip does, because this environment's PYTHONDONTWRITEBYTECODE
 	@# reaches the processes that the tests start with it set, which would otherwise compile it again.
-	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --target $(VENV)/installer uv==$(UV_VERSION)
-	@# --no-deps: the lock is the whole environment (a pip freeze), so uv installs exactly it and
-	@# resolves nothing; that also keeps out the two packages `make lock` leaves out (below).
-	$(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock
-	$(UV) pip install --quiet --python $(VPY) --no-deps -e .
+	@# uv reads UV_INDEX_URL, not pip's configuration: where only pip reaches the packages (a mirror
+	@# set in pip.conf, no uv for this platform) pip installs the same lock, slower.
+	@# --no-deps: the lock is the whole environment (a pip freeze), so it is installed exactly and
+	@# nothing is resolved; that also keeps out the two packages `make lock` leaves out (below).
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --target $(VENV)/installer uv==$(UV_VERSION) \
+	  && $(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock \
+	  || { echo "note: uv could not install the lock; pip installs it instead (a few minutes)"; \
+	       $(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements.lock; }
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
 	$(VPY) -m sfaloc.kernel --install >/dev/null
 	@# Notebooks are committed without outputs: nbstripout as this clone's git filter (.gitattributes
