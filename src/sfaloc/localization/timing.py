@@ -151,12 +151,18 @@ def stage_table(res: dict) -> str:
     lines.append(f"robot path / reference: x{f['ratio_to_reference']:.2f} (median of {f['rounds']} alternating "
                  f"rounds, {res['frames']} frames, {res['threads'] or 'default'} thread(s)); positions at most "
                  f"{f['reference_agreement']['max_diff_m']:.1e} m apart on {f['reference_agreement']['frames']} test images")
-    fl = f.get("unwrap_floor")
-    if fl:
-        lines.append(f"unwrap stage from memory {1e6 * fl['stage_cold_s']:.1f} us; its floor {1e6 * fl['floor_s']:.1f} us = "
-                     f"reading the frame {1e6 * fl['read_s']:.1f} + colour remap in cache {1e6 * fl['remap_hot_s']:.1f} "
-                     f"+ grey {1e6 * fl['grey_hot_s']:.1f} ({fl['cold_frames']} frames cycled)")
+    if f.get("unwrap_floor"):
+        lines.append(floor_line(f["unwrap_floor"]))
     return "\n".join(lines)
+
+
+def floor_line(fl: dict, sep: str = " ") -> str:
+    """:func:`unwrap_floor`'s result in words (microseconds): the stage, its floor, the floor's
+    three parts; ``sep`` between those (notebook 07 breaks them onto lines of their own)."""
+    return (f"unwrap stage {1e6 * fl['stage_cold_s']:.1f} us on frames from memory;{sep}its floor on OpenCV's "
+            f"colour remap {1e6 * fl['floor_s']:.1f} us ={sep}reading the frame {1e6 * fl['read_s']:.1f} + the remap "
+            f"with the frame in cache {1e6 * fl['remap_hot_s']:.1f} + grey {1e6 * fl['grey_hot_s']:.1f} us "
+            f"({fl['cold_frames']} frames cycled)")
 
 
 def measure_in_subprocess(dataset: str, threads: int, n_train: int, frames: int, hierarchical: bool = True) -> dict:
