@@ -12,6 +12,7 @@ VPY := $(VENV)/bin/python
 VENV_STAMP := $(VENV)/.installed
 UV_VERSION := 0.13.15
 UV := $(VENV)/installer/bin/uv
+PIP_INSTALL = $(VPY) -m pip install --quiet --disable-pip-version-check --no-deps
 SRC := $(sort $(shell find src -name '*.py')) pyproject.toml
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]-*.ipynb))
 NB_NAMES := $(notdir $(NOTEBOOKS))
@@ -69,11 +70,11 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	@# set in pip.conf, no uv for this platform) pip installs the same lock, slower.
 	@# --no-deps: the lock is the whole environment (a pip freeze), so it is installed exactly and
 	@# nothing is resolved; that also keeps out the two packages `make lock` leaves out (below).
-	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --target $(VENV)/installer uv==$(UV_VERSION) \
+	$(PIP_INSTALL) --target $(VENV)/installer uv==$(UV_VERSION) \
 	  && $(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock \
 	  || { echo "note: uv could not install the lock; pip installs it instead (a few minutes)"; \
-	       $(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements.lock; }
-	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	       $(PIP_INSTALL) -r requirements.lock; }
+	$(PIP_INSTALL) -e .
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
 	$(VPY) -m sfaloc.kernel --install >/dev/null
 	@# Notebooks are committed without outputs: nbstripout as this clone's git filter (.gitattributes
