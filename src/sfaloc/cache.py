@@ -109,35 +109,56 @@ def _imports(path: Path, source: bytes) -> tuple[str, ...]:
     return tuple(sorted(names))
 
 
+def _closure_sources(modules: tuple[str, ...], package: str) -> dict[str, tuple[Path, bytes]]:
+    """name -> (file, its bytes) of every module in :func:`import_closure` ``(*modules)``, each
+    file read once."""
+    seen: dict[str, tuple[Path, bytes]] = {}
+    not_modules: set[str] = set()  # attributes imported from a module: asked for once per call
+    todo = list(modules)
+    while todo:
+        name = todo.pop()
+        if name in seen or name in not_modules or not (name == package or name.startswith(package + ".")):
+            continue
+        parent = seen.get(name.rpartition(".")[0])
+        # only a package has submodules: a name inside a plain module is one of its attributes
+        path = None if parent is not None and parent[0].name != "__init__.py" else _module_file(name)
+        if path is None:
+            not_modules.add(name)
+            continue
+        source = path.read_bytes()
+        seen[name] = (path, source)
+        parts = name.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]  # importing a.b.c runs a and a.b
+        todo += _imports(path, source)
+    return seen
+
+
 def import_closure(*modules: str, package: str = "sfaloc") -> tuple[str, ...]:
     """Every module of ``package`` that importing ``modules`` runs: the modules, and transitively
     each module of the package that one of them imports (a package stands for its ``__init__``).
     Derived from the source, not kept by hand: a new import is seen at once."""
-    seen: dict[str, Path] = {}
-    todo = list(modules)
-    while todo:
-        name = todo.pop()
-        if name in seen or not (name == package or name.startswith(package + ".")):
-            continue
-        path = _module_file(name)
-        if path is None:
-            continue
-        seen[name] = path
-        parts = name.split(".")
-        todo += [".".join(parts[:i]) for i in range(1, len(parts))]  # importing a.b.c runs a and a.b
-        todo += _imports(path, path.read_bytes())
-    return tuple(sorted(seen))
+    return tuple(sorted(_closure_sources(modules, package)))
+
+
+@lru_cache(maxsize=None)
+def _package_name(path: Path) -> str:
+    """A module file's name for a key: relative to the folder that holds the package (so the
+    same tree gives the same key wherever it is checked out), else its bare name."""
+    root = Path(__file__).resolve().parent.parent
+    f = path.resolve()
+    return f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
 
 
 def closure_identity(*modules: str) -> str:
     """:func:`code_identity` of :func:`import_closure` ``(*modules)``, file by file (a package
-    counts with its ``__init__`` only: its other modules count where they are imported)."""
+    counts with its ``__init__`` only: its other modules count where they are imported).
+
+    Every call finds and reads the files again, once each (an edit made while a kernel is open is
+    seen at its next call); kept between calls are only a file's parse, by its bytes, and where a
+    file lies inside the package, by its path."""
     h = hashlib.sha256()
-    root = Path(__file__).resolve().parent.parent
-    for name in import_closure(*modules):
-        f = _module_file(name).resolve()
-        rel = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
-        h.update(rel.encode() + b"\0" + _tree_identity(f.read_bytes()).encode())
+    for name, (path, source) in sorted(_closure_sources(modules, "sfaloc").items()):
+        h.update(_package_name(path).encode() + b"\0" + _tree_identity(source).encode())
     return h.hexdigest()
 
 
