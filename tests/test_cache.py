@@ -79,6 +79,31 @@ def test_an_edit_to_any_module_a_result_imports_changes_its_key(monkeypatch):
     assert experiment.code_hash("fourier-position") == before
 
 
+def test_one_run_reads_the_code_once_and_the_next_run_sees_an_edit(monkeypatch):
+    # a run and the runs nested in it (a selection's validation runs) key their results on one
+    # code identity, read once; an edit made after the run is seen by the next one
+    from sfaloc.localization import experiment
+
+    reads, seen = [], []
+    real = experiment.closure_identity
+    monkeypatch.setattr(experiment, "closure_identity", lambda *m: reads.append(m) or real(*m))
+
+    def fake_run(method, ds, train, test, params, seed, profile, use_cache):
+        seen.append((experiment.code_hash(method), experiment.code_hash(method, readout=False)))
+        if len(train) > 1:
+            experiment.run_method(method, ds, train[1:], test, params, seed, profile, use_cache)
+        return seen[-1]
+
+    monkeypatch.setattr(experiment, "_run_method", fake_run)
+    experiment.run_method("nn-fourier", None, (0, 1, 2), 3)
+    assert len(seen) == 3 and len(set(seen)) == 1
+    assert len(reads) == 2  # the result's closure and the model's, once each
+    monkeypatch.setattr(cache, "_tree_identity", lambda source: "edited")  # every file, between two runs
+    experiment.run_method("nn-fourier", None, (0,), 3)
+    assert seen[-1][0] != seen[0][0] and seen[-1][1] != seen[0][1]
+    assert len(reads) == 4
+
+
 def test_prune_keeps_what_todays_code_reaches_and_says_the_bytes(tmp_path, monkeypatch):
     from sfaloc import paths
     from sfaloc.localization import experiment

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import contextvars
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -224,10 +226,40 @@ def code_hash(method: str, readout: bool = True) -> str:
     ``readout=False``: of the cached model and its outputs, which depend on neither the readouts
     nor the selection (a change of a readout or of how settings are chosen re-reads the stored
     outputs; it trains nothing again): the model path's import closure and this module.
+
+    Inside one call of :func:`run_method` or :func:`run_incremental` (:func:`_one_code_identity`)
+    each of the two is computed once, at its first use.
     """
+    fixed = _CODE_IDENTITY.get()
+    if fixed is not None and readout in fixed:
+        return fixed[readout]
     if readout:
-        return closure_identity(*_RESULT_ENTRIES)
-    return digest([closure_identity(*_MODEL_ENTRIES), code_identity("sfaloc.localization.experiment")])
+        out = closure_identity(*_RESULT_ENTRIES)
+    else:
+        out = digest([closure_identity(*_MODEL_ENTRIES), code_identity("sfaloc.localization.experiment")])
+    if fixed is not None:
+        fixed[readout] = out
+    return out
+
+
+# code_hash's answers during the outermost run_method or run_incremental call (None outside one)
+_CODE_IDENTITY: contextvars.ContextVar[dict | None] = contextvars.ContextVar("code_identity", default=None)
+
+
+@contextmanager
+def _one_code_identity():
+    """One code identity for every key made inside the block, and the files of the import closure
+    read once for it (a run of notebook 09 on quick makes ~560 keys, its nested runs included).
+    An edit to the code made while a call runs is seen by the next call, as before; the keys of
+    one call all name the code it started with. Nested blocks share the outermost one's."""
+    if _CODE_IDENTITY.get() is not None:
+        yield
+        return
+    token = _CODE_IDENTITY.set({})
+    try:
+        yield
+    finally:
+        _CODE_IDENTITY.reset(token)
 
 
 def dataset_checksum(ds) -> str:
@@ -502,6 +534,13 @@ def run_method(method: str, ds, train, test: int, params: ModelParams = ModelPar
         profile: whose cache folder to use.
         use_cache: read/write ``data/cache/<profile>/``.
     """
+    with _one_code_identity():
+        return _run_method(method, ds, train, test, params, seed, profile, use_cache)
+
+
+def _run_method(method: str, ds, train, test: int, params: ModelParams, seed: int, profile: str,
+                use_cache: bool) -> RunResult:
+    """:func:`run_method` inside its code identity (:func:`_one_code_identity`)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     train = tuple(int(t) for t in train)
@@ -673,14 +712,15 @@ def run_incremental(ds, methods, n_repeats: int | None = None, seed: int = 0, ma
         jobs += [(m, ro, s) for s in splits for m in methods if m in READOUT_METHODS and wanted(m, s)]
     rows, results = [], {}
     it = progress(jobs, total=len(jobs), desc="incremental runs") if show_progress else jobs
-    for method, ro, s in it:
-        name = method if ro == "linear" else f"{method}+{ro}"
-        res = run_method(method, ds, s["train"], s["test"], params=replace(params, readout=ro) if ro != "linear" else params,
-                         seed=seed + s["repeat"], profile=profile)
-        results[(name, s["repeat"], s["n"])] = res
-        rows.append({"method": name, "repeat": s["repeat"], "n": s["n"], "train": " ".join(map(str, s["train"])), "test": s["test"],
-                     "mean_m": res.mean, "median_m": res.median, "p95_m": res.p95, "in_sample_m": res.in_sample_mean,
-                     "outside_max_m": float(res.outside_m.max()), "train_s": res.seconds})
+    with _one_code_identity():  # one code identity for the whole batch
+        for method, ro, s in it:
+            name = method if ro == "linear" else f"{method}+{ro}"
+            res = run_method(method, ds, s["train"], s["test"], params=replace(params, readout=ro) if ro != "linear" else params,
+                             seed=seed + s["repeat"], profile=profile)
+            results[(name, s["repeat"], s["n"])] = res
+            rows.append({"method": name, "repeat": s["repeat"], "n": s["n"], "train": " ".join(map(str, s["train"])), "test": s["test"],
+                         "mean_m": res.mean, "median_m": res.median, "p95_m": res.p95, "in_sample_m": res.in_sample_mean,
+                         "outside_max_m": float(res.outside_m.max()), "train_s": res.seconds})
     return rows, results
 
 
