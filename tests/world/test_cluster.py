@@ -253,9 +253,13 @@ def test_every_dataset_of_a_profile_on_a_local_cluster_from_the_command_line(ser
     done = _cli("--profile", "mine", "--all", "--workers", "2",
                 env={"SFALOC_PARAMS": str(tmp_path / "params"), "SFALOC_DATA": str(tmp_path / "data")})
     assert done.returncode == 0, done.stderr
-    assert done.stdout.count("local cluster of 2 worker") == 2 and "dashboard http" in done.stdout
+    # one cluster for both datasets (it is started for the first and kept for the second)
+    assert done.stdout.count("local cluster of 2 worker") == 1 and "dashboard http" in done.stdout
     assert _files(tmp_path / "data" / "small") == serial
     ref = tmp_path / "ref"
     generate_dataset("other", DatasetSpec(seed=4, n_conditions=2, n_poses=3, resolution=96, spp=1), root=ref,
                      show_progress=False)
     assert _files(tmp_path / "data" / "other") == _files(ref / "other")
+    again = _cli("--profile", "mine", "--all", "--workers", "2",
+                 env={"SFALOC_PARAMS": str(tmp_path / "params"), "SFALOC_DATA": str(tmp_path / "data")})
+    assert again.returncode == 0 and "local cluster" not in again.stdout  # nothing to render: no cluster started

@@ -16,6 +16,7 @@ reports the dataset as incomplete.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 
@@ -24,7 +25,7 @@ from sfaloc.paths import dataset_dir, shown
 from sfaloc.process import ArgumentParser, Terminated, exit_on_sigterm, restore_signals
 from sfaloc.profiles import dataset_names
 from sfaloc.world.dataset.budget import MAX_RENDER_HOURS
-from sfaloc.world.dataset.cluster import check_workers, usable_cores
+from sfaloc.world.dataset.cluster import check_workers, one_local_cluster, usable_cores
 from sfaloc.world.dataset.generate import generate_dataset
 from sfaloc.world.dataset.spec import DatasetError, profile_spec, provenance_note
 from sfaloc.world.dataset.store import read_manifest, verify_dataset
@@ -36,6 +37,27 @@ def _note(name: str) -> None:
     note = provenance_note(manifest) if manifest else None
     if note:
         print(note, file=sys.stderr)
+
+
+def _each(args, names: list[str], threads: int) -> int:
+    """Verify or render the datasets ``names`` of ``args.profile`` in turn; the exit status."""
+    status = 0
+    for wanted in names:
+        name, spec = profile_spec(args.profile, wanted)
+        if args.verify:
+            problems = verify_dataset(name)
+            for p in problems:
+                print(f"problem: {p}", file=sys.stderr)
+            _note(name)
+            print(f"{shown(dataset_dir(name))}: {'OK' if not problems else 'NOT OK'}")
+            status = status or (1 if problems else 0)
+            continue
+        path = generate_dataset(name, spec, overwrite=args.overwrite, threads=threads, workers=args.workers,
+                                scheduler=args.scheduler, shared_fs=args.shared_fs, block=args.block,
+                                max_hours=args.max_hours)
+        _note(name)
+        print(f"dataset complete: {shown(path)}")
+    return status
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,22 +108,11 @@ def main(argv: list[str] | None = None) -> int:
         elif threads < 1:
             raise ValueError(f"--threads must be at least 1, got {threads}")
         names = dataset_names(args.profile) if args.all else [args.dataset]
-        status = 0
-        for wanted in names:
-            name, spec = profile_spec(args.profile, wanted)
-            if args.verify:
-                problems = verify_dataset(name)
-                for p in problems:
-                    print(f"problem: {p}", file=sys.stderr)
-                _note(name)
-                print(f"{shown(dataset_dir(name))}: {'OK' if not problems else 'NOT OK'}")
-                status = status or (1 if problems else 0)
-                continue
-            path = generate_dataset(name, spec, overwrite=args.overwrite, threads=threads, workers=args.workers,
-                                    scheduler=args.scheduler, shared_fs=args.shared_fs, block=args.block,
-                                    max_hours=args.max_hours)
-            _note(name)
-            print(f"dataset complete: {shown(path)}")
+        # --all --workers N: one local cluster for every dataset of the profile, not one each
+        shared = one_local_cluster(args.workers) if args.workers is not None and len(names) > 1 \
+            else contextlib.nullcontext()
+        with shared:
+            status = _each(args, names, threads)
     except (ValueError, DatasetError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

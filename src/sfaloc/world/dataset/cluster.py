@@ -138,15 +138,53 @@ def check_scheduler(scheduler: str, timeout: float | None = None) -> None:
             raise _unreachable(scheduler, err.strerror or str(err) or type(err).__name__) from None
 
 
+#: The local cluster that :func:`one_local_cluster` keeps open for the datasets of one command.
+_kept: dict = {}
+
+
+@contextlib.contextmanager
+def one_local_cluster(workers: int) -> Iterator[None]:
+    """Inside the block every :func:`cluster_client` ``(workers=workers)`` uses one local cluster:
+    started at the first call that needs one (none when nothing is rendered), closed when the
+    block ends. For ``--all --workers N``: one cluster for every dataset of a profile, instead of
+    a cluster (its workers each importing Blender) started and closed per dataset."""
+    check_workers(workers)
+    if _kept:
+        raise RuntimeError("one_local_cluster is already open")
+    _kept["workers"] = workers
+    try:
+        yield
+    finally:
+        held = dict(_kept)
+        _kept.clear()
+        if "close" in held:
+            held["close"]()
+
+
 @contextlib.contextmanager
 def cluster_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[object]:
     """A ``distributed.Client``: of a new ``LocalCluster`` of ``workers`` single-threaded worker
-    processes (closed again on exit), or of the running scheduler at ``scheduler``
-    (``tcp://host:8786``; the cluster is left running). Prints the dashboard's address.
-    DatasetError when the scheduler cannot be reached or no worker joins it."""
-    distributed = _distributed()
+    processes (closed again on exit, or at the end of :func:`one_local_cluster` when one is open
+    for ``workers``), or of the running scheduler at ``scheduler`` (``tcp://host:8786``; the
+    cluster is left running). Prints the dashboard's address. DatasetError when the scheduler
+    cannot be reached or no worker joins it."""
     if (workers is None) == (scheduler is None):
         raise ValueError("give workers=N (a local cluster) or scheduler=ADDRESS, one of them")
+    if scheduler is None and _kept.get("workers") == workers:
+        if "client" not in _kept:
+            stack = contextlib.ExitStack()
+            _kept["client"] = stack.enter_context(_quiet_client(workers, None))
+            _kept["close"] = stack.close
+        yield _kept["client"]
+        return
+    with _quiet_client(workers, scheduler) as client:
+        yield client
+
+
+@contextlib.contextmanager
+def _quiet_client(workers: int | None, scheduler: str | None) -> Iterator[object]:
+    """:func:`cluster_client`'s client, its reconnection tracebacks not logged; closed on exit."""
+    distributed = _distributed()
     cluster = None
     scratch = None
     if scheduler is None:
