@@ -70,3 +70,19 @@ def test_shape_blocks_and_band_rows(rng):
 def test_bad_input(bad, kwargs, match):
     with pytest.raises(ValueError, match=match):
         hog_features(bad, **kwargs)
+
+
+def test_the_orientation_remainder_is_numpys_to_the_bit(rng):
+    # hog's own remainder of the gradient angle by pi must give the bins numpy's np.mod gives,
+    # at the edges of the range too (exact +-pi, signed zeros, angles a hair below zero)
+    from sfaloc.localization.hog import _mod_pi
+
+    pi = np.float32(np.pi)
+    edges = np.array([pi, -pi, 0.0, -0.0, np.nextafter(-0.0, -1, dtype=np.float32), -1e-8, 1e-8,
+                      np.nextafter(pi, 0, dtype=np.float32), -np.nextafter(pi, 0, dtype=np.float32)], np.float32)
+    angles = np.concatenate([edges, np.arctan2(*rng.normal(size=(2, 100_000)).astype(np.float32))])
+    ours, numpys = _mod_pi(angles), np.mod(angles, np.pi)
+    assert ours.dtype == numpys.dtype == np.float32
+    assert np.array_equal(ours, numpys)  # equal values (a zero may differ in sign only)
+    bins = lambda m: np.floor(m * np.float32(8 / np.pi) - np.float32(0.5))
+    assert bins(ours).tobytes() == bins(numpys).tobytes()

@@ -62,18 +62,27 @@ def hog_features(panoramas: np.ndarray, n_bands: int = 15, n_bins: int = N_BINS)
 def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) -> np.ndarray:
     """:func:`hog_features` of one block ``(B, H, W)`` float32."""
     b, h, w = p.shape
-    gx = np.roll(p, -1, axis=2) - np.roll(p, 1, axis=2)  # wrapped in azimuth
-    up = np.concatenate([p[:, :1], p[:, :-1]], axis=1)
-    down = np.concatenate([p[:, 1:], p[:, -1:]], axis=1)
-    gy = down - up  # edge rows replicated
+    gx = np.empty_like(p)  # wrapped in azimuth
+    np.subtract(p[:, :, 2:], p[:, :, :-2], out=gx[:, :, 1:-1])
+    np.subtract(p[:, :, :1], p[:, :, -2:-1], out=gx[:, :, -1:])
+    np.subtract(p[:, :, 1:2], p[:, :, -1:], out=gx[:, :, :1])
+    gy = np.empty_like(p)  # edge rows replicated
+    np.subtract(p[:, 2:], p[:, :-2], out=gy[:, 1:-1])
+    np.subtract(p[:, -1:], p[:, -2:-1], out=gy[:, -1:])
+    np.subtract(p[:, 1:2], p[:, :1], out=gy[:, :1])
     mag = np.hypot(gx, gy)
     # unsigned orientation in units of bins, shifted so that bin i's centre is at i
-    pos = np.mod(np.arctan2(gy, gx), np.pi) * np.float32(n_bins / np.pi) - np.float32(0.5)
+    pos = _mod_pi(np.arctan2(gy, gx))
+    pos *= np.float32(n_bins / np.pi)
+    pos -= np.float32(0.5)
     lo = np.floor(pos)
     w_hi = (pos - lo) * mag
     w_lo = mag - w_hi
-    lo = np.mod(lo.astype(np.int64), n_bins)
-    hi = np.mod(lo + 1, n_bins)
+    # pos lies in [-0.5, n_bins - 0.5), so its floor in -1 .. n_bins - 1: -1 is the last bin
+    lo = lo.astype(np.int64)
+    lo += n_bins * (lo < 0)
+    hi = lo + 1
+    hi[hi == n_bins] = 0
     # one bin index per (panorama, band, orientation); bincount sums the votes in float64
     base = (np.arange(b)[:, None, None] * n_bands + band_of_row[None, :, None]) * n_bins
     size = b * n_bands * n_bins
@@ -83,3 +92,14 @@ def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) ->
     norm = np.linalg.norm(hist, axis=2, keepdims=True)
     hist = np.divide(hist, norm, out=np.zeros_like(hist), where=norm > 0)
     return hist.reshape(b, n_bands * n_bins)
+
+
+def _mod_pi(a: np.ndarray) -> np.ndarray:
+    """``np.mod(a, np.pi)`` of angles ``a`` in [-pi, pi] (``np.arctan2``'s float32), the same
+    bits, a quarter of the time: in that range the remainder is ``a`` itself, ``a + pi`` below
+    zero (rounded as numpy's remainder rounds it), and 0 at +pi (a zero's sign aside, which the
+    bin arithmetic after it does not see)."""
+    half_turn = np.float32(np.pi)
+    out = np.where(a < 0, a + half_turn, a)
+    out[a == half_turn] = 0
+    return out
