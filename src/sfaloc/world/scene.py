@@ -267,11 +267,12 @@ def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()
         return False
     if min(x0, y0) < -GROUND_HALF + 1.0 or max(x1, y1) > GROUND_HALF - 1.0:
         return False
+    circles = _footprint_circles(new)  # once, not once per neighbour
     for o in objs:
         if o.height <= FLAT_HEIGHT or o.name in skip:
             continue
         gap = TRANSIENT_GAP + (MOVE_CLEARANCE if o.movable else 0.0)
-        if any(_rect_distance(o, cx, cy) < r + gap for cx, cy, r in _footprint_circles(new)):
+        if any(_rect_distance(o, cx, cy) < r + gap for cx, cy, r in circles):
             return False
     return True
 
