@@ -86,3 +86,12 @@ def test_the_orientation_remainder_is_numpys_to_the_bit(rng):
     assert np.array_equal(ours, numpys)  # equal values (a zero may differ in sign only)
     bins = lambda m: np.floor(m * np.float32(8 / np.pi) - np.float32(0.5))
     assert bins(ours).tobytes() == bins(numpys).tobytes()
+
+
+def test_a_panorama_of_one_or_two_rows(rng):
+    # one row: no vertical gradient, so it votes as that row repeated (edge rows replicated) does
+    row = rng.integers(0, 256, (4, 1, 50)).astype(np.uint8)
+    np.testing.assert_allclose(hog_features(row, n_bands=1), hog_features(np.repeat(row, 3, axis=1), n_bands=1),
+                               rtol=1e-12)
+    two = rng.integers(0, 256, (4, 2, 50)).astype(np.uint8)
+    assert hog_features(two, n_bands=2).shape == (4, 2 * N_BINS)

@@ -16,9 +16,9 @@ panoramas); the others are controls and baselines.
 """
 from __future__ import annotations
 
+import contextvars
 import hashlib
 import json
-import contextvars
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace

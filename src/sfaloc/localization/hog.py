@@ -66,10 +66,11 @@ def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) ->
     np.subtract(p[:, :, 2:], p[:, :, :-2], out=gx[:, :, 1:-1])
     np.subtract(p[:, :, :1], p[:, :, -2:-1], out=gx[:, :, -1:])
     np.subtract(p[:, :, 1:2], p[:, :, -1:], out=gx[:, :, :1])
-    gy = np.empty_like(p)  # edge rows replicated
-    np.subtract(p[:, 2:], p[:, :-2], out=gy[:, 1:-1])
-    np.subtract(p[:, -1:], p[:, -2:-1], out=gy[:, -1:])
-    np.subtract(p[:, 1:2], p[:, :1], out=gy[:, :1])
+    gy = np.zeros_like(p)  # edge rows replicated (a single row has no vertical gradient)
+    if h > 1:
+        np.subtract(p[:, 2:], p[:, :-2], out=gy[:, 1:-1])
+        np.subtract(p[:, -1:], p[:, -2:-1], out=gy[:, -1:])
+        np.subtract(p[:, 1:2], p[:, :1], out=gy[:, :1])
     mag = np.hypot(gx, gy)
     # unsigned orientation in units of bins, shifted so that bin i's centre is at i
     pos = _mod_pi(np.arctan2(gy, gx))
