@@ -73,15 +73,21 @@ def _tree_identity(source: bytes) -> str:
     return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
 
 
+@lru_cache(maxsize=None)
+def _package_name(path: Path) -> str:
+    """A module file's name for a key: relative to the folder that holds the package (so the
+    same tree gives the same key wherever it is checked out), else its bare name."""
+    root = Path(__file__).resolve().parent.parent
+    f = path.resolve()
+    return f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
+
+
 def _hash_modules(modules: tuple[str, ...], content) -> str:
     """SHA-256 over (package-relative name, ``content(path)``) of every file of ``modules``."""
     h = hashlib.sha256()
-    root = Path(__file__).resolve().parent.parent
     for module in modules:
         for f in module_files(module):
-            f = f.resolve()
-            name = f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
-            h.update(name.encode() + b"\0" + content(f))
+            h.update(_package_name(f).encode() + b"\0" + content(f))
     return h.hexdigest()
 
 
@@ -138,15 +144,6 @@ def import_closure(*modules: str, package: str = "sfaloc") -> tuple[str, ...]:
     each module of the package that one of them imports (a package stands for its ``__init__``).
     Derived from the source, not kept by hand: a new import is seen at once."""
     return tuple(sorted(_closure_sources(modules, package)))
-
-
-@lru_cache(maxsize=None)
-def _package_name(path: Path) -> str:
-    """A module file's name for a key: relative to the folder that holds the package (so the
-    same tree gives the same key wherever it is checked out), else its bare name."""
-    root = Path(__file__).resolve().parent.parent
-    f = path.resolve()
-    return f.relative_to(root).as_posix() if f.is_relative_to(root) else f.name
 
 
 def closure_identity(*modules: str) -> str:
