@@ -108,10 +108,8 @@ def main(argv: list[str] | None = None) -> int:
         elif threads < 1:
             raise ValueError(f"--threads must be at least 1, got {threads}")
         names = dataset_names(args.profile) if args.all else [args.dataset]
-        # --all --workers N: one local cluster for every dataset of the profile, not one each
-        shared = one_local_cluster(args.workers) if args.workers is not None and len(names) > 1 \
-            else contextlib.nullcontext()
-        with shared:
+        # with --all, one local cluster for every dataset of the profile, not one each
+        with one_local_cluster(args.workers) if args.workers is not None else contextlib.nullcontext():
             status = _each(args, names, threads)
     except (ValueError, DatasetError) as err:
         print(f"error: {err}", file=sys.stderr)

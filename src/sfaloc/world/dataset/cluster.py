@@ -138,7 +138,8 @@ def check_scheduler(scheduler: str, timeout: float | None = None) -> None:
             raise _unreachable(scheduler, err.strerror or str(err) or type(err).__name__) from None
 
 
-#: The local cluster that :func:`one_local_cluster` keeps open for the datasets of one command.
+#: While :func:`one_local_cluster` is open: its worker count, the ExitStack that closes its
+#: cluster, and the client (None until a dataset first needs the cluster).
 _kept: dict = {}
 
 
@@ -151,14 +152,12 @@ def one_local_cluster(workers: int) -> Iterator[None]:
     check_workers(workers)
     if _kept:
         raise RuntimeError("one_local_cluster is already open")
-    _kept["workers"] = workers
-    try:
-        yield
-    finally:
-        held = dict(_kept)
-        _kept.clear()
-        if "close" in held:
-            held["close"]()
+    with contextlib.ExitStack() as stack:
+        _kept.update(workers=workers, stack=stack, client=None)
+        try:
+            yield
+        finally:
+            _kept.clear()
 
 
 @contextlib.contextmanager
@@ -171,10 +170,8 @@ def cluster_client(workers: int | None = None, scheduler: str | None = None) -> 
     if (workers is None) == (scheduler is None):
         raise ValueError("give workers=N (a local cluster) or scheduler=ADDRESS, one of them")
     if scheduler is None and _kept.get("workers") == workers:
-        if "client" not in _kept:
-            stack = contextlib.ExitStack()
-            _kept["client"] = stack.enter_context(_quiet_client(workers, None))
-            _kept["close"] = stack.close
+        if _kept["client"] is None:
+            _kept["client"] = _kept["stack"].enter_context(_quiet_client(workers, None))
         yield _kept["client"]
         return
     with _quiet_client(workers, scheduler) as client:
