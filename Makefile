@@ -230,7 +230,13 @@ NBTEST := build/test-notebooks
 # no number, only the wall time); TEST_JOBS=0 runs them in one process.
 TEST_JOBS ?= 2
 XDIST = -n $(TEST_JOBS) --dist worksteal
-test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies on their quick defaults
+# The unit tests train and test on the quick profile's world and year (tests/conftest.py): rendered
+# here first, into data/ as the notebooks render them, the tests copy them from there instead of
+# rendering worlds of their own, and the notebooks (08's seeds aside) find every world they read.
+build/quick/year.stamp: params/quick.yaml $(GEN_SRC) $(VENV_STAMP)
+	$(VPY) -m sfaloc.world.dataset --profile quick --dataset quick-year $(DATASET_ARGS)
+	@touch $@
+test: $(VENV_STAMP) build/quick/dataset.stamp build/quick/year.stamp  ## unit tests, then the notebooks and their student copies on their quick defaults
 	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider $(XDIST)
 	$(MAKE) --no-print-directory test-notebooks
 

@@ -21,48 +21,66 @@ def rng(request) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-# One small rendered world for the whole session, in a temporary folder (never the checkout's
-# data/): 3 conditions x 100 poses at 96 px, 1 sample per pixel (about a minute to render on two
-# cores). The localization tests train and test on it; tests of the store render their own.
-SESSION_WORLD = dict(seed=0, n_conditions=3, n_poses=100, resolution=96, spp=1)
+# The session's worlds are the quick profile's own (params/quick.yaml): its main world (4 conditions
+# x 100 poses at 128 px, 2 samples per pixel), on which the localization tests train and test, and
+# its year (6 visits of about 60 views at 96 px: notebook 09's). So `make test` renders each once
+# (into data/, before the unit tests: see the Makefile) and the unit tests read that render instead
+# of rendering worlds of their own; run alone, pytest renders them into its temporary folder. The
+# tests of the store render their own.
+SESSION_WORLD_NAME = "quick"
+SESSION_YEAR_NAME = "quick-year"
+
+
+def _profile_spec(name: str) -> dict:
+    from sfaloc.world.dataset.spec import profile_spec
+
+    shown, spec = profile_spec("quick", None if name == SESSION_WORLD_NAME else name)
+    assert shown == name, (shown, name)
+    return spec.to_dict()
 
 
 def _rendered_once(tmp_path_factory, name: str, spec: dict):
-    """The dataset ``name`` of ``spec``, rendered once per test run: with several pytest-xdist
-    workers (`make test`'s TEST_JOBS) the first to ask renders it into the run's shared temporary
-    folder while the others wait on a lock, then all read the same files (the dataset store's own
-    checks see a complete dataset and render nothing)."""
+    """The dataset ``name`` of ``spec``, made once per test run: with several pytest-xdist workers
+    (`make test`'s TEST_JOBS) the first to ask makes it in the run's shared temporary folder while
+    the others wait on a lock, then all read the same files (the dataset store's own checks see a
+    complete dataset and render nothing). Made means copied from ``data/<name>`` where that holds
+    this very dataset, complete (the same spec, plan and renderer version: the same bytes as a
+    render here), and rendered otherwise. The copy keeps ``data/`` out of the tests' reach: tests
+    write beside the session's worlds (caches, extra views)."""
     import fcntl
+    import shutil
 
+    from sfaloc import paths
     from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
+    from sfaloc.world.dataset.generate import holds
 
     if os.environ.get("PYTEST_XDIST_WORKER") is None:
         root = tmp_path_factory.mktemp(name)
     else:  # every worker's base folder lies in the run's one folder
         root = tmp_path_factory.getbasetemp().parent / f"shared-{name}"
         root.mkdir(exist_ok=True)
+    spec = DatasetSpec(**spec)
     with open(root.parent / f"{root.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        generate_dataset(name, DatasetSpec(**spec), root=root, show_progress=False)
+        made, there = root / name, paths.DATA / name
+        if not made.exists() and holds(there, spec):
+            # the dataset, without a writer's temporaries or the views other runs rendered beside it
+            shutil.copytree(there, made, ignore=shutil.ignore_patterns(".*", "extra"))
+        generate_dataset(name, spec, root=root, show_progress=False)
     return load_dataset(name, root=root)
 
 
 @pytest.fixture(scope="session")
 def world(tmp_path_factory):
-    """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`)."""
-    return _rendered_once(tmp_path_factory, "world", SESSION_WORLD)
-
-
-# A small year of visits (notebook 09's kind of dataset): 5 dates, each its own path along the loop
-# (lateral deviation 0.3 m) with drifting wheel odometry; 60 views at 96 px, 1 sample (~20 s).
-SESSION_YEAR = dict(seed=0, conditions="year", n_conditions=5, n_poses=60, resolution=96, spp=1, route_noise=0.3,
-                    odometry_noise=1.0)
+    """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`): the quick world."""
+    return _rendered_once(tmp_path_factory, SESSION_WORLD_NAME, _profile_spec(SESSION_WORLD_NAME))
 
 
 @pytest.fixture(scope="session")
 def year_world(tmp_path_factory):
-    """The session's year of visits (:class:`sfaloc.world.dataset.Dataset`)."""
-    return _rendered_once(tmp_path_factory, "year", SESSION_YEAR)
+    """The session's year of visits (:class:`sfaloc.world.dataset.Dataset`): the quick year, each
+    visit its own path along the loop (lateral deviation 0.3 m) with drifting wheel odometry."""
+    return _rendered_once(tmp_path_factory, SESSION_YEAR_NAME, _profile_spec(SESSION_YEAR_NAME))
 
 
 # The small world that a render on a Dask cluster, and a render resumed after a signal, must equal

@@ -32,8 +32,9 @@ def test_the_map_grows_with_the_recordings_and_the_sfa_model_does_not(world, tmp
     assert by[("fourier-position+knn", 2)]["model_bytes"] > by[("fourier-position+knn", 1)]["model_bytes"]
     assert all(r["seconds_per_frame"] > 0 and np.isfinite(r["mean_m"]) for r in rows)
     assert [r["train_images"] for r in rows if r["method"] == "nn-fourier"] == [100, 200]
-    with pytest.raises(ValueError, match="ns must be numbers of training recordings in 1..2"):
-        localization_cost(world, [3], params=params)
+    last = len(world.recordings) - 1  # the most recordings a model can train on, one left to test
+    with pytest.raises(ValueError, match=f"ns must be numbers of training recordings in 1..{last}"):
+        localization_cost(world, [last + 1], params=params)
 
 
 def test_an_sfa_model_counts_the_bytes_it_saves(rng):

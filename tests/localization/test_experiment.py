@@ -54,8 +54,8 @@ def test_reordering_localizes_on_unseen_condition(world):
     from sfaloc.localization.regression import chance_error
 
     params = ModelParams(linear_dim=10, n_rows=10)  # the quick profile's model (params/quick.yaml)
-    # Train on conditions 0, 1, test on 2. On the session world (tests/conftest.py; 2026-12-16):
-    # position 1.8 m, concatenated 6.5 m, chance 7.2 m. With only 2 training conditions the
+    # Train on conditions 0, 1, test on 2. On the session world (the quick world, tests/conftest.py;
+    # 2026-12-24): position 1.49 m, concatenated 5.06 m, chance 7.19 m. With only 2 training conditions the
     # concatenated model has spare outputs for position, so the gap is smaller than with many.
     train, test = (0, 1), 2
     pos = run_method("fourier-position", world, train, test, params=params, use_cache=False)
@@ -89,15 +89,17 @@ def test_the_year_joined_by_drifting_odometry_localizes_the_next_visit(year_worl
     # 60 views ~0.9 m apart: the paths' offset and the spacing alone give ~0.3 m; drift adds to it, boundedly
     assert np.mean(exact) < np.mean(joined) < 1.2
     params = ModelParams(linear_dim=8, n_rows=4, tolerance=0.75)  # notebook 09's quick model
-    # Train on the visits 0..3 in date order, test on visit 4. Measured on the session year (tests/conftest.py,
-    # 2026-12-16): position 3.0 m, concatenated 5.1 m, shuffled 6.7 m, chance 7.2 m.
-    train, test = (0, 1, 2, 3), 4
+    # Train on every visit but the last, in date order, and test on the last (the year's largest n). Measured
+    # on the session year (the quick year, tests/conftest.py; 2026-12-24): position 3.43 m, concatenated
+    # 7.42 m, shuffled 7.71 m, chance 7.26 m. The bound on chance is 0.6 of it (0.5 on the smaller year these
+    # tests had before, where position reached 0.42 of chance; here 0.47).
+    train, test = tuple(range(len(ds.recordings) - 1)), len(ds.recordings) - 1
     res = {m: run_method(m, ds, train, test, params=params, use_cache=False).mean
            for m in ("fourier-position", "fourier-concatenated", "fourier-shuffled")}
     xy = np.concatenate([r.poses[:, :2] for r in ds.recordings])
     chance = chance_error(xy, xy)
     print(res, f"chance {chance:.2f} m")
-    assert res["fourier-position"] < 0.5 * chance
+    assert res["fourier-position"] < 0.6 * chance
     assert res["fourier-position"] < res["fourier-concatenated"] - 1.0
     assert res["fourier-position"] < res["fourier-shuffled"] - 2.0
 
@@ -227,9 +229,10 @@ def test_run_incremental_reads_the_sfa_models_out_again_under_their_own_names(wo
     rows, results = run_incremental(world, ["fourier-position", "nn-fourier"], n_repeats=1, params=params,
                                     profile="quick", show_progress=False, readouts=["codebook"])
     names = [r["method"] for r in rows]
-    assert names == ["fourier-position", "nn-fourier"] * 2 + ["fourier-position+codebook"] * 2  # n = 1, 2
+    ns = range(1, len(world.recordings))  # every n, one recording left to test
+    assert names == ["fourier-position", "nn-fourier"] * len(ns) + ["fourier-position+codebook"] * len(ns)
     assert set(results) == {(m, 0, n) for m in ("fourier-position", "nn-fourier", "fourier-position+codebook")
-                            for n in (1, 2)}
+                            for n in ns}
     alone = run_method("fourier-position", world, (0, 1), 2, params=replace(params, readout="codebook"), profile="quick")
     np.testing.assert_array_equal(results[("fourier-position+codebook", 0, 2)].pred, alone.pred)
     assert method_and_readout("hierarchical-position+rbf") == ("hierarchical-position", "rbf")

@@ -12,7 +12,7 @@ from sfaloc.localization.localizer import make_localizer, prediction_agreement
 # The fast Fourier path against reference_stages on the same image. Measured: the grey bytes
 # equal; the features within 1e-7 of their norm (cv2.dft in float32 against the reference's
 # float32 product, which is itself 8e-8 from the float64 spectrum, cv2.dft 1e-8); the models
-# amplify that to at most 1.2e-5 m in position (the session's renders, test below; 7e-6 m on
+# amplify that to at most 1.6e-5 m in position (the session's quick world, test below; 7e-6 m on
 # 100 views at 300 px and 4 spp, python -m sfaloc.localization.timing). Allowed: ten times that.
 FEATURE_RTOL = 1e-6
 POSITION_ATOL_M = 1e-4
@@ -42,8 +42,9 @@ def test_hierarchical_localizer_is_the_experiment(world, trained):
 
 def test_fourier_robot_path_agrees_with_the_experiment(world, trained):
     """The robot path samples the features' grid directly (not bit-identical, see sfaloc.localization.localizer):
-    on the quick renders it moved positions by a median 0.06 m (at most 0.3 m) and left the mean
-    error within 2 % of the experiment's (measured); the margins below leave room for that."""
+    on the session's quick world it moves positions by a median 0.04 m (at most 0.11 m) and leaves the
+    mean error within 0.2 % of the experiment's (measured 2026-12-24; on the smaller world the tests had
+    before, a median 0.06 m, at most 0.3 m, within 2 %); the margins below leave room for that."""
     params, res, regs = trained
     r = res["fourier"]
     loc = make_localizer("fourier", r.model, regs["fourier"], world.spec.resolution, n_rows=params.n_rows)

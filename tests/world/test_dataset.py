@@ -348,6 +348,18 @@ def test_a_parameter_change_is_blamed_on_the_parameters_not_the_code(reference, 
     assert "spp: 1 there, 2 asked" in msg and "version" not in msg and "code" not in msg
 
 
+def test_the_session_worlds_are_the_quick_profiles_and_never_data_itself(world, year_world):
+    """The unit tests train on the quick profile's own world and year (tests/conftest.py), which `make
+    test` renders into data/ for the notebooks too; the tests read a copy, since they write beside it."""
+    from sfaloc import paths
+    from sfaloc.world.dataset.spec import profile_spec
+
+    assert (world.path.name, world.spec) == profile_spec("quick")
+    assert (year_world.path.name, year_world.spec) == profile_spec("quick", "quick-year")
+    for ds in (world, year_world):
+        assert ds.path.resolve() != (paths.DATA / ds.path.name).resolve() and paths.DATA not in ds.path.resolve().parents
+
+
 @pytest.mark.slow
 def test_a_comment_edit_in_every_module_re_renders_nothing_and_keeps_the_cache(world, tmp_path):
     """Edit a comment and the first docstring of every module of the package (in a copy of src/),
@@ -384,14 +396,15 @@ from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset, ve
 import sfaloc.world.render as render
 import sfaloc.localization.experiment as ex
 root = {str(world.path.parent)!r}
-assert verify_dataset("world", root=root) == [], verify_dataset("world", root=root)
+name = {world.path.name!r}
+assert verify_dataset(name, root=root) == [], verify_dataset(name, root=root)
 def no(*a, **k):
     raise SystemExit("rendered or trained again")
 render.Renderer = no
 ex._fit_predict = no
 spec = DatasetSpec(**{json.dumps(world.spec.to_dict())})
-generate_dataset("world", spec, root=root, show_progress=False)
-ds = load_dataset("world", root=root)
+generate_dataset(name, spec, root=root, show_progress=False)
+ds = load_dataset(name, root=root)
 res = ex.run_method("fourier-position", ds, (0, 1), 2, params=ex.ModelParams(linear_dim=6, n_rows=4),
                     profile="quick", use_cache=True)
 np.save(sys.argv[1], res.pred)
@@ -630,8 +643,9 @@ def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
 
     monkeypatch.setattr(render, "Renderer", None)  # a cached call renders nothing
     np.testing.assert_array_equal(render_extra_views(world, rec.poses[frames], condition=1), views)
-    with pytest.raises(ValueError, match="condition must be a recording index in 0..2 or a Condition"):
-        render_extra_views(world, rec.poses[frames], condition=3)
+    last = len(world.recordings) - 1
+    with pytest.raises(ValueError, match=f"condition must be a recording index in 0..{last} or a Condition"):
+        render_extra_views(world, rec.poses[frames], condition=last + 1)
     with pytest.raises(ValueError, match="poses must be finite"):
         render_extra_views(world, np.full((1, 3), np.nan))
 

@@ -150,6 +150,14 @@ class _LocalViews:
         self.renderer.close()
 
 
+def holds(path: Path, spec: DatasetSpec) -> bool:
+    """True when the folder ``path`` holds this very dataset, finished and intact: the identity of
+    ``spec`` (spec, plan, renderer version: the bytes a render here would give) on record, and
+    every file and view checked (:func:`sfaloc.world.dataset.store.is_complete`)."""
+    return (path.is_dir() and is_complete(path)
+            and recorded_identity(atomic.read_json(path / "spec.json", dict)) == identity(spec))
+
+
 def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, threads: int = 2,
                      max_new_frames: int | None = None, show_progress: bool = True,
                      root: Path | str | None = None, workers: int | None = None, scheduler: str | None = None,
@@ -203,8 +211,7 @@ def generate_dataset(name: str, spec: DatasetSpec, overwrite: bool = False, thre
         from sfaloc.world.dataset.cluster import check_scheduler
 
         check_scheduler(scheduler)
-    if local and not (path.is_dir() and is_complete(path)
-                      and recorded_identity(atomic.read_json(path / "spec.json", dict)) == identity(spec)):
+    if local and not holds(path, spec):
         import importlib.util
 
         if importlib.util.find_spec("bpy") is None:  # refuse before writing anything
