@@ -72,15 +72,6 @@ def test_a_worker_of_another_checkout_is_refused_before_it_renders():
 
 @pytest.mark.slow
 @pytest.mark.blender
-def test_two_local_workers_render_the_serial_dataset_byte_for_byte(serial, tmp_path, capsys):
-    path = generate_dataset("small", SMALL, root=tmp_path, workers=2, block=3, show_progress=False)
-    assert _files(path) == serial  # the PNGs, journals, recordings, top view, manifest
-    out = capsys.readouterr().out
-    assert "local cluster of 2 worker" in out and "dashboard http" in out
-
-
-@pytest.mark.slow
-@pytest.mark.blender
 def test_workers_that_send_the_images_back_give_the_same_bytes(serial, cluster, tmp_path):
     path = generate_dataset("small", SMALL, root=tmp_path, scheduler=cluster.scheduler_address, block=4,
                             shared_fs=False, show_progress=False)
@@ -243,7 +234,9 @@ def test_only_a_lost_scheduler_is_reported_as_lost():
 @pytest.mark.slow
 @pytest.mark.blender
 def test_every_dataset_of_a_profile_on_a_local_cluster_from_the_command_line(serial, tmp_path):
-    """`--all --workers 2`: the profile's main dataset and its other worlds, each as a serial render makes it."""
+    """`--all --workers 2`: two local workers render the profile's main dataset and its other world,
+    each byte for byte as a serial render makes it (the PNGs, journals, recordings, top view,
+    manifest), on one cluster. (The tests above give the cluster other block sizes.)"""
     (tmp_path / "params").mkdir()
     small = ", ".join(f"{k}: {v}" for k, v in SMALL.to_dict().items() if k in ("seed", "n_conditions", "n_poses",
                                                                                 "resolution", "spp"))
