@@ -293,3 +293,36 @@ def test_an_underdetermined_fit_is_kept_as_a_fact_not_a_warning(world, tmp_path,
     text = underdetermined_summary({"x": a, "y": b})
     assert text.startswith("2 of 2 runs trained an underdetermined SFA step") and "n = 1" in text
     assert underdetermined_summary([]) == ""
+
+
+def test_inputs_are_made_per_recording_when_a_run_first_needs_them(world, monkeypatch):
+    """A run makes the features of its own recordings only, once per process; a dataset that
+    differs in one recording shares the others' features and has that recording's made anew."""
+    import sfaloc.localization.experiment as ex
+
+    monkeypatch.setattr(ex, "_FEATURES", {})
+    made, make = [], ex.panorama_inputs
+
+    def counted(panoramas, kind, params):
+        made.append(next(r for r, rec in enumerate(world.recordings) if rec.panoramas is panoramas))
+        return make(panoramas, kind, params)
+
+    monkeypatch.setattr(ex, "panorama_inputs", counted)
+    params = ModelParams(linear_dim=6, n_rows=4)
+    feats = ex.model_inputs(world, "fourier", params)
+    assert made == [] and len(feats) == len(world.recordings)  # nothing made before it is asked for
+    run_method("fourier-position", world, (0, 1), 2, params=params, use_cache=False)
+    assert made == [0, 1, 2]  # the training recordings and the test recording, not the fourth
+    run_method("fourier-concatenated", world, (1, 0), 2, params=params, use_cache=False)
+    assert made == [0, 1, 2]  # made once, for every later run
+    np.testing.assert_array_equal(feats[-1], make(world.recordings[3].panoramas, "fourier", params))
+    assert not feats[0].flags.writeable and all(f is g for f, g in zip(feats[1:3], (feats[1], feats[2])))
+
+    noise = np.random.default_rng(0).integers(0, 256, world.recordings[2].panoramas.shape, dtype=np.uint8)
+    monkeypatch.setattr(ex, "panorama_inputs", make)
+    other = ex.model_inputs(with_test_images(world, 2, noise), "fourier", params)
+    assert other[0] is feats[0] and other[3] is feats[3]  # the recordings both datasets share
+    np.testing.assert_array_equal(other[2], make(noise, "fourier", params))
+    assert not np.array_equal(other[2], feats[2])
+    with pytest.raises(ValueError, match="unknown input kind 'colour'"):
+        ex.model_inputs(world, "colour", params)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextvars
 import hashlib
+from collections.abc import Sequence
 import json
 import time
 from contextlib import contextmanager
@@ -267,8 +268,15 @@ def dataset_checksum(ds) -> str:
     return hashlib.sha256(json.dumps(ds.manifest["checksums"], sort_keys=True).encode()).hexdigest()
 
 
-_FEATURES: dict = {}  # (dataset name, checksum, kind, its parameters) -> per-recording features
+_FEATURES: dict = {}  # (dataset name, kind, its parameters) -> {recording's identity: its features}
 _FEATURES_KEPT = 8  # a map's selection tries up to three descriptors' features on one dataset
+
+
+def recording_checksum(ds, r: int) -> str:
+    """A short identity of recording ``r`` of a loaded dataset, all its inputs are made of: its
+    file's checksum in the manifest (where the manifest names no such file, the dataset's
+    checksum and ``r``)."""
+    return ds.manifest["checksums"].get(f"recording-{r:02d}.npz") or f"{dataset_checksum(ds)}:{r}"
 
 
 def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np.ndarray:
@@ -280,6 +288,7 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
     (:mod:`sfaloc.localization.probe`) alike."""
     from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
 
+    _check_kind(kind)
     p = normalise_row_brightness(panoramas) if params.normalise else panoramas
     if kind == "fourier":
         return fourier_features(p, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
@@ -287,31 +296,60 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
         from sfaloc.localization.hog import hog_features
 
         return hog_features(p, n_bands=params.hog_bands)
-    if kind == "raw":
-        return p
-    raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
+    return p  # raw
 
 
-def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
-    """Per-recording model inputs of ``kind`` (``"fourier"``, ``"hog"`` or ``"raw"``: :func:`panorama_inputs`).
+def _check_kind(kind: str) -> None:
+    if kind not in INPUTS:
+        raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
 
-    The features of a dataset are computed once per process and shared (read-only) by every run
-    on it: notebook 06 makes hundreds of runs on the same ten recordings, and computing their
-    features was most of each fast run's time.
+
+class RecordingInputs(Sequence):
+    """The model inputs of a dataset's recordings (read-only arrays, one per recording, indexed
+    like ``ds.recordings``): each made by :func:`panorama_inputs` the first time it is asked for
+    and kept in ``kept`` (recording's identity -> features) for every later run."""
+
+    def __init__(self, ds, kind: str, params: ModelParams, kept: dict):
+        self._ds, self._kind, self._params, self._kept = ds, kind, params, kept
+
+    def __len__(self) -> int:
+        return len(self._ds.recordings)
+
+    def __getitem__(self, r):
+        if isinstance(r, slice):
+            return [self[i] for i in range(len(self))[r]]
+        r = range(len(self))[r]  # a negative index counts from the end; IndexError past it
+        key = recording_checksum(self._ds, r)
+        feats = self._kept.get(key)
+        if feats is None:
+            feats = panorama_inputs(self._ds.recordings[r].panoramas, self._kind, self._params)
+            feats.flags.writeable = False
+            self._kept[key] = feats
+        return feats
+
+
+def model_inputs(ds, kind: str, params: ModelParams) -> Sequence:
+    """Per-recording model inputs of ``kind`` (``"fourier"``, ``"hog"`` or ``"raw"``:
+    :func:`panorama_inputs`), one ``(N_r, d)`` array per recording in recording order (raw:
+    the ``(N_r, 60, 600)`` panoramas).
+
+    The features of a recording are computed once per process, when a run first needs them, and
+    shared (read-only) by every run on it: notebook 06 makes hundreds of runs on the same ten
+    recordings, and computing their features was most of each fast run's time. A run computes
+    the features of its own recordings only (a validation fold's, not the test recording's),
+    and a dataset that differs from another in one recording shares the others' features.
     """
     if kind == "raw":
         return [panorama_inputs(r.panoramas, kind, params) for r in ds.recordings]
     own = (params.n_rows, params.n_coeffs) if kind == "fourier" else (params.hog_bands,)
-    key = (ds.name, dataset_checksum(ds), kind, own, params.normalise)
-    feats = _FEATURES.get(key)
-    if feats is None:
-        feats = [panorama_inputs(r.panoramas, kind, params) for r in ds.recordings]
-        for f in feats:
-            f.flags.writeable = False
+    key = (ds.name, kind, own, params.normalise)
+    kept = _FEATURES.get(key)
+    if kept is None:
+        _check_kind(kind)  # at once, not when the first recording is asked for
         while len(_FEATURES) >= _FEATURES_KEPT:
             _FEATURES.pop(next(iter(_FEATURES)))
-        _FEATURES[key] = feats
-    return feats
+        kept = _FEATURES[key] = {}
+    return RecordingInputs(ds, kind, params, kept)
 
 
 def make_model(kind: str, params: ModelParams, seed: int = 0):
