@@ -309,14 +309,14 @@ def test_inputs_are_made_per_recording_when_a_run_first_needs_them(world, monkey
 
     monkeypatch.setattr(ex, "panorama_inputs", counted)
     params = ModelParams(linear_dim=6, n_rows=4)
-    feats = ex.model_inputs(world, "fourier", params)
-    assert made == [] and len(feats) == len(world.recordings)  # nothing made before it is asked for
     run_method("fourier-position", world, (0, 1), 2, params=params, use_cache=False)
     assert made == [0, 1, 2]  # the training recordings and the test recording, not the fourth
     run_method("fourier-concatenated", world, (1, 0), 2, params=params, use_cache=False)
     assert made == [0, 1, 2]  # made once, for every later run
-    np.testing.assert_array_equal(feats[-1], make(world.recordings[3].panoramas, "fourier", params))
-    assert not feats[0].flags.writeable and all(f is g for f, g in zip(feats[1:3], (feats[1], feats[2])))
+    feats = ex.model_inputs(world, "fourier", params)  # every recording, in order
+    assert made == [0, 1, 2, 3] and len(feats) == len(world.recordings)
+    assert feats[0] is ex.recording_inputs(world, 0, "fourier", params) and not feats[0].flags.writeable
+    np.testing.assert_array_equal(feats[3], make(world.recordings[3].panoramas, "fourier", params))
 
     noise = np.random.default_rng(0).integers(0, 256, world.recordings[2].panoramas.shape, dtype=np.uint8)
     monkeypatch.setattr(ex, "panorama_inputs", make)

@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from sfaloc.localization.experiment import ModelParams, model_inputs, run_method
+from sfaloc.localization.experiment import ModelParams, recording_inputs, run_method
 from sfaloc.localization.readout import make_readout
 
 __all__ = ["localization_cost", "time_per_frame"]
@@ -69,11 +69,10 @@ def localization_cost(ds, ns, readouts=("linear", "rbf", "codebook", "knn"), par
         raise ValueError(f"ns must be numbers of training recordings in 1..{n_rec - 1}, got {ns}")
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
-    feats = model_inputs(ds, "fourier", params)
     rows = []
     for n in ns:
         train, test = tuple(range(n)), n
-        test_x = feats[test][:frames]
+        test_x = recording_inputs(ds, test, "fourier", params)[:frames]
         for name in readouts:
             res = run_method("fourier-position", ds, train, test, params=replace(params, readout=name), seed=seed,
                              profile=profile)

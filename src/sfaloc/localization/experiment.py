@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextvars
 import hashlib
-from collections.abc import Sequence
 import json
 import time
 from contextlib import contextmanager
@@ -288,7 +287,6 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
     (:mod:`sfaloc.localization.probe`) alike."""
     from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
 
-    _check_kind(kind)
     p = normalise_row_brightness(panoramas) if params.normalise else panoramas
     if kind == "fourier":
         return fourier_features(p, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
@@ -296,60 +294,44 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
         from sfaloc.localization.hog import hog_features
 
         return hog_features(p, n_bands=params.hog_bands)
-    return p  # raw
-
-
-def _check_kind(kind: str) -> None:
-    if kind not in INPUTS:
-        raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
-
-
-class RecordingInputs(Sequence):
-    """The model inputs of a dataset's recordings (read-only arrays, one per recording, indexed
-    like ``ds.recordings``): each made by :func:`panorama_inputs` the first time it is asked for
-    and kept in ``kept`` (recording's identity -> features) for every later run."""
-
-    def __init__(self, ds, kind: str, params: ModelParams, kept: dict):
-        self._ds, self._kind, self._params, self._kept = ds, kind, params, kept
-
-    def __len__(self) -> int:
-        return len(self._ds.recordings)
-
-    def __getitem__(self, r):
-        if isinstance(r, slice):
-            return [self[i] for i in range(len(self))[r]]
-        r = range(len(self))[r]  # a negative index counts from the end; IndexError past it
-        key = recording_checksum(self._ds, r)
-        feats = self._kept.get(key)
-        if feats is None:
-            feats = panorama_inputs(self._ds.recordings[r].panoramas, self._kind, self._params)
-            feats.flags.writeable = False
-            self._kept[key] = feats
-        return feats
-
-
-def model_inputs(ds, kind: str, params: ModelParams) -> Sequence:
-    """Per-recording model inputs of ``kind`` (``"fourier"``, ``"hog"`` or ``"raw"``:
-    :func:`panorama_inputs`), one ``(N_r, d)`` array per recording in recording order (raw:
-    the ``(N_r, 60, 600)`` panoramas).
-
-    The features of a recording are computed once per process, when a run first needs them, and
-    shared (read-only) by every run on it: notebook 06 makes hundreds of runs on the same ten
-    recordings, and computing their features was most of each fast run's time. A run computes
-    the features of its own recordings only (a validation fold's, not the test recording's),
-    and a dataset that differs from another in one recording shares the others' features.
-    """
     if kind == "raw":
-        return [panorama_inputs(r.panoramas, kind, params) for r in ds.recordings]
+        return p
+    raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
+
+
+def recording_inputs(ds, r: int, kind: str, params: ModelParams) -> np.ndarray:
+    """The model inputs of kind ``kind`` (``"fourier"``, ``"hog"`` or ``"raw"``:
+    :func:`panorama_inputs`) of recording ``r`` of ``ds``: ``(N_r, d)`` (raw: its ``(N_r, 60,
+    600)`` panoramas).
+
+    Features are computed once per process and recording, when a run first needs them, and
+    shared (read-only) by every run on it: notebook 06 makes hundreds of runs on the same ten
+    recordings, and computing their features was most of each fast run's time. So a run makes
+    the features of its own recordings only (a validation fold's, not the test recording's), and
+    a dataset that differs from another in one recording shares the others' features.
+    """
+    panoramas = ds.recordings[r].panoramas
+    if kind == "raw":
+        return panorama_inputs(panoramas, kind, params)
     own = (params.n_rows, params.n_coeffs) if kind == "fourier" else (params.hog_bands,)
     key = (ds.name, kind, own, params.normalise)
     kept = _FEATURES.get(key)
     if kept is None:
-        _check_kind(kind)  # at once, not when the first recording is asked for
         while len(_FEATURES) >= _FEATURES_KEPT:
             _FEATURES.pop(next(iter(_FEATURES)))
         kept = _FEATURES[key] = {}
-    return RecordingInputs(ds, kind, params, kept)
+    one = recording_checksum(ds, r)
+    feats = kept.get(one)
+    if feats is None:
+        feats = kept[one] = panorama_inputs(panoramas, kind, params)
+        feats.flags.writeable = False
+    return feats
+
+
+def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:
+    """Per-recording model inputs of ``kind``, in recording order: :func:`recording_inputs` of
+    every recording of ``ds``."""
+    return [recording_inputs(ds, r, kind, params) for r in range(len(ds.recordings))]
 
 
 def make_model(kind: str, params: ModelParams, seed: int = 0):
@@ -452,7 +434,7 @@ def _split_data(method: str, ds, train: tuple, test: int, params: ModelParams, s
     recording's inputs and true positions."""
     from sfaloc.localization.reorder import build_sequence, gather
 
-    feats = model_inputs(ds, method_of(method).inputs, params)
+    feats = {r: recording_inputs(ds, r, method_of(method).inputs, params) for r in (*train, test)}
     tr = slice(0, None, 2) if params.interleave else slice(None)  # see ModelParams.interleave
     te = slice(1, None, 2) if params.interleave else slice(None)
     odo = [ds.odometry(r, params.odometry_level)[tr, :2] for r in train]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfaloc.localization.experiment import ModelParams, RunResult, model_inputs, panorama_inputs
+from sfaloc.localization.experiment import ModelParams, RunResult, panorama_inputs, recording_inputs
 from sfaloc.localization.methods import method_of
 from sfaloc.localization.readout import bounded_answers
 
@@ -25,8 +25,7 @@ def training_map(ds, train, params: ModelParams, kind: str = "fourier"):
     :class:`~sfaloc.localization.baselines.NearestNeighbourLocalizer`."""
     from sfaloc.localization.baselines import NearestNeighbourLocalizer
 
-    feats = model_inputs(ds, kind, params)
-    train_x = np.concatenate([feats[r] for r in train])
+    train_x = np.concatenate([recording_inputs(ds, r, kind, params) for r in train])
     train_xy = np.concatenate([ds.recordings[r].poses[:, :2] for r in train])
     return NearestNeighbourLocalizer(k=params.nn_k).fit(train_x, train_xy), train_x
 
