@@ -272,9 +272,9 @@ _FEATURES_KEPT = 8  # a map's selection tries up to three descriptors' features 
 
 
 def recording_checksum(ds, r: int) -> str:
-    """A short identity of recording ``r`` of a loaded dataset, all its inputs are made of: its
-    file's checksum in the manifest (where the manifest names no such file, the dataset's
-    checksum and ``r``)."""
+    """A short identity of recording ``r`` of a loaded dataset, of what its model inputs are made
+    from: its file's checksum in the manifest (where the manifest names no such file, the
+    dataset's checksum and ``r``)."""
     return ds.manifest["checksums"].get(f"recording-{r:02d}.npz") or f"{dataset_checksum(ds)}:{r}"
 
 
