@@ -123,6 +123,12 @@ build/$(1)/dataset.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
 	$(VPY) -m sfaloc.artefact.steps --profile $(1) --step dataset -- $(VPY) -m sfaloc.world.dataset --profile $(1) $(DATASET_ARGS)
 	@touch $$@
 
+# One of the profile's other worlds (its datasets: section), by name, rendered the same way. The
+# notebooks that read one render it themselves where it is missing; `make test` asks for one here.
+build/$(1)/dataset-%.stamp: params/$(1).yaml $(GEN_SRC) $(VENV_STAMP)
+	$(VPY) -m sfaloc.world.dataset --profile $(1) --dataset $$* $(DATASET_ARGS)
+	@touch $$@
+
 # Every numbered notebook, executed with the profile's parameters (temp file + rename).
 build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) build/$(1)/dataset.stamp
 	@$(VPY) -m sfaloc.artefact.runbook $$< --profile $(1) --out $$@
@@ -233,10 +239,7 @@ XDIST = -n $(TEST_JOBS) --dist worksteal
 # The unit tests train and test on the quick profile's world and year (tests/conftest.py): rendered
 # here first, into data/ as the notebooks render them, the tests copy them from there instead of
 # rendering worlds of their own, and the notebooks (08's seeds aside) find every world they read.
-build/quick/year.stamp: params/quick.yaml $(GEN_SRC) $(VENV_STAMP)
-	$(VPY) -m sfaloc.world.dataset --profile quick --dataset quick-year $(DATASET_ARGS)
-	@touch $@
-test: $(VENV_STAMP) build/quick/dataset.stamp build/quick/year.stamp  ## unit tests, then the notebooks and their student copies on their quick defaults
+test: $(VENV_STAMP) build/quick/dataset.stamp build/quick/dataset-quick-year.stamp  ## unit tests, then the notebooks and their student copies on their quick defaults
 	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider $(XDIST)
 	$(MAKE) --no-print-directory test-notebooks
 
