@@ -27,31 +27,21 @@ def rng(request) -> np.random.Generator:
 # (into data/, before the unit tests: see the Makefile) and the unit tests read that render instead
 # of rendering worlds of their own; run alone, pytest renders them into its temporary folder. The
 # tests of the store render their own.
-SESSION_WORLD_NAME = "quick"
-SESSION_YEAR_NAME = "quick-year"
 
 
-def _profile_spec(name: str) -> dict:
-    from sfaloc.world.dataset.spec import profile_spec
-
-    shown, spec = profile_spec("quick", None if name == SESSION_WORLD_NAME else name)
-    assert shown == name, (shown, name)
-    return spec.to_dict()
-
-
-def _rendered_once(tmp_path_factory, name: str, spec: dict):
-    """The dataset ``name`` of ``spec``, made once per test run: with several pytest-xdist workers
-    (`make test`'s TEST_JOBS) the first to ask makes it in the run's shared temporary folder while
-    the others wait on a lock, then all read the same files (the dataset store's own checks see a
-    complete dataset and render nothing). Made means copied from ``data/<name>`` where that holds
-    this very dataset, complete (the same spec, plan and renderer version: the same bytes as a
-    render here), and rendered otherwise. The copy keeps ``data/`` out of the tests' reach: tests
-    write beside the session's worlds (caches, extra views)."""
+def _rendered_once(tmp_path_factory, name: str, spec):
+    """The dataset ``name`` of ``spec`` (a DatasetSpec), made once per test run: with several
+    pytest-xdist workers (`make test`'s TEST_JOBS) the first to ask makes it in the run's shared
+    temporary folder while the others wait on a lock, then all read the same files (the dataset
+    store's own checks see a complete dataset and render nothing). Made means copied from
+    ``data/<name>`` where that holds this very dataset, complete (the same spec, plan and renderer
+    version: the same bytes as a render here), and rendered otherwise. The copy keeps ``data/``
+    out of the tests' reach: tests write beside the session's worlds (caches, extra views)."""
     import fcntl
     import shutil
 
     from sfaloc import paths
-    from sfaloc.world.dataset import DatasetSpec, generate_dataset, load_dataset
+    from sfaloc.world.dataset import generate_dataset, load_dataset
     from sfaloc.world.dataset.generate import holds
 
     if os.environ.get("PYTEST_XDIST_WORKER") is None:
@@ -59,7 +49,6 @@ def _rendered_once(tmp_path_factory, name: str, spec: dict):
     else:  # every worker's base folder lies in the run's one folder
         root = tmp_path_factory.getbasetemp().parent / f"shared-{name}"
         root.mkdir(exist_ok=True)
-    spec = DatasetSpec(**spec)
     with open(root.parent / f"{root.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         made, there = root / name, paths.DATA / name
@@ -73,14 +62,18 @@ def _rendered_once(tmp_path_factory, name: str, spec: dict):
 @pytest.fixture(scope="session")
 def world(tmp_path_factory):
     """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`): the quick world."""
-    return _rendered_once(tmp_path_factory, SESSION_WORLD_NAME, _profile_spec(SESSION_WORLD_NAME))
+    from sfaloc.world.dataset.spec import profile_spec
+
+    return _rendered_once(tmp_path_factory, *profile_spec("quick"))
 
 
 @pytest.fixture(scope="session")
 def year_world(tmp_path_factory):
     """The session's year of visits (:class:`sfaloc.world.dataset.Dataset`): the quick year, each
     visit its own path along the loop (lateral deviation 0.3 m) with drifting wheel odometry."""
-    return _rendered_once(tmp_path_factory, SESSION_YEAR_NAME, _profile_spec(SESSION_YEAR_NAME))
+    from sfaloc.world.dataset.spec import profile_spec
+
+    return _rendered_once(tmp_path_factory, *profile_spec("quick", "quick-year"))
 
 
 # The small world that a render on a Dask cluster, and a render resumed after a signal, must equal
@@ -94,7 +87,9 @@ SESSION_SMALL = dict(seed=3, n_conditions=3, n_poses=12, resolution=96, spp=1)
 def small_world(tmp_path_factory):
     """The session's small dataset ``small`` (:class:`sfaloc.world.dataset.Dataset`); its folder is
     shared by the tests: read it, or copy it to change it."""
-    return _rendered_once(tmp_path_factory, "small", SESSION_SMALL)
+    from sfaloc.world.dataset import DatasetSpec
+
+    return _rendered_once(tmp_path_factory, "small", DatasetSpec(**SESSION_SMALL))
 
 
 # Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).
