@@ -26,6 +26,28 @@ def test_figures_are_byte_identical_across_saves(out):
     assert a == b and a[0][:8] == b"\x89PNG\r\n\x1a\n" and a[1][:4] == b"%PDF"
 
 
+def test_a_notebook_shows_the_saved_png_once_at_the_inline_size(out, monkeypatch):
+    """Under matplotlib's inline backend the cell shows the file just saved (not a third drawing of
+    the figure), as wide as the inline backend would show the figure, and the figure is closed so
+    that the backend does not show it again; under any other backend nothing is shown."""
+    import matplotlib
+    import IPython.display
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", lambda obj: shown.append(obj))
+    fig = _fig()
+    png, _ = plotting.save_figure(fig, "fig-x", "quick")  # this test process: no inline backend
+    assert shown == [] and plt.fignum_exists(fig.number)
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "module://matplotlib_inline.backend_inline")
+    fig = _fig()
+    png, _ = plotting.save_figure(fig, "fig-y", "quick")
+    assert len(shown) == 1 and shown[0].data == png.read_bytes()
+    saved_width = int.from_bytes(png.read_bytes()[16:20], "big")  # at savefig.dpi, 150
+    assert shown[0].width == round(saved_width * 100 / 150)  # the inline backend's figure.dpi, 100
+    assert not plt.fignum_exists(fig.number)
+
+
 def test_table_csv_and_markdown_agree(out):
     rows = [{"n": 1, "err": 1.23456}, {"n": 2, "err": 0.5}]
     csv, md = plotting.save_table(rows, "table-x", "quick", floatfmt="{:.2f}")

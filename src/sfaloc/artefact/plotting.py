@@ -10,8 +10,9 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 # No backend is forced here: in a notebook kernel matplotlib's inline backend shows every figure
-# under its cell (JupyterLab, papermill's executed copies, the report); elsewhere (tests, scripts
-# without a display) matplotlib falls back to a non-interactive backend by itself.
+# under its cell (JupyterLab, papermill's executed copies, the report; a saved one as its PNG,
+# save_figure); elsewhere (tests, scripts without a display) matplotlib falls back to a
+# non-interactive backend by itself.
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -221,7 +222,8 @@ def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
     """Save ``fig`` as ``<name>.png`` and ``<name>.pdf`` in the profile's figures folder.
 
     ``name`` should say what the figure shows and start with the notebook number, e.g.
-    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths. What a
+    ``fig-06-error-vs-conditions``. Files are written atomically. Returns both paths. In a
+    notebook the saved PNG is what the cell shows (:func:`_show_saved`). What a
     reader would miss in it (:func:`figure_problems`) is kept in the notebook's provenance file
     (``figure_problems``: empty when nothing), which the reader checks read (``tests/executed``).
     """
@@ -240,7 +242,30 @@ def save_figure(fig: "plt.Figure", name: str, profile: str) -> list[Path]:
         if problems:
             kept[name] = problems
     _record(paths, profile)
+    _show_saved(fig, paths[0])
     return paths
+
+
+def _show_saved(fig: "plt.Figure", png: Path) -> None:
+    """In a notebook (matplotlib's inline backend), show the PNG just saved under the cell, at the
+    size the inline backend gives a figure, and close ``fig``.
+
+    The inline backend would otherwise draw the figure once more at the end of the cell (with its
+    own pass for the tight box), a third of what saving it costs; and the reader sees the file
+    that ``figures/`` holds, at ``savefig.dpi`` rather than ``figure.dpi``. Elsewhere (scripts,
+    tests, another backend) nothing is shown and ``fig`` stays open."""
+    import matplotlib
+
+    if "inline" not in matplotlib.get_backend():
+        return
+    from IPython.display import Image, display
+
+    data = png.read_bytes()
+    width_px = int.from_bytes(data[16:20], "big")  # the PNG header (IHDR): width, then height
+    saved_dpi = plt.rcParams["savefig.dpi"]
+    scale = 1.0 if saved_dpi == "figure" else fig.dpi / float(saved_dpi)
+    display(Image(data=data, format="png", width=max(1, round(width_px * scale))))
+    plt.close(fig)
 
 
 def save_json(obj: dict, name: str, profile: str) -> Path:
