@@ -1,6 +1,7 @@
 """Cache keys: what a result depends on. The code identity ignores comments and docstrings and
 sees any change of code; the digest is canonical JSON."""
 import functools
+import json
 
 import pytest
 
@@ -57,6 +58,40 @@ def test_the_import_closure_follows_imports_inside_functions_and_packages():
         assert m in closure
     model = cache.import_closure(*experiment._MODEL_ENTRIES)
     assert "sfaloc.localization.readout" not in model and "sfaloc.localization.selection" not in model
+
+
+def test_a_parse_is_kept_between_processes_by_the_files_bytes(tmp_path, monkeypatch):
+    """What a module's parse gives (its identity, its imports) is read back from build/code-facts/ by
+    a later process without parsing again; an entry that cannot be read is parsed again and
+    replaced, an edit is a new entry, and a folder that cannot be written still gives the answer."""
+    from sfaloc import paths
+
+    monkeypatch.setattr(paths, "BUILD", tmp_path / "build")
+    source = b'import os\nfrom sfaloc.sfa import linear\n\ndef f(x):\n    """Doc."""\n    return x\n'
+    cache._parsed.cache_clear()
+    first = cache._tree_identity(source), cache._imports(source)
+    assert first[1] == ("os", "sfaloc.sfa", "sfaloc.sfa.linear")
+    (entry,) = (tmp_path / "build" / "code-facts").iterdir()
+
+    cache._parsed.cache_clear()  # as a new process finds it
+    with monkeypatch.context() as m:
+        m.setattr(cache.ast, "parse", lambda *a, **k: pytest.fail("parsed again"))
+        assert (cache._tree_identity(source), cache._imports(source)) == first
+
+    for damage in ("", '{"tree": 5, "imports": []}', "{not json"):
+        entry.write_text(damage)
+        cache._parsed.cache_clear()
+        assert (cache._tree_identity(source), cache._imports(source)) == first
+        assert json.loads(entry.read_text()) == {"tree": first[0], "imports": list(first[1])}
+
+    edited = source.replace(b"return x", b"return x + 1")
+    assert cache._tree_identity(edited) != first[0] and len(list(entry.parent.iterdir())) == 2
+
+    (tmp_path / "a-file").write_text("")
+    monkeypatch.setattr(paths, "BUILD", tmp_path / "a-file")  # no folder can be made there
+    cache._parsed.cache_clear()
+    assert cache._tree_identity(source) == first[0]
+    cache._parsed.cache_clear()
 
 
 def test_an_edit_to_any_module_a_result_imports_changes_its_key(monkeypatch):

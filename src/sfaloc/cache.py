@@ -65,12 +65,52 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+#: Version of what :func:`_parsed` keeps of a parse; a new one leaves the old entries unread.
+_PARSED_FORMAT = 1
+
+
 @lru_cache(maxsize=None)
+def _parsed(source: bytes) -> tuple[str, tuple[str, ...]]:
+    """``(tree identity, imported names)`` of a module's bytes: :func:`_tree_identity` and
+    :func:`_imports` from one parse.
+
+    Parsing is most of what a code identity costs (~2 s for a method's closure in a fresh notebook
+    kernel), and both facts follow from the bytes and the Python version alone, so they are kept
+    in this process and, between processes, in ``build/code-facts/`` under the SHA-256 of both:
+    a file edited while a kernel is open is seen at its next call. An entry that cannot be read
+    is parsed again and rewritten; a folder that cannot be written keeps nothing."""
+    from sfaloc import atomic, paths
+
+    key = hashlib.sha256(f"{_PARSED_FORMAT}\0{sys.version}\0".encode() + source).hexdigest()
+    path = paths.BUILD / "code-facts" / f"{key}.json"
+    try:
+        kept = json.loads(path.read_text())
+        ident, names = kept["tree"], kept["imports"]
+        if isinstance(ident, str) and len(ident) == 64 and isinstance(names, list) \
+                and all(isinstance(n, str) for n in names):
+            return ident, tuple(names)
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    tree = ast.parse(source)
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+            names.update(f"{node.module}.{a.name}" for a in node.names)
+    tree = _strip_docstrings(tree)  # after the walk above: it edits the tree in place
+    ident = hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+    try:
+        atomic.write_json(path, {"tree": ident, "imports": sorted(names)})
+    except OSError:
+        pass
+    return ident, tuple(sorted(names))
+
+
 def _tree_identity(source: bytes) -> str:
-    # Cached by the file's bytes: parsing is the slow part, and a file edited while a long run
-    # (a notebook kernel) is open is seen at its next call.
-    tree = _strip_docstrings(ast.parse(source))
-    return hashlib.sha256(ast.dump(tree, include_attributes=False).encode()).hexdigest()
+    """SHA-256 of a module's syntax tree without its docstrings, from its bytes (:func:`_parsed`)."""
+    return _parsed(source)[0]
 
 
 @lru_cache(maxsize=None)
@@ -101,18 +141,10 @@ def _module_file(name: str) -> Path | None:
     return Path(spec.origin) if spec is not None and spec.origin and spec.origin.endswith(".py") else None
 
 
-@lru_cache(maxsize=None)
-def _imports(path: Path, source: bytes) -> tuple[str, ...]:
-    """The absolute module names a file imports, anywhere in it (also inside functions), and for
-    ``from a import b`` both ``a`` and ``a.b`` (which may be a submodule)."""
-    names = set()
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
-            names.add(node.module)
-            names.update(f"{node.module}.{a.name}" for a in node.names)
-    return tuple(sorted(names))
+def _imports(source: bytes) -> tuple[str, ...]:
+    """The absolute module names a module's bytes import, anywhere in it (also inside functions),
+    and for ``from a import b`` both ``a`` and ``a.b`` (which may be a submodule) (:func:`_parsed`)."""
+    return _parsed(source)[1]
 
 
 def _closure_sources(modules: tuple[str, ...], package: str) -> dict[str, tuple[Path, bytes]]:
@@ -135,7 +167,7 @@ def _closure_sources(modules: tuple[str, ...], package: str) -> dict[str, tuple[
         seen[name] = (path, source)
         parts = name.split(".")
         todo += [".".join(parts[:i]) for i in range(1, len(parts))]  # importing a.b.c runs a and a.b
-        todo += _imports(path, source)
+        todo += _imports(source)
     return seen
 
 
@@ -151,8 +183,8 @@ def closure_identity(*modules: str) -> str:
     counts with its ``__init__`` only: its other modules count where they are imported).
 
     Every call finds and reads the files again, once each (an edit made while a kernel is open is
-    seen at its next call); kept between calls are only a file's parse, by its bytes, and where a
-    file lies inside the package, by its path."""
+    seen at its next call); kept between calls are only what a file's parse gives, by its bytes
+    (:func:`_parsed`, also between processes), and where a file lies inside the package, by its path."""
     h = hashlib.sha256()
     for name, (path, source) in sorted(_closure_sources(modules, "sfaloc").items()):
         h.update(_package_name(path).encode() + b"\0" + _tree_identity(source).encode())
