@@ -295,6 +295,28 @@ def test_an_underdetermined_fit_is_kept_as_a_fact_not_a_warning(world, tmp_path,
     assert underdetermined_summary([]) == ""
 
 
+def test_the_gradient_histograms_of_every_band_count_are_made_in_one_pass(world, monkeypatch):
+    """The map's selection tries the descriptor at every band count of hog.BAND_CHOICES: asking
+    for one makes all of them from one pass over the recording's gradients, each the same bits
+    as made alone, and the other band counts are then made no more."""
+    import sfaloc.localization.experiment as ex
+    import sfaloc.localization.hog as hog
+
+    monkeypatch.setattr(ex, "_FEATURES", {})
+    passes, real = [], hog.hog_features_by_bands
+    monkeypatch.setattr(hog, "hog_features_by_bands", lambda p, bands: passes.append(bands) or real(p, bands))
+    params = ModelParams(normalise=True, hog_bands=6)
+    first = ex.recording_inputs(world, 1, "hog", params)
+    assert passes == [(6, 15, 30)]
+    for b in hog.BAND_CHOICES:
+        f = ex.recording_inputs(world, 1, "hog", replace(params, hog_bands=b))
+        assert not f.flags.writeable
+        assert f.tobytes() == ex.panorama_inputs(world.recordings[1].panoramas, "hog", replace(params, hog_bands=b)).tobytes()
+    assert ex.recording_inputs(world, 1, "hog", params) is first and len(passes) == 1 + len(hog.BAND_CHOICES)
+    ex.recording_inputs(world, 1, "hog", replace(params, hog_bands=12))  # another count: its own pass, with the choices
+    assert passes[-1] == (12, 15, 6, 30)
+
+
 def test_inputs_are_made_per_recording_when_a_run_first_needs_them(world, monkeypatch):
     """A run makes the features of its own recordings only, once per process; a dataset that
     differs in one recording shares the others' features and has that recording's made anew."""

@@ -95,3 +95,23 @@ def test_a_panorama_of_one_or_two_rows(rng):
                                rtol=1e-12)
     two = rng.integers(0, 256, (4, 2, 50)).astype(np.uint8)
     assert hog_features(two, n_bands=2).shape == (4, 2 * N_BINS)
+
+
+def test_several_band_counts_from_one_pass_are_each_one_the_same_bits(rng, monkeypatch):
+    """hog_features_by_bands gives every band count's descriptor exactly as hog_features does,
+    from one computation of the gradients per block (more than one block here)."""
+    import sfaloc.localization.hog as hog
+
+    p = rng.integers(0, 256, (300, 60, 48)).astype(np.uint8)
+    alone = {b: hog_features(p, n_bands=b) for b in (15, 6, 30, 1)}
+    passes = []
+    real = hog._votes
+    monkeypatch.setattr(hog, "_votes", lambda block, n_bins: passes.append(len(block)) or real(block, n_bins))
+    together = hog.hog_features_by_bands(p, (15, 6, 30, 1))
+    assert passes == [256, 44]  # once per block, not once per band count
+    assert list(together) == [15, 6, 30, 1]
+    for b, f in alone.items():
+        assert together[b].tobytes() == f.tobytes()
+    for bad, match in (((), "at least one"), ((15, 0), "n_bands"), ((61,), "n_bands")):
+        with pytest.raises(ValueError, match=match):
+            hog.hog_features_by_bands(p, bad)

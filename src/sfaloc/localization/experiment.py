@@ -287,16 +287,25 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
     (:mod:`sfaloc.localization.probe`) alike."""
     from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
 
+    if kind == "hog":
+        return hog_inputs(panoramas, params, (params.hog_bands,))[params.hog_bands]
     p = normalise_row_brightness(panoramas) if params.normalise else panoramas
     if kind == "fourier":
         return fourier_features(p, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
-    if kind == "hog":
-        from sfaloc.localization.hog import hog_features
-
-        return hog_features(p, n_bands=params.hog_bands)
     if kind == "raw":
         return p
     raise ValueError(f"unknown input kind {kind!r}; kinds: {', '.join(INPUTS)}")
+
+
+def hog_inputs(panoramas: np.ndarray, params: ModelParams, bands: tuple) -> dict:
+    """:func:`panorama_inputs` of kind ``"hog"`` for each band count of ``bands`` (``params``'
+    ``hog_bands`` aside): ``{bands: (N, bands * N_BINS)}``, from one pass over the gradients
+    (:func:`sfaloc.localization.hog.hog_features_by_bands`)."""
+    from sfaloc.localization.fourier import normalise_row_brightness
+    from sfaloc.localization.hog import hog_features_by_bands
+
+    p = normalise_row_brightness(panoramas) if params.normalise else panoramas
+    return hog_features_by_bands(p, bands)
 
 
 def recording_inputs(ds, r: int, kind: str, params: ModelParams) -> np.ndarray:
@@ -314,18 +323,35 @@ def recording_inputs(ds, r: int, kind: str, params: ModelParams) -> np.ndarray:
     if kind == "raw":
         return panorama_inputs(panoramas, kind, params)
     own = (params.n_rows, params.n_coeffs) if kind == "fourier" else (params.hog_bands,)
-    key = (ds.name, kind, own, params.normalise)
+    one = recording_checksum(ds, r)
+    feats = _kept(ds, kind, own, params.normalise).get(one)
+    if feats is not None:
+        return feats
+    if kind == "hog":
+        # The gradients are most of the descriptor's time and do not depend on its bands: every
+        # band count a selection tries (hog.BAND_CHOICES) is made in the same pass.
+        from sfaloc.localization.hog import BAND_CHOICES
+
+        bands = tuple(dict.fromkeys((params.hog_bands, *BAND_CHOICES)))
+        made = {(b,): f for b, f in hog_inputs(panoramas, params, bands).items()}
+    else:
+        made = {own: panorama_inputs(panoramas, kind, params)}
+    for variant, f in made.items():
+        f.flags.writeable = False
+        _kept(ds, kind, variant, params.normalise)[one] = f
+    return made[own]
+
+
+def _kept(ds, kind: str, own: tuple, normalise: bool) -> dict:
+    """The features kept of ``ds``'s recordings for one kind and setting: {recording's identity:
+    features} (at most :data:`_FEATURES_KEPT` settings, the oldest dropped first)."""
+    key = (ds.name, kind, own, normalise)
     kept = _FEATURES.get(key)
     if kept is None:
         while len(_FEATURES) >= _FEATURES_KEPT:
             _FEATURES.pop(next(iter(_FEATURES)))
         kept = _FEATURES[key] = {}
-    one = recording_checksum(ds, r)
-    feats = kept.get(one)
-    if feats is None:
-        feats = kept[one] = panorama_inputs(panoramas, kind, params)
-        feats.flags.writeable = False
-    return feats
+    return kept
 
 
 def model_inputs(ds, kind: str, params: ModelParams) -> list[np.ndarray]:

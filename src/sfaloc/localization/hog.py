@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["N_BINS", "hog_features"]
+__all__ = ["BAND_CHOICES", "N_BINS", "hog_features", "hog_features_by_bands"]
 
 #: Orientation bins over 0-180 degrees (Dalal and Triggs' 9 in images; 8 here, 22.5 degrees each).
 N_BINS = 8
 #: Panoramas per block: a block's temporary arrays are ~6 x block x H x W float32 (~220 MB at 256
 #: panoramas of 60 x 600).
 CHUNK = 256
+#: The band counts the map baseline's setting is chosen from (``sfaloc.localization.selection``):
+#: 15 of 4 rows first, our default; 6 of 10 rows; 30 of 2 rows.
+BAND_CHOICES = (15, 6, 30)
 
 
 def hog_features(panoramas: np.ndarray, n_bands: int = 15, n_bins: int = N_BINS) -> np.ndarray:
@@ -42,25 +45,39 @@ def hog_features(panoramas: np.ndarray, n_bands: int = 15, n_bins: int = N_BINS)
     length (all zeros for a band without any gradient). Band ``b`` holds the rows ``r`` with
     ``r * n_bands // H == b``. ``ValueError`` for a wrong shape or counts.
     """
+    return hog_features_by_bands(panoramas, (n_bands,), n_bins)[n_bands]
+
+
+def hog_features_by_bands(panoramas: np.ndarray, bands, n_bins: int = N_BINS) -> dict:
+    """:func:`hog_features` of ``panoramas`` for each band count of ``bands``: ``{n_bands: (N,
+    n_bands * n_bins)}``, the same arrays bit for bit. The gradients, their orientations and the
+    votes, most of the time, do not depend on the bands: they are computed once for all of them."""
     p = np.asarray(panoramas)
     if p.ndim != 3 or min(p.shape) < 1 or not np.issubdtype(p.dtype, np.number) or np.issubdtype(p.dtype, np.complexfloating):
         raise ValueError(f"panoramas must be a real (N, H, W) stack of grey images, got shape {p.shape} "
                          f"and dtype {p.dtype}")
     n, h, w = p.shape
-    for name, v, hi in (("n_bands", n_bands, h), ("n_bins", n_bins, 180)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi:
-            raise ValueError(f"{name} must be an integer in 1..{hi} (the panorama has {h} rows), got {v!r}")
+    bands = tuple(bands)
+    if not bands:
+        raise ValueError("bands must name at least one band count")
+    for name, values, hi in (("n_bands", bands, h), ("n_bins", (n_bins,), 180)):
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= hi:
+                raise ValueError(f"{name} must be an integer in 1..{hi} (the panorama has {h} rows), got {v!r}")
     if w < 3:
         raise ValueError(f"panoramas need at least 3 columns for a gradient, got {w}")
-    band_of_row = (np.arange(h) * int(n_bands)) // h  # (H,)
-    out = np.empty((n, int(n_bands) * int(n_bins)))
+    n_bins = int(n_bins)
+    out = {int(nb): np.empty((n, int(nb) * n_bins)) for nb in bands}
     for s in range(0, n, CHUNK):
-        out[s:s + CHUNK] = _block(p[s:s + CHUNK].astype(np.float32), band_of_row, int(n_bands), int(n_bins))
+        votes = _votes(p[s:s + CHUNK].astype(np.float32), n_bins)
+        for nb, o in out.items():
+            o[s:s + CHUNK] = _histograms(votes, (np.arange(h) * nb) // h, nb, n_bins)
     return out
 
 
-def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) -> np.ndarray:
-    """:func:`hog_features` of one block ``(B, H, W)`` float32."""
+def _votes(p: np.ndarray, n_bins: int) -> tuple:
+    """Each pixel's two votes of one block ``(B, H, W)`` float32: ``(lo, hi, w_lo, w_hi)``, the two
+    nearest orientation bins (int64) and the parts of the gradient magnitude they get (float32)."""
     b, h, w = p.shape
     gx = np.empty_like(p)  # wrapped in azimuth
     np.subtract(p[:, :, 2:], p[:, :, :-2], out=gx[:, :, 1:-1])
@@ -84,6 +101,14 @@ def _block(p: np.ndarray, band_of_row: np.ndarray, n_bands: int, n_bins: int) ->
     lo += n_bins * (lo < 0)
     hi = lo + 1
     hi[hi == n_bins] = 0
+    return lo, hi, w_lo, w_hi
+
+
+def _histograms(votes: tuple, band_of_row: np.ndarray, n_bands: int, n_bins: int) -> np.ndarray:
+    """The unit-length band histograms ``(B, n_bands * n_bins)`` of one block's :func:`_votes`;
+    ``band_of_row (H,)``: each row's band."""
+    lo, hi, w_lo, w_hi = votes
+    b = lo.shape[0]
     # one bin index per (panorama, band, orientation); bincount sums the votes in float64
     base = (np.arange(b)[:, None, None] * n_bands + band_of_row[None, :, None]) * n_bins
     size = b * n_bands * n_bins

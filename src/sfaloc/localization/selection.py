@@ -37,6 +37,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from sfaloc.localization.hog import BAND_CHOICES
 from sfaloc.localization.methods import method_of
 
 #: At most this many training conditions are held out in turn (evenly spread over the order).
@@ -53,9 +54,10 @@ _READOUT_GRIDS = {
 }
 #: The map's candidates: neighbours averaged, and raw or row-normalised magnitudes.
 MAP_GRID = [{"nn_k": k, "normalise": nm} for nm in (False, True) for k in (1, 3, 5)]
-#: The gradient-histogram map's: the same, and the descriptor's horizontal bands (15 of 4 rows
-#: first, our default; 6 of 10 rows; 30 of 2 rows).
-HOG_GRID = [{"hog_bands": b, **c} for b in (15, 6, 30) for c in MAP_GRID]
+#: The gradient-histogram map's: the same, and the descriptor's horizontal bands
+#: (:data:`sfaloc.localization.hog.BAND_CHOICES`: 15 of 4 rows first, our default; 6 of 10 rows;
+#: 30 of 2 rows).
+HOG_GRID = [{"hog_bands": b, **c} for b in BAND_CHOICES for c in MAP_GRID]
 #: The grid of a map whose settings are chosen, by what it reads (Method.inputs).
 _MAP_GRIDS = {"fourier": MAP_GRID, "hog": HOG_GRID}
 
