@@ -74,11 +74,12 @@ def _parsed(source: bytes) -> tuple[str, tuple[str, ...]]:
     """``(tree identity, imported names)`` of a module's bytes: :func:`_tree_identity` and
     :func:`_imports` from one parse.
 
-    Parsing is most of what a code identity costs (~2 s for a method's closure in a fresh notebook
-    kernel), and both facts follow from the bytes and the Python version alone, so they are kept
-    in this process and, between processes, in ``build/code-facts/`` under the SHA-256 of both:
-    a file edited while a kernel is open is seen at its next call. An entry that cannot be read
-    is parsed again and rewritten; a folder that cannot be written keeps nothing."""
+    Parsing is most of what the code identities cost a fresh process (0.93 s for every method's
+    result here, 0.24 s with the parses kept), and both facts follow from the bytes and the Python
+    version alone. So they are kept in this process and, between processes, in
+    ``build/code-facts/`` under the SHA-256 of both: a file edited while a kernel is open is seen
+    at its next call. An entry that cannot be read is parsed again and rewritten; a folder that
+    cannot be written keeps nothing."""
     from sfaloc import atomic, paths
 
     key = hashlib.sha256(f"{_PARSED_FORMAT}\0{sys.version}\0".encode() + source).hexdigest()
