@@ -68,10 +68,11 @@ def hog_features_by_bands(panoramas: np.ndarray, bands, n_bins: int = N_BINS) ->
         raise ValueError(f"panoramas need at least 3 columns for a gradient, got {w}")
     n_bins = int(n_bins)
     out = {int(nb): np.empty((n, int(nb) * n_bins)) for nb in bands}
+    band_of_row = {nb: (np.arange(h) * nb) // h for nb in out}  # (H,) per band count
     for s in range(0, n, CHUNK):
         votes = _votes(p[s:s + CHUNK].astype(np.float32), n_bins)
         for nb, o in out.items():
-            o[s:s + CHUNK] = _histograms(votes, (np.arange(h) * nb) // h, nb, n_bins)
+            o[s:s + CHUNK] = _histograms(votes, band_of_row[nb], nb, n_bins)
     return out
 
 
