@@ -285,11 +285,11 @@ def panorama_inputs(panoramas: np.ndarray, kind: str, params: ModelParams) -> np
     brightness first (float32 panoramas for the raw kind). The one place where a method's inputs
     are made, for a dataset's recordings (:func:`model_inputs`) and for new views
     (:mod:`sfaloc.localization.probe`) alike."""
-    from sfaloc.localization.fourier import fourier_features, normalise_row_brightness
+    from sfaloc.localization.fourier import fourier_features
 
     if kind == "hog":
         return hog_inputs(panoramas, params, (params.hog_bands,))[params.hog_bands]
-    p = normalise_row_brightness(panoramas) if params.normalise else panoramas
+    p = _normalised(panoramas, params)
     if kind == "fourier":
         return fourier_features(p, n_rows=params.n_rows, n_coeffs=params.n_coeffs)
     if kind == "raw":
@@ -301,11 +301,17 @@ def hog_inputs(panoramas: np.ndarray, params: ModelParams, bands: tuple) -> dict
     """:func:`panorama_inputs` of kind ``"hog"`` for each band count of ``bands`` (``params``'
     ``hog_bands`` aside): ``{bands: (N, bands * N_BINS)}``, from one pass over the gradients
     (:func:`sfaloc.localization.hog.hog_features_by_bands`)."""
-    from sfaloc.localization.fourier import normalise_row_brightness
     from sfaloc.localization.hog import hog_features_by_bands
 
-    p = normalise_row_brightness(panoramas) if params.normalise else panoramas
-    return hog_features_by_bands(p, bands)
+    return hog_features_by_bands(_normalised(panoramas, params), bands)
+
+
+def _normalised(panoramas: np.ndarray, params: ModelParams) -> np.ndarray:
+    """What every kind of input is made from: ``panoramas``, with ``params.normalise`` each row
+    divided by its mean brightness (:func:`sfaloc.localization.fourier.normalise_row_brightness`)."""
+    from sfaloc.localization.fourier import normalise_row_brightness
+
+    return normalise_row_brightness(panoramas) if params.normalise else panoramas
 
 
 def recording_inputs(ds, r: int, kind: str, params: ModelParams) -> np.ndarray:
