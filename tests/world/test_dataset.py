@@ -650,6 +650,39 @@ def test_extra_views_under_a_recording_or_any_condition(world, monkeypatch):
         render_extra_views(world, np.full((1, 3), np.nan))
 
 
+def test_extra_view_sets_are_one_renderers_work_and_the_bytes_of_a_call_each(world, tmp_path, monkeypatch):
+    """render_extra_view_sets (notebook 11's twelve test sets) starts one renderer for all the sets
+    it has to render, and each set is the same bytes as render_extra_views makes of it alone, with a
+    renderer of its own; sets already cached start nothing; a bad set is refused before anything
+    is rendered."""
+    import shutil
+
+    from sfaloc.world.dataset import generate, load_dataset, make_plan, render_extra_view_sets, render_extra_views
+    from sfaloc.world.probes import condition_of_kind
+
+    shutil.copytree(world.path, tmp_path / world.path.name, ignore=shutil.ignore_patterns("extra"))
+    ds = load_dataset(world.path.name, root=tmp_path)
+    pose = ds.recordings[0].poses[[3]]
+    sets = [(pose, 2), (pose, condition_of_kind(make_plan(ds.spec)[2][2], "fog"))]
+    started = []
+    real = generate.spec_renderer
+    monkeypatch.setattr(generate, "spec_renderer", lambda *a, **k: started.append(a) or real(*a, **k))
+
+    together = render_extra_view_sets(ds, sets, threads=1)
+    assert len(started) == 1 and [v.shape for v in together] == [(1, 128, 128, 3)] * 2
+    assert together[0].tobytes() != together[1].tobytes()
+    for f in (ds.path / "extra").iterdir():
+        f.unlink()
+    alone = [render_extra_views(ds, p, condition=c, threads=1) for p, c in sets]
+    assert len(started) == 3 and [a.tobytes() for a in alone] == [t.tobytes() for t in together]
+    again = render_extra_view_sets(ds, sets, threads=1)
+    assert len(started) == 3 and [a.tobytes() for a in again] == [t.tobytes() for t in together]
+    kept = sorted((ds.path / "extra").iterdir())
+    with pytest.raises(ValueError, match="condition must be a recording index"):
+        render_extra_view_sets(ds, [(ds.recordings[0].poses[[5]], 0), (pose, 99)])
+    assert len(started) == 3 and sorted((ds.path / "extra").iterdir()) == kept
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("manifest", ["[]", '{"spec": []}', '{"checksums": 5}', '"text"'])
 def test_verify_and_rerun_of_a_manifest_of_the_wrong_shape(reference, tmp_path, manifest):

@@ -39,11 +39,11 @@ block), :mod:`~sfaloc.world.dataset.views` (the blocks and the render of one, sh
 render starts) and the command line in ``__main__``.
 """
 from sfaloc.world.dataset.budget import seconds_per_view
-from sfaloc.world.dataset.generate import ensure_dataset, generate_dataset, render_extra_views
+from sfaloc.world.dataset.generate import ensure_dataset, generate_dataset, render_extra_view_sets, render_extra_views
 from sfaloc.world.dataset.spec import (MAX_RESOLUTION, PANO_SHAPE, DatasetError, DatasetSpec, identity, make_plan,
                                        profile_spec, recording_odometry, year_visits)
 from sfaloc.world.dataset.store import Dataset, Recording, load_dataset, verify_dataset
 
 __all__ = ["Dataset", "DatasetError", "DatasetSpec", "MAX_RESOLUTION", "PANO_SHAPE", "Recording", "ensure_dataset",
            "generate_dataset", "identity", "load_dataset", "make_plan", "profile_spec", "recording_odometry",
-           "render_extra_views", "seconds_per_view", "verify_dataset", "year_visits"]
+           "render_extra_view_sets", "render_extra_views", "seconds_per_view", "verify_dataset", "year_visits"]

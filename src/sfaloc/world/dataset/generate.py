@@ -305,40 +305,59 @@ def render_extra_views(ds: Dataset, poses: np.ndarray, condition=0, threads: int
     (:func:`~sfaloc.world.dataset.views.sampling_seed`), and are cached in
     ``data/<name>/extra/`` keyed by the poses, the condition and the dataset's identity (one file
     per call: an interrupted call renders its views again, the calls before it are kept).
-    Returns (K, R, R, 3) uint8 RGB.
+    Returns (K, R, R, 3) uint8 RGB. :func:`render_extra_view_sets` renders several such sets.
     """
+    return render_extra_view_sets(ds, [(poses, condition)], threads)[0]
+
+
+def render_extra_view_sets(ds: Dataset, sets, threads: int = 2) -> list[np.ndarray]:
+    """:func:`render_extra_views` of every ``(poses, condition)`` pair of ``sets``, in order: one
+    (K_i, R, R, 3) uint8 array per set, the same bytes as a call per set (each set is cached in its
+    own file), but the sets not cached yet are rendered by one renderer, whose start (the scene
+    built in Blender, about a second) is paid once."""
     from sfaloc.world.conditions import Condition
 
-    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-    if not np.all(np.isfinite(poses)):
-        raise ValueError("poses must be finite (x, y, yaw) rows")
-    if isinstance(condition, Condition):
-        cond_key = condition.identity_dict()
-    elif isinstance(condition, (int, np.integer)) and not isinstance(condition, bool) \
-            and 0 <= condition < ds.spec.n_conditions:
-        cond_key = int(condition)
-    else:
-        raise ValueError(f"condition must be a recording index in 0..{ds.spec.n_conditions - 1} or a Condition, "
-                         f"got {condition!r}")
-    rounded = np.round(poses, 6).tolist()
-    key = digest({"poses": rounded, "condition": cond_key, "identity": identity(ds.spec)}, 20)
-    path = ds.path / "extra" / f"views-{key}.npz"
-    if path.exists():
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                return z["views"]
-        except DAMAGED as err:
-            discard_damaged(path, err)  # render again
-    scene, _, conditions, _ = make_plan(ds.spec)
-    cond = condition if isinstance(condition, Condition) else conditions[condition]
-    # Their own sampling noise, not a recording's (sampling_seed says why); a condition gives the
-    # same views whether it is named by its recording or given as a Condition.
-    seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": rounded, "condition": cond.identity_dict()}, 20))
-    with spec_renderer(ds.spec, scene, threads) as r:
-        r.apply_condition(cond)
-        views = np.stack([v for i in range(0, len(poses), BLOCK) for v in r.render_views(poses[i:i + BLOCK], seed=seed)])
-    atomic.write_npz(path, views=views)
-    return views
+    _, _, conditions, _ = plan = make_plan(ds.spec)
+    todo, out = [], []
+    for poses, condition in sets:
+        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(poses)):
+            raise ValueError("poses must be finite (x, y, yaw) rows")
+        if isinstance(condition, Condition):
+            cond = condition
+        elif isinstance(condition, (int, np.integer)) and not isinstance(condition, bool) \
+                and 0 <= condition < ds.spec.n_conditions:
+            cond = conditions[int(condition)]
+        else:
+            raise ValueError(f"condition must be a recording index in 0..{ds.spec.n_conditions - 1} or a "
+                             f"Condition, got {condition!r}")
+        cond_key = cond.identity_dict() if isinstance(condition, Condition) else int(condition)
+        rounded = np.round(poses, 6).tolist()
+        key = digest({"poses": rounded, "condition": cond_key, "identity": identity(ds.spec)}, 20)
+        path = ds.path / "extra" / f"views-{key}.npz"
+        views = None
+        if path.exists():
+            try:
+                with np.load(path, allow_pickle=False) as z:
+                    views = z["views"]
+            except DAMAGED as err:
+                discard_damaged(path, err)  # render again
+        if views is None:
+            # Their own sampling noise, not a recording's (sampling_seed says why); a condition gives
+            # the same views whether it is named by its recording or given as a Condition.
+            seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": rounded, "condition": cond.identity_dict()},
+                                                                 20))
+            todo.append((len(out), poses, cond, seed, path))
+        out.append(views)
+    if todo:
+        with spec_renderer(ds.spec, plan[0], threads) as r:
+            for k, poses, cond, seed, path in todo:
+                r.apply_condition(cond)
+                views = np.stack([v for i in range(0, len(poses), BLOCK)
+                                  for v in r.render_views(poses[i:i + BLOCK], seed=seed)])
+                atomic.write_npz(path, views=views)  # each set as it is done: an interruption keeps it
+                out[k] = views
+    return out
 
 
 def ensure_dataset(name: str, profile: str = "quick", threads: int = 2, root: Path | str | None = None) -> Dataset:
