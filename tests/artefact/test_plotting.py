@@ -267,6 +267,13 @@ def test_predicted_vs_true_and_error_maps(rng):
     assert len(fig.axes) == 2 + 1  # two maps and the colour bar
     vmax = max(results[(m, 0, 3)].errors.max() for m in methods)
     assert all(a.collections[0].get_clim() == (0, vmax) for a in fig.axes[:2])
+    # the right map's labels and ticks keep clear of the left map's frame (a tenth of an inch at
+    # least; its own y label used to touch it)
+    renderer = fig.canvas.get_renderer()
+    left, right = fig.axes[:2]
+    gap = right.get_tightbbox(renderer).x0 - left.get_window_extent(renderer).x1
+    assert gap >= 0.1 * fig.dpi, gap
+    assert left.get_ylabel() == "y [m]" and all(a.get_xlabel() == "x [m]" for a in (left, right))
     _done(fig)
 
 

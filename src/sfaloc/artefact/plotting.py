@@ -774,12 +774,15 @@ def error_maps(results: Mapping[tuple, object], methods: Sequence[str], n: int, 
     true position coloured by its error [m], one colour scale 0..largest error for all panels.
     ``results``: (method, repeat, n) -> :class:`sfaloc.localization.experiment.RunResult` (``true`` (N, 2) [m],
     ``errors`` (N,) [m])."""
-    fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 3.6), squeeze=False)
+    # One y axis for the row (the panels are the same place): its label and ticks on the first
+    # panel only, so that none stands in the gap against the panel before it.
+    fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 3.6), squeeze=False, sharey=True)
     vmax = max(results[(m, repeat, n)].errors.max() for m in methods)
     for ax, m in zip(axes[0], methods):
         res = results[(m, repeat, n)]
         sc = ax.scatter(res.true[:, 0], res.true[:, 1], c=res.errors, s=14, cmap="viridis", vmin=0, vmax=vmax)
-        ax.set(aspect="equal", xlim=(-8, 8), ylim=(-8, 8), title=f"{m}, n={n}", xlabel="x [m]", ylabel="y [m]")
+        ax.set(aspect="equal", xlim=(-8, 8), ylim=(-8, 8), title=f"{m}, n={n}", xlabel="x [m]")
+    axes[0][0].set_ylabel("y [m]")
     fig.colorbar(sc, ax=axes[0].tolist(), label="error [m]")
     return fig
 
