@@ -2,6 +2,7 @@
 sees any change of code; the digest is canonical JSON."""
 import functools
 import json
+from pathlib import Path
 
 import pytest
 
@@ -137,6 +138,37 @@ def test_one_run_reads_the_code_once_and_the_next_run_sees_an_edit(monkeypatch):
     experiment.run_method("nn-fourier", None, (0,), 3)
     assert seen[-1][0] != seen[0][0] and seen[-1][1] != seen[0][1]
     assert len(reads) == 4
+
+
+def test_prune_removes_the_kept_parses_of_file_versions_that_are_gone(tmp_path, monkeypatch, capsys):
+    """`make prune-cache` (no --profile) also removes build/code-facts/ entries that no module
+    file of today's package has (each edit leaves one behind); today's and a writer's temporary
+    stay; with --profile it leaves the folder alone."""
+    from sfaloc import paths
+    from sfaloc.localization import prune
+
+    monkeypatch.setattr(paths, "BUILD", tmp_path / "build")
+    monkeypatch.setattr(paths, "DATA", tmp_path / "data")
+    cache._parsed.cache_clear()
+    today = Path(cache.__file__).read_bytes()
+    cache._tree_identity(today)
+    cache._tree_identity(today + b"\n# an edit since undone\n")
+    folder = tmp_path / "build" / "code-facts"
+    live = cache._code_facts_path(today)
+    stale = [f for f in folder.iterdir() if f != live]
+    assert live.exists() and len(stale) == 1
+    (folder / ".x.json.tmp-1").write_text("{}")  # a writer's, mid-rename
+    size = stale[0].stat().st_size
+
+    assert cache.prune_code_facts(dry_run=True) == (1, size) and stale[0].exists()
+    assert prune.main(["--profile", "quick"]) == 0 and stale[0].exists()
+    assert "0 of them kept parses" in capsys.readouterr().out
+    assert prune.main([]) == 0
+    out = capsys.readouterr().out
+    assert "removed 1 file(s)" in out and "(1 of them kept parses" in out
+    # (the experiment cache's pruning parsed today's modules, so their entries are there too)
+    assert not stale[0].exists() and live.exists() and (folder / ".x.json.tmp-1").exists()
+    assert cache.prune_code_facts() == (0, 0)
 
 
 def test_prune_keeps_what_todays_code_reaches_and_says_the_bytes(tmp_path, monkeypatch):

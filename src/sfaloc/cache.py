@@ -80,10 +80,9 @@ def _parsed(source: bytes) -> tuple[str, tuple[str, ...]]:
     ``build/code-facts/`` under the SHA-256 of both: a file edited while a kernel is open is seen
     at its next call. An entry that cannot be read is parsed again and rewritten; a folder that
     cannot be written keeps nothing."""
-    from sfaloc import atomic, paths
+    from sfaloc import atomic
 
-    key = hashlib.sha256(f"{_PARSED_FORMAT}\0{sys.version}\0".encode() + source).hexdigest()
-    path = paths.BUILD / "code-facts" / f"{key}.json"
+    path = _code_facts_path(source)
     try:
         kept = json.loads(path.read_text())
         ident, names = kept["tree"], kept["imports"]
@@ -107,6 +106,30 @@ def _parsed(source: bytes) -> tuple[str, tuple[str, ...]]:
     except OSError:
         pass
     return ident, tuple(sorted(names))
+
+
+def _code_facts_path(source: bytes) -> Path:
+    """Where :func:`_parsed` keeps the facts of a module's bytes under this Python."""
+    from sfaloc import paths
+
+    key = hashlib.sha256(f"{_PARSED_FORMAT}\0{sys.version}\0".encode() + source).hexdigest()
+    return paths.BUILD / "code-facts" / f"{key}.json"
+
+
+def prune_code_facts(dry_run: bool = False) -> tuple[int, int]:
+    """Delete the kept parses (``build/code-facts/``, :func:`_parsed`) that no module file of the
+    package has today under this Python: one is left behind by every edited version of a file.
+    Returns ``(files, bytes)`` removed (or, with ``dry_run``, that would be); a writer's temporary
+    file (a dot file) is left alone."""
+    live = {_code_facts_path(f.read_bytes()).name for f in Path(__file__).resolve().parent.rglob("*.py")}
+    folder = _code_facts_path(b"").parent
+    files = size = 0
+    for f in sorted(folder.glob("*")) if folder.is_dir() else []:
+        if f.is_file() and not f.name.startswith(".") and f.name not in live:
+            files, size = files + 1, size + f.stat().st_size
+            if not dry_run:
+                f.unlink(missing_ok=True)
+    return files, size
 
 
 def _tree_identity(source: bytes) -> str:
