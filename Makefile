@@ -70,11 +70,12 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	@# set in pip.conf, no uv for this platform) pip installs the same lock, slower.
 	@# --no-deps: the lock is the whole environment (a pip freeze), so it is installed exactly and
 	@# nothing is resolved; that also keeps out the two packages `make lock` leaves out (below).
+	@# The project itself (-e .: an editable install, src/ on the path) in the same call: uv builds
+	@# it with the same setuptools backend as pip, in 2-3 s against pip's 5-7 s here.
 	$(PIP_INSTALL) --target $(VENV)/installer uv==$(UV_VERSION) \
-	  && $(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock \
+	  && $(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock -e . \
 	  || { echo "note: uv could not install the lock; pip installs it instead (a few minutes)"; \
-	       $(PIP_INSTALL) -r requirements.lock; }
-	$(PIP_INSTALL) -e .
+	       $(PIP_INSTALL) -r requirements.lock -e .; }
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)
 	$(VPY) -m sfaloc.kernel --install >/dev/null
 	@# Notebooks are committed without outputs: nbstripout as this clone's git filter (.gitattributes
