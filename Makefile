@@ -240,7 +240,11 @@ XDIST = -n $(TEST_JOBS) --dist worksteal
 # The unit tests train and test on the quick profile's world and year (tests/conftest.py): rendered
 # here first, into data/ as the notebooks render them, the tests copy them from there instead of
 # rendering worlds of their own, and the notebooks (08's seeds aside) find every world they read.
-test: $(VENV_STAMP) build/quick/dataset.stamp build/quick/dataset-quick-year.stamp  ## unit tests, then the notebooks and their student copies on their quick defaults
+test: $(VENV_STAMP)  ## unit tests, then the notebooks and their student copies on their quick defaults
+	@# The quick world and the quick year first, side by side: a render leaves part of a core idle
+	@# (its Python between the frames), so two together took 45 against 59 s one after the other
+	@# here. Each prints a plain line per 10 % (SFALOC_BATCH), named by its dataset.
+	+@SFALOC_BATCH=1 $(MAKE) --no-print-directory -j2 build/quick/dataset.stamp build/quick/dataset-quick-year.stamp
 	$(VPY) -m pytest tests/ --ignore=tests/executed -p no:cacheprovider $(XDIST)
 	$(MAKE) --no-print-directory test-notebooks
 
