@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as err:
         print(f"error: {atomic.one_line(err)}", file=sys.stderr)
         return 2
-    # The kept parses belong to no profile: pruned when every profile's cache is
+    # The kept parses belong to no profile: they go when every profile's cache is pruned
     parses = prune_code_facts(dry_run=args.dry_run) if args.profile is None else (0, 0)
     verb = "would remove" if args.dry_run else "removed"
     print(f"prune-cache: {verb} {files + parses[0]} file(s), {(size + parses[1]) / 1e6:.1f} MB, that today's code "

@@ -317,7 +317,7 @@ def render_extra_view_sets(ds: Dataset, sets, threads: int = 2) -> list[np.ndarr
     built in Blender, about a second) is paid once."""
     from sfaloc.world.conditions import Condition
 
-    _, _, conditions, _ = plan = make_plan(ds.spec)
+    scene, _, conditions, _ = make_plan(ds.spec)
     todo, out = [], []
     for poses, condition in sets:
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
@@ -345,12 +345,12 @@ def render_extra_view_sets(ds: Dataset, sets, threads: int = 2) -> list[np.ndarr
         if views is None:
             # Their own sampling noise, not a recording's (sampling_seed says why); a condition gives
             # the same views whether it is named by its recording or given as a Condition.
-            seed = sampling_seed(ds.spec.seed, "extra " + digest({"poses": rounded, "condition": cond.identity_dict()},
-                                                                 20))
+            own = digest({"poses": rounded, "condition": cond.identity_dict()}, 20)
+            seed = sampling_seed(ds.spec.seed, "extra " + own)
             todo.append((len(out), poses, cond, seed, path))
         out.append(views)
     if todo:
-        with spec_renderer(ds.spec, plan[0], threads) as r:
+        with spec_renderer(ds.spec, scene, threads) as r:
             for k, poses, cond, seed, path in todo:
                 r.apply_condition(cond)
                 views = np.stack([v for i in range(0, len(poses), BLOCK)
