@@ -108,12 +108,17 @@ def _parsed(source: bytes) -> tuple[str, tuple[str, ...]]:
     return ident, tuple(sorted(names))
 
 
-def _code_facts_path(source: bytes) -> Path:
-    """Where :func:`_parsed` keeps the facts of a module's bytes under this Python."""
+def _code_facts_folder() -> Path:
+    """The folder of :func:`_parsed`'s kept parses (``build/code-facts/``)."""
     from sfaloc import paths
 
+    return paths.BUILD / "code-facts"
+
+
+def _code_facts_path(source: bytes) -> Path:
+    """Where :func:`_parsed` keeps the facts of a module's bytes under this Python."""
     key = hashlib.sha256(f"{_PARSED_FORMAT}\0{sys.version}\0".encode() + source).hexdigest()
-    return paths.BUILD / "code-facts" / f"{key}.json"
+    return _code_facts_folder() / f"{key}.json"
 
 
 def prune_code_facts(dry_run: bool = False) -> tuple[int, int]:
@@ -122,7 +127,7 @@ def prune_code_facts(dry_run: bool = False) -> tuple[int, int]:
     Returns ``(files, bytes)`` removed (or, with ``dry_run``, that would be); a writer's temporary
     file (a dot file) is left alone."""
     live = {_code_facts_path(f.read_bytes()).name for f in Path(__file__).resolve().parent.rglob("*.py")}
-    folder = _code_facts_path(b"").parent
+    folder = _code_facts_folder()
     files = size = 0
     for f in sorted(folder.glob("*")) if folder.is_dir() else []:
         if f.is_file() and not f.name.startswith(".") and f.name not in live:
