@@ -111,6 +111,15 @@ GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profil
 # DATASET_ARGS="--workers 2" or "--scheduler tcp://host:8786" renders on a Dask cluster (docs/cluster.md).
 DATASET_ARGS ?=
 
+# The order in which a chain starts its notebooks: the longest first, so that the last to finish
+# are short ones (list scheduling over JOBS slots). Their times in the last paper run (472f822):
+# 09 866 s, 06 616, 11 417, 10 403, 08 377, 05 61, 07 42, the rest under 20 s; 10 and 11 wait for
+# 06 (below). Scheduled on paper from those times, two slots take about 1 425 s for the notebooks
+# in this order against 1 470 s in the numbered one; on quick (test-notebooks' times) about 124
+# against 133 s.
+CHAIN_FIRST := 09-year.ipynb 06-incremental.ipynb 10-readout.ipynb 11-harder-tests.ipynb 08-dataset-seeds.ipynb \
+  05-hierarchical.ipynb 07-timing.ipynb
+CHAIN_ORDER := $(CHAIN_FIRST) $(filter-out 00-overview.ipynb $(CHAIN_FIRST),$(NB_NAMES))
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
 # profile and leaves a complete, current dataset alone; the stamp records that it was checked. A
@@ -135,9 +144,12 @@ build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) buil
 	@$(VPY) -m sfaloc.artefact.runbook $$< --profile $(1) --out $$@
 
 # The overview reads the results of every other notebook.
-build/$(1)/00-overview.ipynb: $(filter-out build/$(1)/00-overview.ipynb,$(addprefix build/$(1)/,$(NB_NAMES)))
-# Notebook 10 reads notebook 06's trained networks from the cache: after it, not beside it.
+build/$(1)/00-overview.ipynb: $(addprefix build/$(1)/,$(CHAIN_ORDER))
+# Notebooks 10 and 11 read notebook 06's trained networks from the cache (11: those of the natural
+# order at the largest n): after it, not beside it, where each would train them again (the cache has
+# no lock against two notebooks computing one entry at once).
 build/$(1)/10-readout.ipynb: build/$(1)/06-incremental.ipynb
+build/$(1)/11-harder-tests.ipynb: build/$(1)/06-incremental.ipynb
 
 build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
 	@echo "[step] report ($(1))"

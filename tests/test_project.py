@@ -81,6 +81,25 @@ def test_reproduce_plan_covers_every_notebook():
         assert f"notebooks/{nb.name}" in plan.stdout, f"make reproduce does not run {nb.name}"
 
 
+def _chain_notebooks(*targets: str) -> list[str]:
+    """The notebooks a dry run of ``make targets`` on the paper profile would run, in make's order."""
+    plan = subprocess.run(["make", "-n", "-W", "params/paper.yaml", *targets], cwd=ROOT, capture_output=True, text=True)
+    assert plan.returncode == 0, plan.stderr
+    return re.findall(r"sfaloc\.artefact\.runbook notebooks/(\d\d)-", plan.stdout)
+
+
+def test_the_chain_starts_the_longest_notebooks_first_and_runs_06s_readers_after_it():
+    """Two notebooks run at a time: the long ones first (09 the year, then 06), so that the last
+    to finish are short; 10 and 11 read 06's networks from the cache, so neither runs beside it
+    (each would train them again) and asking for either one runs 06 first."""
+    order = _chain_notebooks("reproduce")
+    assert order[:2] == ["09", "06"] and order[-1] == "00", order
+    assert sorted(order) == sorted(nb.name[:2] for nb in NOTEBOOK_FILES)
+    for reader in ("10", "11"):
+        alone = _chain_notebooks("build/paper/" + next(nb.name for nb in NOTEBOOK_FILES if nb.name.startswith(reader)))
+        assert alone[-1] == reader and "06" in alone, (reader, alone)
+
+
 def _named_outputs(text: str) -> set[str]:
     return set(re.findall(r"\b((?:fig|table|results)-\d\d-[a-z0-9-]+)", text))
 
