@@ -62,12 +62,10 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
 	@# The installer is uv (pinned; in its own folder, so the venv holds the lock and nothing else):
-	@# it fetches and unpacks in parallel, and links the files from its cache once they are there.
-	@# The same wheels as pip's, file for file (sha256 of every installed file).
-	@# The bytecode is not compiled here (uv's --compile-bytecode took 13 s of the 27 s of this step
-	@# here, compiling every module of the lock): a module is compiled the first time a process
-	@# imports it and kept beside it in __pycache__ (make unexports PYTHONDONTWRITEBYTECODE, above;
-	@# the tests' own commands do not set it either), some 5 s of one process for what we import.
+	@# it fetches, unpacks and compiles the bytecode in parallel. Measured here: 15 s for the lock,
+	@# against 75 s for pip, and the same wheels, file for file (sha256 of every installed file).
+	@# The bytecode is compiled now, as pip does, because this environment's PYTHONDONTWRITEBYTECODE
+	@# reaches the processes that the tests start with it set, which would otherwise compile it again.
 	@# uv reads UV_INDEX_URL, not pip's configuration: where only pip reaches the packages (a mirror
 	@# set in pip.conf, no uv for this platform) pip installs the same lock, slower.
 	@# --no-deps: the lock is the whole environment (a pip freeze), so it is installed exactly and
@@ -75,7 +73,7 @@ $(VENV_STAMP): requirements.lock pyproject.toml
 	@# The project itself (-e .: an editable install, src/ on the path) in the same call: uv builds
 	@# it with the same setuptools backend as pip, in 2-3 s against pip's 5-7 s here.
 	$(PIP_INSTALL) --target $(VENV)/installer uv==$(UV_VERSION) \
-	  && $(UV) pip install --quiet --python $(VPY) --no-deps -r requirements.lock -e . \
+	  && $(UV) pip install --quiet --compile-bytecode --python $(VPY) --no-deps -r requirements.lock -e . \
 	  || { echo "note: uv could not install the lock; pip installs it instead (a few minutes)"; \
 	       $(PIP_INSTALL) -r requirements.lock -e .; }
 	@# The notebooks' kernel imports sfaloc before anything else: the numeric pins (sfaloc.numerics)

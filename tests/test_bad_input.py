@@ -166,7 +166,7 @@ def snapshot(folder: Path) -> dict[str, bytes | None]:
 
 def run(box: Box, command: str, args: list[str], readonly: bool = False, timeout: float = 120):
     env = {**os.environ, "SFALOC_PARAMS": str(box.params), "SFALOC_DATA": str(box.path("data")),
-           "TQDM_DISABLE": "1"}
+           "TQDM_DISABLE": "1", "PYTHONDONTWRITEBYTECODE": "1"}
     as_root = readonly and os.geteuid() == 0
     return subprocess.run([sys.executable, *COMMANDS[command], *args], cwd=box.root, env=env, text=True,
                           capture_output=True, timeout=timeout, preexec_fn=_without_root_override if as_root else None)
