@@ -246,8 +246,8 @@ INTRO = ("An executable reproduction of Haris, Franzius & Bauer-Wersing, “Robu
          "In Changing Environments” (IEEE/RSJ IROS 2019): a robot learns its position from single "
          "omnidirectional images by Slow Feature Analysis, made robust to changing lighting by joining "
          "recordings of the same route by position. Every number, figure and table here was computed by "
-         "the notebooks below, executed in order on a simulated Blender dataset; the claims table is "
-         "generated from their result files, not typed.")
+         "the notebooks below, each executed after those whose results it reads, on a simulated Blender "
+         "dataset; the claims table is generated from their result files, not typed.")
 
 
 def build_report(profile: str, build: Path | None = None, figures: Path | None = None,
