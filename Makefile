@@ -111,13 +111,12 @@ GEN_SRC := $(sort $(shell find src/sfaloc/world -name '*.py')) src/sfaloc/profil
 # DATASET_ARGS="--workers 2" or "--scheduler tcp://host:8786" renders on a Dask cluster (docs/cluster.md).
 DATASET_ARGS ?=
 
-# The order in which a chain starts its notebooks: the longest first, so that the last to finish
-# are short ones (list scheduling over JOBS slots). Their times in the last paper run (472f822):
-# 09 866 s, 06 616, 11 417, 10 403, 08 377, 05 61, 07 42, the rest under 20 s; 10 and 11 wait for
-# 06 (below). GNU make puts a prerequisite whose own prerequisite is still running when make reaches
-# it after all the others (measured: 10 and 11, listed right after 06, ran last), so 08 comes
-# between: by the time a slot frees after it, 06 is done. Scheduled on paper from those times, two
-# slots take about 1 420 s for the notebooks in this order against 1 470 s in the numbered one.
+# The order in which a chain starts its notebooks: the longest first (their times in a paper run:
+# 09 ~850 s, 06 ~600, 11 ~400, 10 ~350, 08 ~350, 05 ~55, 07 ~40, the rest under 20 s), so that the
+# last to finish are short ones. 10 and 11 wait for 06 (below), and GNU make runs a prerequisite
+# whose own prerequisite is still running when make reaches it after all the others, so 08 stands
+# between: by the time a slot frees after it, 06 is done. What it buys is small (docs/performance.md).
+# make test orders its notebooks for pytest-xdist instead (NB_HALF1, NB_HALF2 below).
 CHAIN_FIRST := 09-year.ipynb 06-incremental.ipynb 08-dataset-seeds.ipynb 10-readout.ipynb 11-harder-tests.ipynb \
   05-hierarchical.ipynb 07-timing.ipynb
 CHAIN_ORDER := $(CHAIN_FIRST) $(filter-out 00-overview.ipynb $(CHAIN_FIRST),$(NB_NAMES))
