@@ -146,8 +146,8 @@ build/$(1)/%.ipynb: notebooks/%.ipynb params/$(1).yaml $(SRC) $(VENV_STAMP) buil
 # The overview reads the results of every other notebook.
 build/$(1)/00-overview.ipynb: $(addprefix build/$(1)/,$(CHAIN_ORDER))
 # Notebooks 10 and 11 read notebook 06's trained networks from the cache (11: those of the natural
-# order at the largest n): after it, not beside it, where each would train them again (the cache has
-# no lock against two notebooks computing one entry at once).
+# order at the largest n): after it, not beside it, where each would hold a slot while it waited for
+# 06 to finish an entry (the cache computes an entry once; whoever else wants it waits, then reads it).
 build/$(1)/10-readout.ipynb: build/$(1)/06-incremental.ipynb
 build/$(1)/11-harder-tests.ipynb: build/$(1)/06-incremental.ipynb
 

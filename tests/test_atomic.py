@@ -1,5 +1,9 @@
 """Atomic writes leave either the old or the new complete file, and npz bytes are reproducible."""
+import os
 import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -169,3 +173,39 @@ def test_other_os_errors_pass_unchanged(tmp_path, monkeypatch):
     with pytest.raises(OSError) as info:
         atomic.write_text(tmp_path / "t.txt", "x")
     assert not isinstance(info.value, atomic.DiskFullError) and info.value.errno == errno.EIO
+
+
+HOLDER = ("import sys, time\n"
+          "from sfaloc import atomic\n"
+          "with atomic.exclusive_lock(sys.argv[1]):\n"
+          "    print('locked', flush=True)\n"
+          "    time.sleep(float(sys.argv[2]))\n")
+
+
+@pytest.mark.parametrize("ends", ["lets go", "is killed"])
+def test_a_waiting_lock_says_whom_it_waits_for_and_takes_over_when_the_holder_ends(tmp_path, ends):
+    lock = tmp_path / "entry.lock"
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(lock), "1.0" if ends == "lets go" else "60"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        told = []
+        if ends == "is killed":
+            def on_wait(pid):
+                told.append(pid)
+                holder.send_signal(signal.SIGKILL)  # the kernel lets go of a killed holder's lock
+        else:
+            on_wait = told.append
+        t0 = time.monotonic()
+        with atomic.exclusive_lock(lock, wait=True, on_wait=on_wait):
+            waited = time.monotonic() - t0
+            assert lock.read_text().strip() == str(os.getpid())
+        assert told == [holder.pid]  # said once, naming the holder
+        assert waited > (0.5 if ends == "lets go" else 0.0)
+        assert not lock.exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    with atomic.exclusive_lock(lock, wait=True, on_wait=told.append):  # free: no wait, nothing said
+        pass
+    assert told == [holder.pid]

@@ -232,22 +232,37 @@ class Busy(RuntimeError):
 
 
 @contextlib.contextmanager
-def exclusive_lock(path: str | os.PathLike) -> Iterator[Path]:
+def exclusive_lock(path: str | os.PathLike, wait: bool = False, on_wait=None) -> Iterator[Path]:
     """Hold an exclusive ``flock`` on the file ``path`` (created, holding this process's id) for
     the ``with`` block, or raise :class:`Busy` at once if another process holds it.
+
+    ``wait=True``: instead of raising, wait until the other process lets go; ``on_wait(pid)`` is
+    called once before waiting (``pid``: the holder's process id, None if not yet written), so
+    the caller can say what it waits for.
 
     The kernel releases the lock when its holder ends, however it ends (SIGKILL too), so a file
     left by a killed holder blocks nothing; the holder removes the file on exit. The lock is
     advisory and local to one machine (flock over NFS may not reach other clients)."""
     path = Path(path)
+    told = False
     while True:
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # not inherited by child processes
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            text = os.read(fd, 32).decode(errors="replace").strip()
-            os.close(fd)
-            raise Busy(path, int(text) if text.isdigit() else None) from None
+            text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            holder = int(text) if text.isdigit() else None
+            if not wait:
+                os.close(fd)
+                raise Busy(path, holder) from None
+            if on_wait is not None and not told:
+                told = True
+                on_wait(holder)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)  # Ctrl-C still interrupts the wait
+            except BaseException:
+                os.close(fd)
+                raise
         # The last holder removes the file before it unlocks: if it did so after we opened it, the
         # inode we hold is no longer the lock file, and another process may lock the new one.
         try:
@@ -260,7 +275,7 @@ def exclusive_lock(path: str | os.PathLike) -> Iterator[Path]:
         os.close(fd)
     try:
         os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)  # at the start, whatever was read before
         yield path
     finally:
         path.unlink(missing_ok=True)  # before the unlock, see above

@@ -348,3 +348,57 @@ def test_inputs_are_made_per_recording_when_a_run_first_needs_them(world, monkey
     assert not np.array_equal(other[2], feats[2])
     with pytest.raises(ValueError, match="unknown input kind 'colour'"):
         ex.model_inputs(world, "colour", params)
+
+
+# A process that runs one split of fourier-position on the dataset at argv[1] (cache under its
+# SFALOC_DATA), noting each model it fits in argv[2] and taking argv[3] s longer over it, and saves
+# the test answers to argv[4]; argv[5]: the readout.
+TWO_RUNS = """
+import os, sys, time
+import sfaloc
+import numpy as np
+from sfaloc.localization import experiment
+from sfaloc.world.dataset import load_dataset
+
+real = experiment._fit_quietly
+def noted(model, chunks):
+    with open(sys.argv[2], "a") as fh:
+        fh.write(f"{os.getpid()}\\n")
+    print("fitting", flush=True)
+    time.sleep(float(sys.argv[3]))
+    return real(model, chunks)
+experiment._fit_quietly = noted
+path = __import__("pathlib").Path(sys.argv[1])
+ds = load_dataset(path.name, root=path.parent, check=False)
+params = experiment.ModelParams(linear_dim=6, n_rows=4, readout=sys.argv[5], select=False)
+res = experiment.run_method("fourier-position", ds, (0, 1), 2, params=params, profile="quick")
+np.save(sys.argv[4], res.test_outputs)
+"""
+
+
+def test_two_processes_that_want_one_model_train_it_once(world, tmp_path):
+    """The experiment cache computes an entry once: a second process (another notebook, a student
+    copy) that wants the model a first one is training waits for it, says so, and reads it."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "SFALOC_DATA": str(tmp_path / "data")}
+    fits = tmp_path / "fits.txt"
+
+    def start(readout, extra_s, out):
+        return subprocess.Popen([sys.executable, "-c", TWO_RUNS, str(world.path), str(fits), str(extra_s),
+                                 str(tmp_path / out), readout], env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+
+    first = start("linear", 3.0, "first.npy")
+    assert first.stdout.readline().strip() == "fitting"  # it holds the model's lock now
+    second = start("codebook", 0.0, "second.npy")  # another readout of the same model
+    out2, err2 = second.communicate(timeout=300)
+    out1, err1 = first.communicate(timeout=300)
+    assert first.returncode == 0 and second.returncode == 0, err1 + err2
+    assert fits.read_text().split() == [str(first.pid)]  # trained once, by the first
+    assert f"waiting for process {first.pid}, which computes" in out2 and ".outputs.npz" in out2
+    np.testing.assert_array_equal(np.load(tmp_path / "second.npy"), np.load(tmp_path / "first.npy"))
+    cache = tmp_path / "data" / "cache" / "quick"
+    assert len(list(cache.glob("*.model.npz"))) == 1 and not list(cache.glob(".*"))  # no lock left behind

@@ -20,7 +20,7 @@ import contextvars
 import hashlib
 import json
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -262,6 +262,45 @@ def _one_code_identity():
         _CODE_IDENTITY.reset(token)
 
 
+# the cache entries this thread computes now (their locks, _computing): a nested call for one of
+# them must not wait for itself
+_COMPUTING: contextvars.ContextVar[frozenset] = contextvars.ContextVar("computing", default=frozenset())
+
+
+@contextmanager
+def _computing(path: Path | None):
+    """Hold the lock of the cache entry ``path`` (None: no cache, no lock) while this process
+    computes it, so that another process (a second notebook, a student copy, ``make -j``) that
+    wants the same entry waits for it and then reads it, instead of computing it beside it.
+
+    The lock is a dot file beside the entry (:func:`sfaloc.atomic.exclusive_lock`, waiting; the
+    kernel drops it when its holder ends, however it ends). Whoever waits says so in one line.
+    Locks are taken from the outside in (a choice, then a result, then its model), never the
+    other way round, so two processes never wait for each other. Where the folder's file system
+    has no locks the entry is computed without one, as before (its writes are atomic)."""
+    if path is None or path in _COMPUTING.get():
+        yield
+        return
+    from sfaloc.paths import shown
+    from sfaloc.progress import note
+
+    def waiting(pid):
+        note(f"waiting for process {pid if pid is not None else '(starting)'}, which computes {shown(path)}")
+
+    with ExitStack() as held:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            held.enter_context(atomic.exclusive_lock(path.with_name(f".{path.name}.lock"), wait=True,
+                                                     on_wait=waiting))
+        except OSError:  # no flock here (some network file systems): computed unlocked
+            pass
+        token = _COMPUTING.set(_COMPUTING.get() | {path})
+        try:
+            yield
+        finally:
+            _COMPUTING.reset(token)
+
+
 def dataset_checksum(ds) -> str:
     """A short identity of a loaded dataset: SHA-256 of its manifest's checksums."""
     return hashlib.sha256(json.dumps(ds.manifest["checksums"], sort_keys=True).encode()).hexdigest()
@@ -393,6 +432,12 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
     cache when there, else fitted and written (model first, then the outputs, each atomically, so
     that an outputs file always has its model).
     """
+    with _computing(stored[1] if stored is not None else None):
+        return _model_entry(kind, params, seed, chunks, test_x, stored)
+
+
+def _model_entry(kind: str, params: ModelParams, seed: int, chunks, test_x, stored):
+    """:func:`_model_outputs`' answer, read from the cache files ``stored`` or fitted (and written there)."""
     if stored is not None and stored[0].exists() and stored[1].exists():
         try:
             with np.load(stored[1], allow_pickle=False) as z:
@@ -618,6 +663,13 @@ def _run_method(method: str, ds, train, test: int, params: ModelParams, seed: in
     key = {"method": method, "train": list(train), "test": int(test), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.npz"
+    with _computing(path if use_cache else None):  # one process computes it, the others wait, then read it
+        return _result_entry(method, ds, train, test, params, seed, use_cache, key, path)
+
+
+def _result_entry(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, use_cache: bool,
+                  key: dict, path: Path) -> RunResult:
+    """:func:`_run_method`'s plain run, read from its cache file ``path`` or computed and written there."""
     if use_cache and path.exists():
         try:
             return _load_result(path)
@@ -630,9 +682,10 @@ def _run_method(method: str, ds, train, test: int, params: ModelParams, seed: in
                      "code": code_hash(method, readout=False)}
         stem = f"{method}-{model_key['code'][:CODE_PREFIX]}-{digest(model_key, 20)}"
         stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
-    slow = method_of(method).family == "hierarchical" and not (stored and stored[0].exists() and stored[1].exists())
     res = _fit_predict(method, ds, train, test, params, seed, stored)
-    if slow:  # the one step that takes long enough (tens of seconds) to announce
+    # the one step that takes long enough (tens of seconds) to announce: a network fitted here (not
+    # read from the cache, nor fitted by another process while this one waited for it)
+    if method_of(method).family == "hierarchical" and res.model is not None:
         from sfaloc.progress import note
 
         note(f"trained {method} on condition(s) {list(train)} in {res.seconds:.0f} s (test: {test})")
@@ -654,11 +707,18 @@ def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams
     no test); a warm rerun reads it instead of scoring the grid again. A file that cannot be read
     as a choice is chosen again and replaced.
     """
-    from sfaloc.localization.selection import choose
-
     key = {"choice": method, "train": list(train), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-choice-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.json"
+    with _computing(path if use_cache else None):
+        return _choice_entry(method, ds, train, test, params, seed, profile, use_cache, path)
+
+
+def _choice_entry(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, profile: str,
+                  use_cache: bool, path: Path) -> dict:
+    """:func:`_cached_choice`'s choice, read from ``path`` or made and written there."""
+    from sfaloc.localization.selection import choose
+
     if use_cache and path.exists():
         try:
             choice = json.loads(path.read_text())
