@@ -91,7 +91,7 @@ def _chain_notebooks(*targets: str) -> list[str]:
 def test_the_chain_starts_the_longest_notebooks_first_and_runs_06s_readers_after_it():
     """Two notebooks run at a time: the long ones first (09 the year, then 06), so that the last
     to finish are short; 10 and 11 read 06's networks from the cache, so neither runs beside it
-    (each would train them again) and asking for either one runs 06 first."""
+    (each would wait there for the entries 06 computes, holding a slot) and asking for either one runs 06 first."""
     order = _chain_notebooks("reproduce")
     assert order[:2] == ["09", "06"] and order[-1] == "00", order
     assert sorted(order) == sorted(nb.name[:2] for nb in NOTEBOOK_FILES)
