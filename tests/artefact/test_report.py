@@ -144,6 +144,9 @@ def test_timing_claim_needs_both_ratios_above_ten_and_says_it_is_x86():
     cid, verdict, evidence = timing_claim(t)
     assert (cid, verdict) == ("C5", C5_X86) and "ARM" in verdict
     assert "0.84 m vs 0.85 m" in evidence
+    # the ratios in words: "x86" (an 86-fold time) would read as the processor
+    assert "90 times the Fourier model's training time and 80 times its execution time per frame" in evidence
+    assert timing_claim(dict(t, train_ratio=86.0))[2].count("x86") == 1  # the machine's, not the ratio
     assert timing_claim(dict(t, train_ratio=5.0))[1] == "not supported"
 
 

@@ -215,7 +215,9 @@ def timing_claim(t: dict | None) -> tuple[str, str, str]:
     ratio_train = t.get("train_ratio")
     per_frame = t.get("fourier_per_frame_ms")
     ok = ratio_exec is not None and ratio_exec > 10 and ratio_train is not None and ratio_train > 10
-    ev = (f"hierarchical / Fourier: training x{ratio_train:.0f}, execution per frame x{ratio_exec:.0f}; "
+    # "N times", not "xN": "x86" would read as the processor
+    ev = (f"the hierarchical model takes {ratio_train:.0f} times the Fourier model's training time and "
+          f"{ratio_exec:.0f} times its execution time per frame; "
           f"Fourier localization {per_frame:.3f} ms per frame on this x86 machine "
           "(no ARM board here: the ratio, not the absolute time, is what carries over)")
     agree = t.get("fourier_agreement")
