@@ -56,11 +56,12 @@ def exercise_rows(notebooks: list[Path] | None = None) -> list[str]:
 
 def time_rows(profile: str = "quick", build: Path | None = None) -> list[str] | None:
     """The guide's run-time table from the step records of ``profile`` (notebook, wall time,
-    peak memory, the CPU); None when no notebook of it has a record yet."""
+    peak memory, the CPU); None while a notebook of ``notebooks/`` has no record yet (a chain
+    such as ``make quick`` records them all; one notebook run alone would leave a table of one row)."""
     from sfaloc.artefact.steps import read_records
 
     records = {k: v for k, v in read_records(profile, build).items() if re.match(r"\d\d-", k)}
-    if not records:
+    if not records or {p.stem for p in NOTEBOOKS.glob("[0-9][0-9]-*.ipynb")} - set(records):
         return None
     rows = [f"| notebook | run time on the {profile} profile | peak memory |", "|---|---|---|"]
     for name, r in sorted(records.items()):
