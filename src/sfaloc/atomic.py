@@ -255,10 +255,10 @@ def exclusive_lock(path: str | os.PathLike, wait: bool = False, on_wait=None) ->
             if not wait:
                 os.close(fd)
                 raise Busy(path, holder) from None
-            if on_wait is not None and not told:
-                told = True
-                on_wait(holder)
             try:
+                if on_wait is not None and not told:
+                    told = True
+                    on_wait(holder)
                 fcntl.flock(fd, fcntl.LOCK_EX)  # Ctrl-C still interrupts the wait
             except BaseException:
                 os.close(fd)
@@ -275,7 +275,7 @@ def exclusive_lock(path: str | os.PathLike, wait: bool = False, on_wait=None) ->
         os.close(fd)
     try:
         os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)  # at the start, whatever was read before
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)  # at the start: a waiter has read from this fd
         yield path
     finally:
         path.unlink(missing_ok=True)  # before the unlock, see above
