@@ -94,6 +94,10 @@ def test_the_chain_starts_the_longest_notebooks_first_and_runs_06s_readers_after
     (each would wait there for the entries 06 computes, holding a slot) and asking for either one runs 06 first."""
     order = _chain_notebooks("reproduce")
     assert order[:2] == ["09", "06"] and order[-1] == "00", order
+    # 07 times the models: after every other notebook, so that none runs beside it
+    assert order[-2] == "07", order
+    timing = _chain_notebooks("build/paper/" + next(nb.name for nb in NOTEBOOK_FILES if nb.name.startswith("07")))
+    assert sorted(timing) == sorted(o for o in order if o != "00") and timing[-1] == "07", timing
     assert sorted(order) == sorted(nb.name[:2] for nb in NOTEBOOK_FILES)
     for reader in ("10", "11"):
         alone = _chain_notebooks("build/paper/" + next(nb.name for nb in NOTEBOOK_FILES if nb.name.startswith(reader)))
