@@ -86,3 +86,15 @@ def test_the_readmes_runtime_sentence_is_the_measured_chain(tmp_path, monkeypatc
     text = evaluation.runtime_sentence(steps.read_records("paper"))
     assert text.startswith("Its last run took 45 min on ") and "15 min of it the dataset step" in text
     assert "2.9 GB" in text
+    # a later run that found the dataset rendered: its time does not hold the earlier render's
+    import os
+    import time
+
+    long_ago = time.time() - 3 * 3600
+    os.utime(steps.steps_dir("paper") / "dataset.json", (long_ago, long_ago))
+    steps.write_record("paper", "chain", 960.0, 3000.0)
+    text = evaluation.runtime_sentence(steps.read_records("paper"))
+    assert text.startswith("Its last run took 16 min on ") and "the dataset already rendered" in text
+    assert "of it the dataset step" not in text
+    assert "the dataset was already rendered (in 15.0 min, by an earlier run)" in evaluation.whole_run(
+        steps.read_records("paper"))

@@ -167,6 +167,14 @@ def artifact_rows(figures: Path, records: dict, claims_md: str, abs_tol: float =
     return lines
 
 
+def _in_the_run(chain: dict, step: dict) -> bool:
+    """Whether ``step`` ended after ``chain`` began (their ``ended_s``, :func:`sfaloc.artefact.steps.read_records`;
+    a record without one counts as part of the run): a dataset rendered by an earlier run is not."""
+    if "ended_s" not in chain or "ended_s" not in step:
+        return True
+    return step["ended_s"] >= chain["ended_s"] - chain["wall_s"] - 2.0  # 2 s: file times' granularity
+
+
 def whole_run(records: dict) -> str:
     """One line: the measured wall time and peak memory of the whole chain (its ``chain`` record,
     start to end, the notebooks two at a time), its dataset step, and the CPU."""
@@ -174,8 +182,12 @@ def whole_run(records: dict) -> str:
     if chain is None:
         return "`make reproduce` has not been measured here (`build/paper/steps/chain.json` is missing)."
     cpus = sorted({str(r.get("cpu")) for r in records.values()})
-    render = (f"; its dataset step {data['wall_s'] / 60:.1f} min (a dataset already rendered and checked takes seconds)"
-              if data else "")
+    if data and _in_the_run(chain, data):
+        render = f"; its dataset step {data['wall_s'] / 60:.1f} min (a dataset already rendered and checked takes seconds)"
+    elif data:
+        render = f"; the dataset was already rendered (in {data['wall_s'] / 60:.1f} min, by an earlier run)"
+    else:
+        render = ""
     return (f"Measured in the last `make reproduce` on {' and '.join(cpus)}: {chain['wall_s'] / 60:.0f} min from start "
             f"to end, peak memory of one step {chain['peak_memory_mb'] / 1024:.1f} GB{render}.")
 
@@ -187,7 +199,10 @@ def runtime_sentence(records: dict) -> str:
     if chain is None:
         return ""
     cpu = chain.get("cpu") or "this machine"
-    render = f", {data['wall_s'] / 60:.0f} min of it the dataset step" if data and data["wall_s"] >= 60 else ""
+    if data and not _in_the_run(chain, data):
+        render = ", the dataset already rendered"  # by an earlier run: not part of this one's time
+    else:
+        render = f", {data['wall_s'] / 60:.0f} min of it the dataset step" if data and data["wall_s"] >= 60 else ""
     return (f"Its last run took {chain['wall_s'] / 60:.0f} min on {cpu}{render}, at most "
             f"{chain['peak_memory_mb'] / 1024:.1f} GB of memory per step (`build/paper/steps/`).")
 

@@ -50,8 +50,9 @@ def write_record(profile: str, step: str, wall_s: float, peak_mb: float, build: 
 
 
 def read_records(profile: str, build: Path | None = None) -> dict[str, dict]:
-    """The records of ``profile``'s finished steps, ``{step: record}``; a file that is not a
-    record (damaged, or of another shape) is left out."""
+    """The records of ``profile``'s finished steps, ``{step: record}``, each with ``ended_s``, when
+    its file was written (seconds since the epoch): a step that ended before the chain began was
+    not part of its last run. A file that is not a record (damaged, or of another shape) is left out."""
     out = {}
     for path in sorted(steps_dir(profile, build).glob("*.json")):
         try:
@@ -60,7 +61,7 @@ def read_records(profile: str, build: Path | None = None) -> dict[str, dict]:
             continue
         if isinstance(rec, dict) and isinstance(rec.get("wall_s"), (int, float)) \
                 and isinstance(rec.get("peak_memory_mb"), (int, float)):
-            out[path.stem] = rec
+            out[path.stem] = {**rec, "ended_s": path.stat().st_mtime}
     return out
 
 
