@@ -117,10 +117,11 @@ DATASET_ARGS ?=
 # whose own prerequisite is still running when make reaches it after all the others, so 08 stands
 # between: by the time a slot frees after it, 06 is done. What it buys is small (docs/performance.md).
 # make test orders its notebooks for pytest-xdist instead (NB_HALF1, NB_HALF2 below).
-# 07, which times the models, comes last and alone (below).
+# 07, which times the models, comes after all the others (NB_UNTIMED) and alone (below).
 CHAIN_FIRST := 09-year.ipynb 06-incremental.ipynb 08-dataset-seeds.ipynb 10-readout.ipynb 11-harder-tests.ipynb \
   05-hierarchical.ipynb
-CHAIN_ORDER := $(CHAIN_FIRST) $(filter-out 00-overview.ipynb 07-timing.ipynb $(CHAIN_FIRST),$(NB_NAMES)) 07-timing.ipynb
+NB_UNTIMED := $(filter-out 00-overview.ipynb 07-timing.ipynb,$(NB_NAMES))
+CHAIN_ORDER := $(CHAIN_FIRST) $(filter-out $(CHAIN_FIRST),$(NB_UNTIMED)) 07-timing.ipynb
 define PROFILE_RULES
 # The dataset: rendered (or resumed) by the CLI, which reads the dataset's name and spec from the
 # profile and leaves a complete, current dataset alone; the stamp records that it was checked. A
@@ -153,7 +154,7 @@ build/$(1)/10-readout.ipynb: build/$(1)/06-incremental.ipynb
 build/$(1)/11-harder-tests.ipynb: build/$(1)/06-incremental.ipynb
 # Notebook 07 times both models with one and with two threads: after every other notebook, so that
 # none shares the cores while it measures (beside one, its two-thread times were up to 3x longer).
-build/$(1)/07-timing.ipynb: $(addprefix build/$(1)/,$(filter-out 00-overview.ipynb 07-timing.ipynb,$(NB_NAMES)))
+build/$(1)/07-timing.ipynb: $(addprefix build/$(1)/,$(NB_UNTIMED))
 
 build/$(1)/report/index.html: $(addprefix build/$(1)/,$(NB_NAMES)) $(SRC)
 	@echo "[step] report ($(1))"

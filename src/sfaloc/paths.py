@@ -25,6 +25,11 @@ _PROFILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 _DATASET_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
+def notebook_files() -> list[Path]:
+    """The numbered notebooks, ``notebooks/NN-<name>.ipynb``, in their order."""
+    return sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb"))
+
+
 def profiles() -> list[str]:
     """The parameter profiles: one per ``params/<name>.yaml`` (``quick`` and ``paper`` are ours;
     a user adds one by copying a file there)."""

@@ -355,6 +355,8 @@ def test_inputs_are_made_per_recording_when_a_run_first_needs_them(world, monkey
 # the test answers to argv[4]; argv[5]: the readout.
 TWO_RUNS = """
 import os, sys, time
+from pathlib import Path
+
 import sfaloc
 import numpy as np
 from sfaloc.localization import experiment
@@ -368,7 +370,7 @@ def noted(model, chunks):
     time.sleep(float(sys.argv[3]))
     return real(model, chunks)
 experiment._fit_quietly = noted
-path = __import__("pathlib").Path(sys.argv[1])
+path = Path(sys.argv[1])
 ds = load_dataset(path.name, root=path.parent, check=False)
 params = experiment.ModelParams(linear_dim=6, n_rows=4, readout=sys.argv[5], select=False)
 res = experiment.run_method("fourier-position", ds, (0, 1), 2, params=params, profile="quick")

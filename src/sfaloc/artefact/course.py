@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from sfaloc.paths import NOTEBOOKS
+from sfaloc.paths import notebook_files
 
 #: where an exercise of each kind fits in a course (the guide states this rule once)
 SETTING = {"derive": "lecture", "predict, then run": "lab", "read the results": "homework"}
@@ -46,7 +46,7 @@ def exercise_rows(notebooks: list[Path] | None = None) -> list[str]:
     from sfaloc.artefact.runbook import read_notebook
 
     rows = ["| notebook | # | kind | fits | answers | the question begins |", "|---|---|---|---|---|---|"]
-    for path in notebooks or sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb")):
+    for path in notebooks or notebook_files():
         for e in exercises(read_notebook(path)):
             q = e["question"].replace("|", "\\|")
             rows.append(f"| {path.stem} | {e['k']} | {e['kind']} | {SETTING.get(e['kind'], '-')} | "
@@ -61,7 +61,7 @@ def time_rows(profile: str = "quick", build: Path | None = None) -> list[str] | 
     from sfaloc.artefact.steps import read_records
 
     records = {k: v for k, v in read_records(profile, build).items() if re.match(r"\d\d-", k)}
-    if not records or {p.stem for p in NOTEBOOKS.glob("[0-9][0-9]-*.ipynb")} - set(records):
+    if not records or {p.stem for p in notebook_files()} - set(records):
         return None
     rows = [f"| notebook | run time on the {profile} profile | peak memory |", "|---|---|---|"]
     for name, r in sorted(records.items()):

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from sfaloc import atomic
 from sfaloc.artefact.exercise import HIDDEN_BEGIN, strip_hidden
-from sfaloc.paths import BUILD, NOTEBOOKS, shown
+from sfaloc.paths import BUILD, notebook_files, shown
 
 PROMPT = "# Exercise: write your solution here; the next cell checks it.\n"
 _ANSWER = re.compile(r"^([A-Za-z_]\w*)\s*=(?!=)", re.MULTILINE)
@@ -152,7 +152,7 @@ def write_student_copies(out_dir: Path) -> list[Path]:
 
     out_dir = atomic.check_target(out_dir, "--out", folder=True)
     copies = [(out_dir / src.name, nbformat.writes(student_copy(read_notebook(src))))
-              for src in sorted(NOTEBOOKS.glob("[0-9][0-9]-*.ipynb"))]
+              for src in notebook_files()]
     made = atomic.make_dirs(out_dir)
     try:
         atomic.sweep_stale(out_dir)

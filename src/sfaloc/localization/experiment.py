@@ -433,32 +433,27 @@ def _model_outputs(kind: str, params: ModelParams, seed: int, chunks, test_x, st
     that an outputs file always has its model).
     """
     with _computing(stored[1] if stored is not None else None):
-        return _model_entry(kind, params, seed, chunks, test_x, stored)
-
-
-def _model_entry(kind: str, params: ModelParams, seed: int, chunks, test_x, stored):
-    """:func:`_model_outputs`' answer, read from the cache files ``stored`` or fitted (and written there)."""
-    if stored is not None and stored[0].exists() and stored[1].exists():
-        try:
-            with np.load(stored[1], allow_pickle=False) as z:
-                out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]),
-                       [str(u) for u in z["underdetermined"]])
-            return (None, str(stored[0])) + out
-        except DAMAGED as err:
-            discard_damaged(stored[1], err)  # fit again
-    t0 = time.perf_counter()
-    model, underdetermined = _fit_quietly(make_model(kind, params, seed), chunks)
-    seconds = time.perf_counter() - t0
-    delta = np.asarray(model.delta_)
-    train_out = np.concatenate([model.transform(c) for c in chunks])
-    test_out = model.transform(test_x)
-    model_path = None
-    if stored is not None:
-        model.save(stored[0])
-        atomic.write_npz(stored[1], delta=delta, train_outputs=train_out, test_outputs=test_out,
-                         seconds=np.array(seconds), underdetermined=np.array(underdetermined, dtype=str))
-        model_path = str(stored[0])
-    return model, model_path, delta, train_out, test_out, seconds, underdetermined
+        if stored is not None and stored[0].exists() and stored[1].exists():
+            try:
+                with np.load(stored[1], allow_pickle=False) as z:
+                    out = (z["delta"], z["train_outputs"], z["test_outputs"], float(z["seconds"]),
+                           [str(u) for u in z["underdetermined"]])
+                return (None, str(stored[0])) + out
+            except DAMAGED as err:
+                discard_damaged(stored[1], err)  # fit again
+        t0 = time.perf_counter()
+        model, underdetermined = _fit_quietly(make_model(kind, params, seed), chunks)
+        seconds = time.perf_counter() - t0
+        delta = np.asarray(model.delta_)
+        train_out = np.concatenate([model.transform(c) for c in chunks])
+        test_out = model.transform(test_x)
+        model_path = None
+        if stored is not None:
+            model.save(stored[0])
+            atomic.write_npz(stored[1], delta=delta, train_outputs=train_out, test_outputs=test_out,
+                             seconds=np.array(seconds), underdetermined=np.array(underdetermined, dtype=str))
+            model_path = str(stored[0])
+        return model, model_path, delta, train_out, test_out, seconds, underdetermined
 
 
 def _fit_quietly(model, chunks):
@@ -664,39 +659,33 @@ def _run_method(method: str, ds, train, test: int, params: ModelParams, seed: in
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.npz"
     with _computing(path if use_cache else None):  # one process computes it, the others wait, then read it
-        return _result_entry(method, ds, train, test, params, seed, use_cache, key, path)
+        if use_cache and path.exists():
+            try:
+                return _load_result(path)
+            except DAMAGED as err:
+                discard_damaged(path, err)  # recompute
+        stored = None
+        if use_cache and method_of(method).is_sfa:
+            # the model and its outputs, shared by every readout of it (see _model_outputs)
+            no_readout = {"readout": None, "readout_options": None, "select": None}
+            model_key = {**key, "params": {**params.to_dict(), **no_readout}, "code": code_hash(method, readout=False)}
+            stem = f"{method}-{model_key['code'][:CODE_PREFIX]}-{digest(model_key, 20)}"
+            stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
+        res = _fit_predict(method, ds, train, test, params, seed, stored)
+        # the one step that takes long enough (tens of seconds) to announce: a network fitted here (not
+        # read from the cache, nor fitted by another process while this one waited for it)
+        if method_of(method).family == "hierarchical" and res.model is not None:
+            from sfaloc.progress import note
 
-
-def _result_entry(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, use_cache: bool,
-                  key: dict, path: Path) -> RunResult:
-    """:func:`_run_method`'s plain run, read from its cache file ``path`` or computed and written there."""
-    if use_cache and path.exists():
-        try:
-            return _load_result(path)
-        except DAMAGED as err:
-            discard_damaged(path, err)  # recompute
-    stored = None
-    if use_cache and method_of(method).is_sfa:
-        # the model and its outputs, shared by every readout of it (see _model_outputs)
-        model_key = {**key, "params": {**params.to_dict(), "readout": None, "readout_options": None, "select": None},
-                     "code": code_hash(method, readout=False)}
-        stem = f"{method}-{model_key['code'][:CODE_PREFIX]}-{digest(model_key, 20)}"
-        stored = (path.with_name(stem + ".model.npz"), path.with_name(stem + ".outputs.npz"))
-    res = _fit_predict(method, ds, train, test, params, seed, stored)
-    # the one step that takes long enough (tens of seconds) to announce: a network fitted here (not
-    # read from the cache, nor fitted by another process while this one waited for it)
-    if method_of(method).family == "hierarchical" and res.model is not None:
-        from sfaloc.progress import note
-
-        note(f"trained {method} on condition(s) {list(train)} in {res.seconds:.0f} s (test: {test})")
-    if use_cache:
-        arrays = {k: getattr(res, k) for k in _ARRAYS}
-        meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
-                "key": key}
-        if res.model_path is not None:
-            meta["model_path"] = Path(res.model_path).name
-        atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
-    return res
+            note(f"trained {method} on condition(s) {list(train)} in {res.seconds:.0f} s (test: {test})")
+        if use_cache:
+            arrays = {k: getattr(res, k) for k in _ARRAYS}
+            meta = {"method": method, "train": list(train), "test": test, "seconds": res.seconds, "extra": res.extra,
+                    "key": key}
+            if res.model_path is not None:
+                meta["model_path"] = Path(res.model_path).name
+            atomic.write_npz(path, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
+        return res
 
 
 def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, profile: str,
@@ -707,30 +696,24 @@ def _cached_choice(method: str, ds, train: tuple, test: int, params: ModelParams
     no test); a warm rerun reads it instead of scoring the grid again. A file that cannot be read
     as a choice is chosen again and replaced.
     """
+    from sfaloc.localization.selection import choose
+
     key = {"choice": method, "train": list(train), "params": params.to_dict(), "seed": seed,
            "dataset": dataset_checksum(ds), "code": code_hash(method), "numerics": configuration_key()}
     path = cache_dir(profile) / f"{method}-choice-{key['code'][:CODE_PREFIX]}-{digest(key, 20)}.json"
     with _computing(path if use_cache else None):
-        return _choice_entry(method, ds, train, test, params, seed, profile, use_cache, path)
-
-
-def _choice_entry(method: str, ds, train: tuple, test: int, params: ModelParams, seed: int, profile: str,
-                  use_cache: bool, path: Path) -> dict:
-    """:func:`_cached_choice`'s choice, read from ``path`` or made and written there."""
-    from sfaloc.localization.selection import choose
-
-    if use_cache and path.exists():
-        try:
-            choice = json.loads(path.read_text())
-            if isinstance(choice, dict) and isinstance(choice.get("chosen"), dict):
-                return choice
-        except DAMAGED as err:
-            discard_damaged(path, err)  # choose again
-    choice = choose(method, ds, train, params, run_method, validation_errors, seed, profile, test, use_cache)
-    if use_cache:
-        atomic.write_json(path, choice)
-        choice = json.loads(path.read_text())  # one form whether read or made (tuples as lists)
-    return choice
+        if use_cache and path.exists():
+            try:
+                choice = json.loads(path.read_text())
+                if isinstance(choice, dict) and isinstance(choice.get("chosen"), dict):
+                    return choice
+            except DAMAGED as err:
+                discard_damaged(path, err)  # choose again
+        choice = choose(method, ds, train, params, run_method, validation_errors, seed, profile, test, use_cache)
+        if use_cache:
+            atomic.write_json(path, choice)
+            choice = json.loads(path.read_text())  # one form whether read or made (tuples as lists)
+        return choice
 
 
 def prune_cache(profiles=None, dry_run: bool = False) -> tuple[int, int]:
