@@ -76,6 +76,31 @@ FIDELITY_TOLERANCE = 0.005
 FOG_GOAL = 1.5  # a fog frame costs at most this many clear frames (issue 29)
 
 
+def _no_worse(a: dict, b: dict) -> dict[str, bool]:
+    """Is each fidelity measure of render ``a`` no worse than ``b``'s (within ``FIDELITY_TOLERANCE``)?
+    The MAD to the reference and the spread of a local change (where both have it) not higher,
+    the heading/place ratio not lower."""
+    tol = FIDELITY_TOLERANCE
+    out = {"MAD": a["mad_to_reference"] <= b["mad_to_reference"] * (1 + tol),
+           "heading/place ratio": a["ratio"] >= b["ratio"] * (1 - tol)}
+    if "spread" in a and "spread" in b:
+        out["spread"] = a["spread"] <= b["spread"] * (1 + tol)
+    return out
+
+
+def _today(render: dict) -> dict | None:
+    """bench_render's row of today's frame (None: a JSON without candidates)."""
+    return next((t for t in render.get("candidates") or [] if t["candidate"].startswith("today")), None)
+
+
+def _previous_kept(render: dict | None) -> dict[str, bool] | None:
+    """Today's frame's fidelity measures against the renderer before today's, measure by measure
+    (:func:`_no_worse`); None where the render JSON has no such row."""
+    today = None if render is None else _today(render)
+    previous = None if render is None else next((t for t in render.get("candidates") or [] if t.get("previous")), None)
+    return None if today is None or previous is None else _no_worse(today, previous)
+
+
 def frame_rows(render: dict) -> list[str]:
     """Rows of bench_render's breakdown of a paper frame, its candidates for a faster one (none
     when the JSON has no breakdown: ``--no-candidates``), the previous renderer measured the same
@@ -94,16 +119,8 @@ def frame_rows(render: dict) -> list[str]:
             f"(now; the same pixels) | {single:.2f} vs {block:.2f} s/frame (x{speed:.2f}); of a block's frame: scene "
             f"sync + set-up {split['setup_s']:.3f} s, path tracing {split['path_tracing_s']:.3f} s, denoising "
             f"{split['denoising_s']:.3f} s, PNG round trip {split['png_round_trip_s']:.4f} s | — |"]
-    today = next((t for t in trials if t["candidate"].startswith("today")), None)
+    today = _today(render)
     tol = FIDELITY_TOLERANCE
-
-    def no_worse(a: dict, b: dict) -> dict[str, bool]:  # is each measure of a no worse than b's?
-        out = {"MAD": a["mad_to_reference"] <= b["mad_to_reference"] * (1 + tol),
-               "heading/place ratio": a["ratio"] >= b["ratio"] * (1 - tol)}
-        if "spread" in a and "spread" in b:
-            out["spread"] = a["spread"] <= b["spread"] * (1 + tol)
-        return out
-
     for t in trials:
         if t is today:
             continue
@@ -112,12 +129,12 @@ def frame_rows(render: dict) -> list[str]:
         measures = (f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
                     f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread}")
         if t.get("previous"):  # bench_render's row of the renderer before today's
-            kept = no_worse(today, t)
+            kept = _no_worse(today, t)
             verdict = ", ".join(f"{k} {'kept' if ok else '**worse**'}" for k, ok in kept.items())
             rows.append(f"| today's frame against {t['candidate']} | today x{1 / t['speed_vs_today']:.2f} faster; "
                         f"{measures} | today's fidelity within {100 * tol:.1f} %: {verdict} |")
             continue
-        kept = all(no_worse(t, today).values())
+        kept = all(_no_worse(t, today).values())
         rows.append(f"| candidate for a faster frame: {t['candidate']} | x{t['speed_vs_today']:.2f} vs today's block; "
                     f"{measures} | fidelity kept (within {100 * tol:.1f} %): {'yes' if kept else '**no**'} |")
     w = render.get("weather")
@@ -129,19 +146,29 @@ def frame_rows(render: dict) -> list[str]:
     return rows
 
 
-def step_rows(step: dict) -> list[str]:
+def step_rows(step: dict, render: dict | None = None) -> list[str]:
     """The row of bench_dataset_step: the dataset step's seconds per view, the baseline revision's
-    code against this tree's (or HEAD with the JSON's ``patch`` applied), alternately in one run;
-    the goal is 1.5x."""
+    code against this tree's (or HEAD with the JSON's ``patch`` applied), alternately in one run.
+    The goal is 1.5x at equal fidelity: the speed from this JSON, the fidelity from ``render``
+    (bench_render's JSON: today's frame against the renderer before today's, every measure kept).
+    Without that row the goal is not called met: its fidelity half was not measured."""
     base = statistics.median(r["baseline_s_per_view"] for r in step["rounds"])
     this = statistics.median(r["this_tree_s_per_view"] for r in step["rounds"])
     pairs = len(step["rounds"])
+    goal, fast = ">= 1.5x faster at equal fidelity", step["speed_vs_baseline"] >= 1.5
+    kept = _previous_kept(render)
+    if not fast or (kept is not None and all(kept.values())):
+        verdict = _met(fast, goal)
+    elif kept is None:
+        verdict = f"{goal}: **not met** (fast enough; the fidelity not measured: make bench's render part)"
+    else:
+        worse = ", ".join(k for k, ok in kept.items() if not ok)
+        verdict = f"{goal}: **not met** (fast enough; {worse} worse than the renderer before today's: its row)"
     ours = f"{step['head']} + {step['patch']}" if step.get("patch") else f"this tree ({step['head']})"
     return [f"| the frame as the dataset step renders it (s/view, everything included; {step['conditions']} recordings x "
             f"{step['poses']} views at the paper profile's settings): the code of {step['baseline']} vs {ours}, "
             f"alternately, {pairs} pair{'s' if pairs > 1 else ''} in one run | "
-            f"{base:.3f} vs {this:.3f} s/view (x{step['speed_vs_baseline']:.2f}) | "
-            f"{_met(step['speed_vs_baseline'] >= 1.5, '>= 1.5x faster at equal fidelity')} |"]
+            f"{base:.3f} vs {this:.3f} s/view (x{step['speed_vs_baseline']:.2f}) | {verdict} |"]
 
 
 def cluster_rows(cluster: dict) -> list[str]:
@@ -181,7 +208,7 @@ def performance_rows(render: dict, sfa: dict, timing: dict, paper_spp: int, clus
     rows.append(f"| rendering, paper profile (300 x 300, {paper_spp} spp, {render['threads']} threads) | "
                 f"{paper:.2f} s/frame ({1 / paper:.2f} frames/s) | {_met(paper <= 1.0, '<= 1 s/frame')} |")
     if step is not None:
-        rows += step_rows(step)
+        rows += step_rows(step, render)
     rows += frame_rows(render)
     if cluster is not None:
         rows += cluster_rows(cluster)

@@ -112,7 +112,14 @@ def test_the_frame_and_the_cluster_rows_judge_their_goals_from_the_numbers():
     (step_row,) = update_readme.step_rows(step)
     assert "2 recordings x 279 views" in step_row and "the code of 097d479" in step_row and "3 pairs" in step_row
     assert "0.350 vs 0.310 s/view (x1.13)" in step_row and ">= 1.5x faster at equal fidelity: **not met**" in step_row
-    assert ": met" in update_readme.step_rows({**step, "speed_vs_baseline": 1.6})[0]
+    # fast enough is half the goal: the fidelity comes from the render JSON's previous-renderer row
+    fast = {**step, "speed_vs_baseline": 1.6}
+    assert "equal fidelity: **not met** (fast enough; the fidelity not measured" in update_readme.step_rows(fast)[0]
+    assert "equal fidelity: **not met** (fast enough; spread worse than the renderer before today's" in \
+        update_readme.step_rows(fast, render)[0]  # today's spread 0.06 against version 3's 0.05
+    kept = {**render, "candidates": [today, {**previous, "spread": 0.07}]}
+    assert update_readme.step_rows(fast, kept)[0].endswith("equal fidelity: met |")
+    assert "equal fidelity: **not met** |" in update_readme.step_rows(step, kept)[0]  # x1.13: too slow
     assert "vs abc1234 + renderer-v3.patch," in update_readme.step_rows({**step, "patch": "renderer-v3.patch"})[0]
     rows = update_readme.performance_rows(*inputs(), paper_spp=4, step=step)
     assert row(rows, "the frame as the dataset step renders it") == step_row
