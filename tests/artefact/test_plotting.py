@@ -286,8 +286,17 @@ def test_timing_bars_and_world_views(rng):
     fig = plotting.timing_bars(runs)
     assert len(fig.axes) == 2 and len(fig.axes[0].patches) == 4 * 4 and len(fig.axes[1].patches) == 4
     assert fig.axes[1].get_title() == "training on 200 images"
-    # every bar's lowest stage is above the log axis' bottom, so it is seen
-    assert fig.axes[0].get_ylim()[0] < min(1e3 * runs[t][m]["stages"]["unwrap"] for t in runs for m in ("fourier", "hierarchical"))
+    # side by side, not stacked (on a log axis a stacked segment's height is not its share): every
+    # bar stands on the axis and is as tall as its stage's time
+    stages = [1e3 * runs[t][m]["stages"][k] for k in ("unwrap", "features", "sfa", "regression")
+              for t in runs for m in ("fourier", "hierarchical")]
+    bars = fig.axes[0].patches
+    assert all(b.get_y() == 0 for b in bars)
+    assert [b.get_height() for b in bars] == pytest.approx(stages)
+    # every stage is above the log axis' bottom, so it is seen; a line marks each frame's total
+    assert fig.axes[0].get_ylim()[0] < min(stages)
+    (total,) = fig.axes[0].collections
+    assert total.get_label() == "total per frame" and len(total.get_segments()) == 4
     _done(fig)
     fig = plotting.world_views({1: np.zeros((8, 8, 3), np.uint8), 2: np.ones((8, 8, 3), np.uint8)})
     assert [a.get_title() for a in fig.axes] == ["seed 1", "seed 2"]

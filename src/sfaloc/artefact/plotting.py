@@ -788,26 +788,38 @@ def error_maps(results: Mapping[tuple, object], methods: Sequence[str], n: int, 
 
 
 def timing_bars(runs: Mapping[int, dict]) -> "plt.Figure":
-    """Computation time of both models (notebook 07): per-frame time by stage (stacked, log scale)
-    and training time, one bar per model and thread count. ``runs``: thread count -> the dict
-    :func:`sfaloc.localization.timing.measure_in_subprocess` returns (``runs[t][model]["stages"][stage]`` in s
-    per frame, ``runs[t][model]["train_s"]`` in s, ``runs[t]["n_train_images"]``)."""
+    """Computation time of both models (notebook 07): per-frame time of each stage and training
+    time, one group of bars per model and thread count, log scale. ``runs``: thread count -> the
+    dict :func:`sfaloc.localization.timing.measure_in_subprocess` returns
+    (``runs[t][model]["stages"][stage]`` in s per frame, ``runs[t][model]["train_s"]`` in s,
+    ``runs[t]["n_train_images"]``).
+
+    The stages stand side by side, not stacked: on a log axis a stacked segment's height is not
+    its share of the bar (the hierarchical model's unwrap, 1 % of its frame, would look like a
+    fifth of it). A black line over each group marks its frame's total."""
     threads = list(runs)
     models = ("fourier", "hierarchical")
+    stages = ("unwrap", "features", "sfa", "regression")
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
-    labels = [f"{m}\n{t} thr." for t in threads for m in models]
-    bottom = np.zeros(len(labels))
-    for k in ("unwrap", "features", "sfa", "regression"):
-        vals = np.array([1e3 * runs[t][m]["stages"][k] for t in threads for m in models])
-        axes[0].bar(labels, vals, bottom=bottom, label=k)
-        bottom += vals
-    first = np.array([1e3 * runs[t][m]["stages"]["unwrap"] for t in threads for m in models])
-    axes[0].set(yscale="log", ylabel="time per frame [ms]", title="localizing one image, by stage")
-    # a log axis starts above zero: below the shortest first segment, or the stage at the bottom
-    # of a bar (the unwrap, most of the Fourier path's time) would lie under the axis, unseen
-    axes[0].set_ylim(bottom=0.3 * first[first > 0].min() if (first > 0).any() else None)
-    axes[0].legend(fontsize=7)
-    axes[1].bar(labels, [runs[t][m]["train_s"] for t in threads for m in models], color="C5")
+    groups = [(t, m) for t in threads for m in models]
+    labels = [f"{m}\n{t} thr." for t, m in groups]
+    x = np.arange(len(groups))
+    width = 0.8 / len(stages)
+    for i, k in enumerate(stages):
+        vals = np.array([1e3 * runs[t][m]["stages"][k] for t, m in groups])
+        axes[0].bar(x + (i - (len(stages) - 1) / 2) * width, vals, width, label=k, color=f"C{i}")
+    totals = np.array([1e3 * runs[t][m]["stages"]["total"] for t, m in groups])
+    axes[0].hlines(totals, x - 0.45, x + 0.45, colors="k", linewidth=1.2, label="total per frame")
+    every = np.array([1e3 * runs[t][m]["stages"][k] for t, m in groups for k in stages])
+    axes[0].set(yscale="log", ylabel="time per frame [ms]", title="localizing one image, each stage")
+    # a log axis starts above zero: below the shortest stage, or its bar would lie under the axis,
+    # unseen; and it ends two decades over the longest frame, room for the key above the bars
+    positive = (every > 0).any() and (totals > 0).any()
+    axes[0].set_ylim(bottom=0.3 * every[every > 0].min() if positive else None,
+                     top=100 * totals.max() if positive else None)
+    axes[0].set_xticks(x, labels)
+    axes[0].legend(fontsize=7, ncol=3, loc="upper left")
+    axes[1].bar(labels, [runs[t][m]["train_s"] for t, m in groups], color="C5")
     axes[1].set(yscale="log", ylabel="training time [s]", title=f"training on {runs[threads[0]]['n_train_images']} images")
     fig.tight_layout()
     return fig
