@@ -115,7 +115,7 @@ DATASET_ARGS ?=
 # 09 ~850 s, 06 ~600, 11 ~400, 10 ~350, 08 ~350, 05 ~55, 07 ~40, the rest under 20 s), so that the
 # last to finish are short ones. 10 and 11 wait for 06 (below), and GNU make runs a prerequisite
 # whose own prerequisite is still running when make reaches it after all the others, so 08 stands
-# between: by the time a slot frees after it, 06 is done. What it buys is small (docs/performance.md).
+# between: by the time a slot frees after it, 06 is done. What it buys is small (docs/measurements.md).
 # make test orders its notebooks for pytest-xdist instead (NB_HALF1, NB_HALF2 below).
 # 07, which times the models, comes after all the others (NB_UNTIMED) and alone (below).
 CHAIN_FIRST := 09-year.ipynb 06-incremental.ipynb 08-dataset-seeds.ipynb 10-readout.ipynb 11-harder-tests.ipynb \
