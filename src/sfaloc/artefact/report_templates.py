@@ -91,8 +91,11 @@ table { border-collapse: collapse; margin: 0.6em 0 1em; font-size: 0.92em; }
 th, td { border: 1px solid #d0d7de; padding: 5px 9px; vertical-align: top; text-align: left; }
 th { background: #f6f8fa; }
 tr:nth-child(even) td { background: #fbfcfd; }
-table.claims td:first-child { width: 32%; }
-table.claims td:nth-child(2) { white-space: nowrap; }
+table.claims { width: 100%; }
+table.claims td:first-child { width: 26%; }
+/* the verdict wraps: kept on one line, C5's "supported on x86 only (no ARM board measured)"
+   took a third of the table's width from the evidence */
+table.claims td:nth-child(2) { width: 15%; }
 figure { margin: 1.2em 0 2em; }
 figure img { max-width: 100%; max-height: 640px; width: auto; height: auto; border: 1px solid #eaeef2; }
 figcaption { color: #424a53; font-size: 0.92em; margin-top: 0.3em; }
