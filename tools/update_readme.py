@@ -96,8 +96,8 @@ def _today(render: dict) -> dict | None:
 def _previous_kept(render: dict | None) -> dict[str, bool] | None:
     """Today's frame's fidelity measures against the renderer before today's, measure by measure
     (:func:`_no_worse`); None where the render JSON has no such row."""
-    today = None if render is None else _today(render)
-    previous = None if render is None else next((t for t in render.get("candidates") or [] if t.get("previous")), None)
+    trials = (render or {}).get("candidates") or []
+    today, previous = _today(render or {}), next((t for t in trials if t.get("previous")), None)
     return None if today is None or previous is None else _no_worse(today, previous)
 
 
@@ -129,7 +129,7 @@ def frame_rows(render: dict) -> list[str]:
         measures = (f"MAD to the 64-spp reference {t['mad_to_reference']:.3f} (today {today['mad_to_reference']:.3f}), "
                     f"heading/place ratio {t['ratio']:.2f} ({today['ratio']:.2f}){spread}")
         if t.get("previous"):  # bench_render's row of the renderer before today's
-            kept = _no_worse(today, t)
+            kept = _previous_kept(render)  # the judgement the dataset step's row reads too
             verdict = ", ".join(f"{k} {'kept' if ok else '**worse**'}" for k, ok in kept.items())
             rows.append(f"| today's frame against {t['candidate']} | today x{1 / t['speed_vs_today']:.2f} faster; "
                         f"{measures} | today's fidelity within {100 * tol:.1f} %: {verdict} |")
