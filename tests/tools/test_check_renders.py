@@ -20,9 +20,20 @@ def tool():
     return load_tool("check_renders")
 
 
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """The tiny dataset, rendered once for the module (a render is most of a test's time here)."""
+    root = tmp_path_factory.mktemp("rendered")
+    generate_dataset("tiny", TINY, root=root, show_progress=False)
+    return root
+
+
 @pytest.fixture()
-def data(tmp_path):
-    generate_dataset("tiny", TINY, root=tmp_path, show_progress=False)
+def data(rendered, tmp_path):
+    """A data folder of the test's own that holds a copy of the rendered dataset, for it to change."""
+    import shutil
+
+    shutil.copytree(rendered / "tiny", tmp_path / "tiny")
     return tmp_path
 
 
