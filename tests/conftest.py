@@ -29,7 +29,7 @@ def rng(request) -> np.random.Generator:
 # tests of the store render their own.
 
 
-def _rendered_once(tmp_path_factory, name: str, spec):
+def rendered_once(tmp_path_factory, name: str, spec):
     """The dataset ``name`` of ``spec`` (a DatasetSpec), made once per test run: with several
     pytest-xdist workers (`make test`'s TEST_JOBS) the first to ask makes it in the run's shared
     temporary folder while the others wait on a lock, then all read the same files (the dataset
@@ -64,7 +64,7 @@ def world(tmp_path_factory):
     """The session's rendered dataset (:class:`sfaloc.world.dataset.Dataset`): the quick world."""
     from sfaloc.world.dataset.spec import profile_spec
 
-    return _rendered_once(tmp_path_factory, *profile_spec("quick"))
+    return rendered_once(tmp_path_factory, *profile_spec("quick"))
 
 
 @pytest.fixture(scope="session")
@@ -73,7 +73,7 @@ def year_world(tmp_path_factory):
     visit its own path along the loop (lateral deviation 0.3 m) with drifting wheel odometry."""
     from sfaloc.world.dataset.spec import profile_spec
 
-    return _rendered_once(tmp_path_factory, *profile_spec("quick", "quick-year"))
+    return rendered_once(tmp_path_factory, *profile_spec("quick", "quick-year"))
 
 
 # The small world that a render on a Dask cluster, and a render resumed after a signal, must equal
@@ -89,7 +89,7 @@ def small_world(tmp_path_factory):
     shared by the tests: read it, or copy it to change it."""
     from sfaloc.world.dataset import DatasetSpec
 
-    return _rendered_once(tmp_path_factory, "small", DatasetSpec(**SESSION_SMALL))
+    return rendered_once(tmp_path_factory, "small", DatasetSpec(**SESSION_SMALL))
 
 
 # Fixtures that render: a test that uses one needs Blender (`make test-fast` leaves it out).

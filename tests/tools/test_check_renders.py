@@ -1,13 +1,14 @@
 """tools/check_renders.py: a dataset re-rendered by the code that made it is byte-identical; a
 changed pixel, another renderer version and bad input are each reported as such."""
 import json
-from pathlib import Path
+import shutil
 
 import pytest
 
 from sfaloc import atomic
-from sfaloc.world.dataset import DatasetSpec, generate_dataset
+from sfaloc.world.dataset import DatasetSpec
 from sfaloc.world.dataset.store import read_png, write_png
+from conftest import rendered_once  # tests/conftest.py: a dataset made once per test run
 from tools_loader import load_tool  # tests/tools_loader.py
 
 pytestmark = [pytest.mark.slow, pytest.mark.blender]
@@ -20,20 +21,18 @@ def tool():
     return load_tool("check_renders")
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def rendered(tmp_path_factory):
-    """The tiny dataset, rendered once for the module (a render is most of a test's time here)."""
-    root = tmp_path_factory.mktemp("rendered")
-    generate_dataset("tiny", TINY, root=root, show_progress=False)
-    return root
+    """The tiny dataset's folder, rendered once per test run and shared by the pytest-xdist
+    workers (tests/conftest.py's mechanism for the session's worlds): a render is most of a test's
+    time here. Read it; :func:`data` gives a test a copy to change."""
+    return rendered_once(tmp_path_factory, "tiny", TINY).path
 
 
 @pytest.fixture()
 def data(rendered, tmp_path):
     """A data folder of the test's own that holds a copy of the rendered dataset, for it to change."""
-    import shutil
-
-    shutil.copytree(rendered / "tiny", tmp_path / "tiny")
+    shutil.copytree(rendered, tmp_path / "tiny")
     return tmp_path
 
 
