@@ -183,6 +183,24 @@ def test_bad_input_is_refused_before_anything_is_made(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["94-x.ipynb", "afile", "params"]
 
 
+def test_a_bad_profile_or_out_is_refused_before_the_notebook_libraries_load(tmp_path):
+    """The command line's refusals of a mistyped profile or --out come before nbformat and papermill
+    are imported (most of a refused command's time): in a fresh interpreter, neither is loaded."""
+    import subprocess
+    import sys
+
+    nb = _notebook(tmp_path / "93-x.ipynb", "pass")
+    probe = ("import sys\nfrom pathlib import Path\nfrom sfaloc.artefact import runbook\n"
+             "for profile, out in [('nope', 'o/x.ipynb'), ('quick', 'o/x.txt'), ('quick', sys.argv[1])]:\n"
+             "    try:\n        runbook.check_run(Path(sys.argv[1]), profile, Path(out).resolve())\n"
+             "    except ValueError as err:\n        print('refused:', err)\n"
+             "print('loaded:', sorted(m for m in ('nbformat', 'papermill') if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", probe, str(nb)], capture_output=True, text=True, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("refused:") == 3 and "unknown profile 'nope'" in done.stdout, done.stdout
+    assert done.stdout.splitlines()[-1] == "loaded: []", done.stdout
+
+
 def test_a_run_sweeps_temporaries_of_killed_runs(tmp_path, monkeypatch):
     import subprocess
     import sys

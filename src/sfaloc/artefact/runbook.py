@@ -156,12 +156,13 @@ def profile_parameters(notebook: str, profile: str) -> dict:
 
 
 def check_run(notebook: Path, profile: str, out: Path) -> dict:
-    """Everything :func:`run` checks before it runs: the notebook (readable, a notebook, with a
-    ``parameters`` cell), the profile (known, valid, its section declared by the notebook) and
-    ``out`` (an ``.ipynb`` path that can be written, not the notebook itself). Returns the
-    parameters; raises ValueError naming the culprit."""
-    read_notebook(notebook)
-    params = notebook_parameters(notebook, profile)
+    """Everything :func:`run` checks before it runs: the profile (known, valid), ``out`` (an
+    ``.ipynb`` path that can be written, not the notebook itself), the notebook (readable, a
+    notebook, with a ``parameters`` cell) and the profile's section for it (declared by the
+    notebook). Returns the parameters; raises ValueError naming the culprit."""
+    # The cheap checks first: the notebook's validation takes nbformat and its parameters papermill,
+    # whose imports (~0.2 and ~0.4 s here) would otherwise be most of what a refused command takes.
+    notebook_section(profile, notebook.stem)
     atomic.check_target(out, "--out")
     if out.suffix != ".ipynb":
         raise ValueError(f"--out {shown(out)} does not end in .ipynb; the executed notebook is a notebook "
@@ -169,7 +170,8 @@ def check_run(notebook: Path, profile: str, out: Path) -> dict:
     if out == notebook:
         raise ValueError(f"--out {shown(out)} is the notebook itself; notebooks stay without outputs, "
                          f"write the executed copy elsewhere (e.g. build/{profile}/{notebook.name})")
-    return params
+    read_notebook(notebook)
+    return notebook_parameters(notebook, profile)
 
 
 @contextlib.contextmanager
@@ -239,8 +241,7 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     notebook = Path(notebook).resolve()
     out = Path(out).resolve()
     params = check_run(notebook, profile, out)
-    # after the checks: a notebook refused before its parameters are read needs no papermill (~0.4 s)
-    import papermill
+    import papermill  # imported by the checks' last one (the notebook's parameters), not before
     from papermill.exceptions import PapermillExecutionError
 
     made = atomic.make_dirs(out.parent)
