@@ -39,6 +39,19 @@ def test_a_year_visits_every_season_in_order_within_working_hours():
             assert w.utcoffset() == dt.timedelta(hours=1)
 
 
+@pytest.mark.parametrize("site", [SITE, year.Site(latitude=60.2, longitude=24.9, timezone="Europe/Helsinki"),
+                                  year.Site(latitude=-33.9, longitude=18.4, timezone="Africa/Johannesburg")])
+def test_the_working_window_is_the_earliest_and_latest_step_of_sun_above_the_limit(site):
+    """The window a visit's time is drawn in equals its definition: of every 5-minute step of the
+    working hours, the earliest and the latest at which the sun is above the limit (each from the
+    sun's elevation at the step, as sun_position gives it)."""
+    tz = ZoneInfo(site.timezone)
+    steps = np.arange(year.WORK_HOURS[0], year.WORK_HOURS[1] + 1e-9, 1 / 12)
+    for day in (dt.date(2019, 1, 5), dt.date(2019, 3, 31), dt.date(2019, 6, 21), dt.date(2019, 11, 20)):
+        ok = [h for h in steps if sun_position(year._at(day, h, tz), site)[0] >= year.MIN_SUN_ELEVATION_DEG]
+        assert year._working_window(day, site) == (min(ok), max(ok)), (site, day)
+
+
 def test_seeded_and_each_visit_independent_of_the_others():
     a, b = draw_year(12, seed=3), draw_year(12, seed=3)
     assert a == b

@@ -147,10 +147,15 @@ class Visit:
 def sun_position(when: dt.datetime, site: Site = SITE) -> tuple[float, float]:
     """(elevation, azimuth) of the sun in degrees at the time-zone-aware ``when``: elevation above
     the horizon (refraction included), azimuth clockwise from north (``astral.sun``)."""
+    return sun_elevation(when, site), float(azimuth(site.observer(), when))
+
+
+def sun_elevation(when: dt.datetime, site: Site = SITE) -> float:
+    """The sun's elevation of :func:`sun_position` alone (degrees above the horizon, refraction
+    included): half its cost, where the azimuth is not needed."""
     if when.tzinfo is None:
         raise ValueError(f"give a time-zone-aware time, got {when!r}")
-    o = site.observer()
-    return float(elevation(o, when)), float(azimuth(o, when))
+    return float(elevation(site.observer(), when))
 
 
 #: ``Condition.season_colour`` through the year, (day of the year, value) keyframes: fresh green
@@ -219,14 +224,17 @@ def _working_window(day: dt.date, site: Site) -> tuple[float, float]:
     """Local hours within WORK_HOURS when the sun is above MIN_SUN_ELEVATION_DEG on ``day``;
     ValueError when there are none (a polar winter day: the mower cannot work)."""
     tz = ZoneInfo(site.timezone)
-    # search the start/end of the working window in 5-minute steps (the sun changes slowly)
+    # search the start/end of the working window in 5-minute steps (the sun changes slowly): the
+    # first step from each end where the sun is high enough, which are the earliest and the latest
+    # of all such steps, without the sun's position at the steps between (a few instead of 121)
     hours = np.arange(WORK_HOURS[0], WORK_HOURS[1] + 1e-9, 1 / 12)
-    ok = [h for h in hours if sun_position(_at(day, h, tz), site)[0] >= MIN_SUN_ELEVATION_DEG]
-    if not ok:
+    high = (lambda h: sun_elevation(_at(day, h, tz), site) >= MIN_SUN_ELEVATION_DEG)
+    first = next((h for h in hours if high(h)), None)
+    if first is None:
         raise ValueError(f"on {day.isoformat()} at latitude {site.latitude:g} the sun stays below "
                          f"{MIN_SUN_ELEVATION_DEG:g} deg through the working hours {WORK_HOURS[0]:g}-{WORK_HOURS[1]:g} "
                          f"({site.timezone} time), so no visit can be drawn; choose a site nearer the equator")
-    return float(min(ok)), float(max(ok))
+    return float(first), float(next(h for h in hours[::-1] if high(h)))
 
 
 def _at(day: dt.date, hour: float, tz: ZoneInfo) -> dt.datetime:
