@@ -22,6 +22,8 @@ Which profiles exist and whether a name is one: :func:`sfaloc.paths.profiles`,
 
 from __future__ import annotations
 
+import copy
+import functools
 import re
 
 import yaml
@@ -48,7 +50,7 @@ def load_profile(profile: str) -> dict:
     paths.check_profile(profile)
     path = paths.PARAMS / f"{profile}.yaml"
     try:
-        data = yaml.safe_load(path.read_text())
+        data = copy.deepcopy(_parse(path.read_text()))  # a copy: a caller may change what it is given
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
@@ -105,6 +107,13 @@ def load_profile(profile: str) -> dict:
     if len(set(names)) != len(names):
         raise _fail(profile, f"a dataset name is used twice: {', '.join(names)}")
     return data
+
+
+@functools.lru_cache(maxsize=16)
+def _parse(text: str):
+    """``text`` parsed as YAML, once per process for each text: a process reads its profile many
+    times (the runbook, a notebook's every step), and PyYAML takes ~10 ms for one here."""
+    return yaml.safe_load(text)
 
 
 def _dataset_name(profile: str, name, where: str) -> str:

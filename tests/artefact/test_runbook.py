@@ -67,6 +67,24 @@ def test_any_params_file_is_a_profile(tmp_path, monkeypatch):
         paths.check_profile("../etc")  # a profile name is a plain file name
 
 
+def test_a_profile_read_again_is_the_file_as_it_is_now_and_not_what_a_caller_changed(tmp_path, monkeypatch):
+    """load_profile parses a file's text once per process; what a caller does to the dict it got,
+    and an edit of the file, both show in the next read as they would without that."""
+    from sfaloc import paths
+    from sfaloc.profiles import load_profile
+
+    params = _profile_folder(tmp_path)
+    monkeypatch.setattr(paths, "PARAMS", params)
+    first = load_profile("mine")
+    first["dataset"]["name"] = "changed"
+    assert load_profile("mine") == {"dataset": {"name": "tiny"}}
+    (params / "mine.yaml").write_text("dataset:\n  name: other\n  n_poses: 7\n")
+    assert load_profile("mine") == {"dataset": {"name": "other", "n_poses": 7}}
+    (params / "mine.yaml").write_text("dataset: [\n")
+    with pytest.raises(ValueError, match="not valid YAML"):
+        load_profile("mine")
+
+
 def test_the_profile_parameter_is_the_file_name(tmp_path, monkeypatch):
     import pytest
 
