@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from sfaloc.world.scene import AREA_HALF, KINDS, SHED_CLEARANCE, Scene, SceneObject, _rect_gap, make_scene
+from sfaloc.world.scene import AREA_HALF, KINDS, SHED_CLEARANCE, Scene, SceneObject, _rect_gap, _surely_apart, make_scene
 
 
 def test_deterministic_for_a_seed():
@@ -101,6 +101,22 @@ def test_the_shed_stands_clear_of_hedges_wall_and_fence():
                 assert not _overlap(shed, o), (seed, o.name)
                 assert _rect_gap(shed, o) >= SHED_CLEARANCE - 1e-9, (seed, o.name)
         assert {"bin0", "bin1"} <= {o.name for o in s.objects}, seed
+
+
+def test_footprints_called_surely_apart_are_apart_and_far_ones_are_called_so(rng):
+    """The shortcut before the exact gap: never 'apart' for footprints the exact gap puts within
+    the distance, and 'apart' for those whose centres are far off (else it would save nothing)."""
+    said = 0
+    for _ in range(3000):
+        a, b = (SceneObject(n, "box", (*rng.uniform(-12, 12, 2), 0.0), (*rng.uniform(0.1, 9, 2), 1.0),
+                            float(rng.uniform(0, math.pi))) for n in "ab")
+        gap = float(rng.uniform(0, 2))
+        if _surely_apart(a, b, gap):
+            said += 1
+            assert _rect_gap(a, b) > gap, (a, b, gap)
+    assert said > 300
+    far = SceneObject("c", "box", (30.0, 0.0, 0.0), (2.0, 2.0, 1.0))
+    assert _surely_apart(SceneObject("d", "box", (0.0, 0.0, 0.0), (2.0, 2.0, 1.0)), far, 0.5)
 
 
 @pytest.mark.parametrize("b, gap", [

@@ -252,6 +252,14 @@ def _rect_gap(a: SceneObject, b: SceneObject) -> float:
     return min(min(_rect_distance(b, x, y) for x, y in ca), min(_rect_distance(a, x, y) for x, y in cb))
 
 
+def _surely_apart(a: SceneObject, b: SceneObject, gap: float) -> bool:
+    """True when the footprints of ``a`` and ``b`` are certainly more than ``gap`` (m) apart: their
+    centres' distance less both half diagonals (a lower bound of :func:`_rect_gap`) exceeds it by a
+    margin far above rounding. False says nothing: the exact gap decides."""
+    apart = math.hypot(a.position[0] - b.position[0], a.position[1] - b.position[1])
+    return apart - 0.5 * (math.hypot(a.size[0], a.size[1]) + math.hypot(b.size[0], b.size[1])) >= gap + 1e-9
+
+
 def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()) -> bool:
     """True if ``new`` keeps ``TRANSIENT_GAP`` from every non-flat object's footprint (plus
     ``MOVE_CLEARANCE`` from movable ones), except those named in ``skip``, and stays off the
@@ -268,10 +276,18 @@ def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()
     if min(x0, y0) < -GROUND_HALF + 1.0 or max(x1, y1) > GROUND_HALF - 1.0:
         return False
     circles = _footprint_circles(new)  # once, not once per neighbour
+    nx, ny = new.position[0], new.position[1]
+    reach = max(math.hypot(cx - nx, cy - ny) + r for cx, cy, r in circles)
     for o in objs:
         if o.height <= FLAT_HEIGHT or o.name in skip:
             continue
         gap = TRANSIENT_GAP + (MOVE_CLEARANCE if o.movable else 0.0)
+        # Far off: a point's distance to o's rectangle is at least its distance to o's centre less
+        # the half diagonal, so no circle can come within the gap (the margin, far above rounding,
+        # leaves every near case to the exact test below: the same answer, without its cost).
+        far = math.hypot(nx - o.position[0], ny - o.position[1]) - 0.5 * math.hypot(o.size[0], o.size[1]) - reach
+        if far >= gap + 1e-9:
+            continue
         if any(_rect_distance(o, cx, cy) < r + gap for cx, cy, r in circles):
             return False
     return True
@@ -348,7 +364,8 @@ def make_scene(seed: int = 0) -> Scene:
     while True:
         shed = SceneObject("shed", "shed", (d * math.cos(ca), d * math.sin(ca), 0.0), (2.6, 2.0, 2.4),
                            shed_yaw, (0.25, 0.35, 0.22), "wood", params={"roof_colour": [0.15, 0.15, 0.15]})
-        if d >= SHED_MAX_DIST or all(_rect_gap(shed, o) >= SHED_CLEARANCE for o in fixed):
+        if d >= SHED_MAX_DIST or all(_surely_apart(shed, o, SHED_CLEARANCE) or _rect_gap(shed, o) >= SHED_CLEARANCE
+                                     for o in fixed):
             break
         d += SHED_STEP
     add(shed, 2.2)
