@@ -102,6 +102,10 @@ def test_readme_section_parsing():
 
 def test_split_row_keeps_escaped_bars():
     assert compare_results.split_row(r"| a \|x\| | 2 |") == ["a |x|", "2"]
+    # a backslash right before a bar makes it literal, whatever stands before the backslash
+    assert compare_results.split_row(r"| a\\| b |  | c \|") == ["a\\| b", "", "c |"]
+    assert compare_results.split_row(r"|\|\||") == ["||"]
+    assert compare_results.split_row("x | y") == ["x", "y"] and compare_results.split_row("") == [""]
 
 
 def test_agree(setup, capsys):

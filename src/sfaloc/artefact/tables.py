@@ -54,20 +54,11 @@ def split_row(line: str) -> list[str]:
         s = s[1:]
     if s.endswith("|") and not s.endswith("\\|"):
         s = s[:-1]
-    cells, cur, i = [], [], 0
-    while i < len(s):
-        if s[i] == "\\" and i + 1 < len(s) and s[i + 1] == "|":
-            cur.append("|")
-            i += 2
-            continue
-        if s[i] == "|":
-            cells.append("".join(cur).strip())
-            cur = []
-        else:
-            cur.append(s[i])
-        i += 1
-    cells.append("".join(cur).strip())
-    return cells
+    # a bar splits unless a backslash stands right before it (then the pair is one literal bar)
+    return [c.replace("\\|", "|").strip() for c in _UNESCAPED_BAR.split(s)]
+
+
+_UNESCAPED_BAR = re.compile(r"(?<!\\)\|")
 
 
 def _is_separator(cells: list[str]) -> bool:
