@@ -228,7 +228,10 @@ def _working_window(day: dt.date, site: Site) -> tuple[float, float]:
     # first step from each end where the sun is high enough, which are the earliest and the latest
     # of all such steps, without the sun's position at the steps between (a few instead of 121)
     hours = np.arange(WORK_HOURS[0], WORK_HOURS[1] + 1e-9, 1 / 12)
-    high = (lambda h: sun_elevation(_at(day, h, tz), site) >= MIN_SUN_ELEVATION_DEG)
+
+    def high(h: float) -> bool:
+        return sun_elevation(_at(day, h, tz), site) >= MIN_SUN_ELEVATION_DEG
+
     first = next((h for h in hours if high(h)), None)
     if first is None:
         raise ValueError(f"on {day.isoformat()} at latitude {site.latitude:g} the sun stays below "
