@@ -279,10 +279,10 @@ test-fast: $(VENV_STAMP)  ## unit tests that need no Blender render
 NB_HALF1 := 06-incremental.ipynb 10-readout.ipynb 08-dataset-seeds.ipynb 03-reordering.ipynb 04-fourier.ipynb
 NB_HALF2 := 09-year.ipynb 05-hierarchical.ipynb 07-timing.ipynb 11-harder-tests.ipynb 02-sfa.ipynb 01-dataset.ipynb
 NB_ORDER := $(NB_HALF1) $(NB_HALF2) $(filter-out 00-overview.ipynb $(NB_HALF1) $(NB_HALF2),$(NB_NAMES))
-# tests/nbmake_kernel_retry.py: a kernel that dies as it starts (a port another process took
+# sfaloc.artefact.kernels: a kernel that dies as it starts (a port another process took
 # meanwhile) is started once more; a failing cell is never rerun.
 NBMAKE = $(VPY) -m pytest --nbmake --nbmake-kernel=python3 --nbmake-timeout=1200 --overwrite -p no:cacheprovider \
-  -p tests.nbmake_kernel_retry $(XDIST)
+  -p sfaloc.artefact.kernels $(XDIST)
 # The quick world is rendered first, as in the chain (build/quick/dataset.stamp): the notebooks
 # that run side by side would otherwise each find it missing and start to render it at once.
 test-notebooks: $(VENV_STAMP) build/quick/dataset.stamp

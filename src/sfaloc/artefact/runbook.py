@@ -244,6 +244,10 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     import papermill  # imported by the checks' last one (the notebook's parameters), not before
     from papermill.exceptions import PapermillExecutionError
 
+    from sfaloc.artefact import kernels
+
+    kernels.install()  # a kernel that dies as it starts (a port taken meanwhile) is started again
+
     made = atomic.make_dirs(out.parent)
     atomic.sweep_stale(out.parent)  # temporaries of runs killed outright
     # The page keeps what the notebook prints; the console gets its progress (sfaloc.progress.note),
