@@ -252,12 +252,15 @@ def _rect_gap(a: SceneObject, b: SceneObject) -> float:
     return min(min(_rect_distance(b, x, y) for x, y in ca), min(_rect_distance(a, x, y) for x, y in cb))
 
 
-def _surely_apart(a: SceneObject, b: SceneObject, gap: float) -> bool:
-    """True when the footprints of ``a`` and ``b`` are certainly more than ``gap`` (m) apart: their
-    centres' distance less both half diagonals (a lower bound of :func:`_rect_gap`) exceeds it by a
-    margin far above rounding. False says nothing: the exact gap decides."""
+def _surely_apart(a: SceneObject, b: SceneObject, gap: float, reach: float | None = None) -> bool:
+    """True when everything within ``reach`` (m; default: ``a``'s half diagonal, so all of its
+    footprint) of ``a``'s centre is certainly more than ``gap`` (m) from ``b``'s footprint: the
+    centres' distance less ``reach`` and ``b``'s half diagonal (a lower bound of every such
+    distance) exceeds it by a margin far above rounding. False says nothing: the exact test decides."""
+    if reach is None:
+        reach = 0.5 * math.hypot(a.size[0], a.size[1])
     apart = math.hypot(a.position[0] - b.position[0], a.position[1] - b.position[1])
-    return apart - 0.5 * (math.hypot(a.size[0], a.size[1]) + math.hypot(b.size[0], b.size[1])) >= gap + 1e-9
+    return apart - reach - 0.5 * math.hypot(b.size[0], b.size[1]) >= gap + 1e-9
 
 
 def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()) -> bool:
@@ -276,17 +279,13 @@ def _clear(objs: list[SceneObject], new: SceneObject, skip: tuple[str, ...] = ()
     if min(x0, y0) < -GROUND_HALF + 1.0 or max(x1, y1) > GROUND_HALF - 1.0:
         return False
     circles = _footprint_circles(new)  # once, not once per neighbour
-    nx, ny = new.position[0], new.position[1]
-    reach = max(math.hypot(cx - nx, cy - ny) + r for cx, cy, r in circles)
+    # how far the circles reach from new's centre: an object beyond that and the gap is skipped
+    reach = max(math.hypot(cx - new.position[0], cy - new.position[1]) + r for cx, cy, r in circles)
     for o in objs:
         if o.height <= FLAT_HEIGHT or o.name in skip:
             continue
         gap = TRANSIENT_GAP + (MOVE_CLEARANCE if o.movable else 0.0)
-        # Far off: a point's distance to o's rectangle is at least its distance to o's centre less
-        # the half diagonal, so no circle can come within the gap (the margin, far above rounding,
-        # leaves every near case to the exact test below: the same answer, without its cost).
-        far = math.hypot(nx - o.position[0], ny - o.position[1]) - 0.5 * math.hypot(o.size[0], o.size[1]) - reach
-        if far >= gap + 1e-9:
+        if _surely_apart(new, o, gap, reach):  # far off: the same answer as the exact test, without its cost
             continue
         if any(_rect_distance(o, cx, cy) < r + gap for cx, cy, r in circles):
             return False
