@@ -241,7 +241,7 @@ def run(notebook: Path, profile: str, out: Path) -> int:
     notebook = Path(notebook).resolve()
     out = Path(out).resolve()
     params = check_run(notebook, profile, out)
-    import papermill  # imported by the checks' last one (the notebook's parameters), not before
+    import papermill  # loaded already by check_run's last check (the notebook's parameters)
     from papermill.exceptions import PapermillExecutionError
 
     from sfaloc.artefact import kernels
