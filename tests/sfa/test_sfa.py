@@ -6,6 +6,7 @@ import pytest
 import scipy.linalg
 
 from sfaloc.sfa import LinearSFA, QuadraticSFA, TwoStepSFA, quadratic_expansion
+from sfaloc.sfa.expansion import SMALL_ROWS
 
 
 def _abscorr(a, b):
@@ -157,6 +158,23 @@ def test_single_input_column():
 def test_quadratic_expansion_columns():
     x = np.array([[1.0, 2.0, 3.0]])
     np.testing.assert_array_equal(quadratic_expansion(x), [[1, 2, 3, 1, 2, 3, 4, 6, 9]])
+
+
+@pytest.mark.parametrize("rows", [1, SMALL_ROWS, SMALL_ROWS + 1, 300])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_quadratic_expansion_is_each_product_exactly_in_either_path(rng, rows, dtype):
+    # few rows take one gathered product, more go monomial by monomial through a transposed
+    # scratch: both must give each x_i x_j as the one multiplication it is, bit for bit, in
+    # MDP's order, also from a strided input and into a caller's buffer
+    x = rng.standard_normal((rows, 14)).astype(dtype)[:, ::2]  # (rows, 7), not contiguous
+    i, j = np.triu_indices(7)
+    want = np.concatenate([x, x[:, i] * x[:, j]], axis=1)
+    got = quadratic_expansion(x)
+    assert got.dtype == dtype and got.shape == (rows, 7 + 28)
+    np.testing.assert_array_equal(got, want)
+    buf = np.full((rows, 35), np.nan, dtype=dtype)
+    assert quadratic_expansion(x, out=buf) is buf
+    np.testing.assert_array_equal(buf, want)
 
 
 def test_two_step_shapes(rng):

@@ -6,6 +6,13 @@ import functools
 import numpy as np
 
 
+#: Up to this many rows the expansion is one gathered product, above it d products through a
+#: transposed scratch: the faster of the two here for 8-20 columns, each about twice as fast as
+#: the row-major loop they replace (100 and 2 511 rows). Either way each monomial is one
+#: multiplication, so the bits do not depend on the path.
+SMALL_ROWS = 256
+
+
 def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """All monomials of degree 1 and 2 of the columns of ``x``, in MDP's order.
 
@@ -20,9 +27,9 @@ def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndar
     dt = np.float32 if x.dtype == np.float32 else np.float64
     x = x.astype(dt, copy=False)
     t, d = x.shape
-    if t <= 64:
-        # Few rows (e.g. one image on the robot): one gathered product beats d small ones
-        # (``take`` gathers faster than fancy indexing for these sizes).
+    if t <= SMALL_ROWS:
+        # Few rows (one image on the robot, a network's patch sequence of one recording): one
+        # gathered product beats d small ones (``take`` gathers faster than fancy indexing here).
         i, j = _triu_pairs(d)
         pairs = x.take(i, axis=1) * x.take(j, axis=1)
         if out is None:
@@ -32,12 +39,18 @@ def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndar
         return out
     if out is None:
         out = np.empty((t, d + d * (d + 1) // 2), dtype=dt)
-    out[:, :d] = x
+    # Monomial by monomial in a transposed scratch: x_i x_j of every row is then one contiguous
+    # run of t products, where a row-major loop writes runs of d - i products per row (a few
+    # elements each); one transposing copy puts them in place.
+    xt = np.ascontiguousarray(x.T)
+    cols = np.empty((out.shape[1], t), dtype=dt)
+    cols[:d] = xt
     k = d
     for i in range(d):
         m = d - i
-        np.multiply(x[:, i : i + 1], x[:, i:], out=out[:, k : k + m])
+        np.multiply(xt[i], xt[i:], out=cols[k : k + m])
         k += m
+    out[...] = cols.T
     return out
 
 
