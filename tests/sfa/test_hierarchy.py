@@ -91,31 +91,3 @@ def test_hierarchy_errors(rng):
         h.fit(np.zeros((5, 48, 12)))
     with pytest.raises(ValueError, match="NaN"):
         h.fit(np.full((5, 12, 48), np.nan))
-
-
-def test_the_expansions_kept_from_training_give_the_layers_outputs_bit_for_bit(rng, monkeypatch):
-    """Under the memory bound a layer's output on its training chunks reuses the node's expanded
-    signal of the second pass (no second projection and expansion); the network is the same bits
-    as when every expansion is computed again (the bound at 0, as at the paper's size)."""
-    from sfaloc.sfa import hierarchy
-
-    pan, _ = _tiny_panoramas(rng, n=120)
-    chunks = [pan[:60], pan[60:]]
-    calls = []
-    real = hierarchy._Node._hidden
-    monkeypatch.setattr(hierarchy._Node, "_hidden", lambda self, x: calls.append(len(x)) or real(self, x))
-
-    def fitted(bound):
-        monkeypatch.setattr(hierarchy, "HIDDEN_KEEP_BYTES", bound)
-        calls.clear()
-        h = HierarchicalSFA(TINY, seed=2).fit(chunks, n_rotations=2)
-        return h, len(calls)
-
-    kept, n_kept = fitted(hierarchy.HIDDEN_KEEP_BYTES)
-    again, n_again = fitted(0)
-    positions = sum(r * c for r, c in TINY.grids())
-    assert n_kept == 2 * positions and n_again == 2 * 2 * positions  # 2 chunks; once or twice each
-    for a, b in zip(kept.nodes_, again.nodes_):
-        for sfa in ("sfa1", "sfa2"):
-            assert getattr(a, sfa).weights_.tobytes() == getattr(b, sfa).weights_.tobytes()
-    assert kept.transform(pan).tobytes() == again.transform(pan).tobytes()

@@ -47,15 +47,9 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from sfaloc.sfa.base import SFAModel, prefixed, unprefixed
-from sfaloc.sfa.expansion import expanded_dim, quadratic_expansion
+from sfaloc.sfa.expansion import quadratic_expansion
 from sfaloc.sfa.linear import LinearSFA
 from sfaloc.sfa.solver import DEFAULT_RANK_THRESHOLD
-
-# The most bytes a layer keeps of its node's expanded training signal for its output (see
-# HierarchicalSFA.fit). The first layer's (660 positions x 152 columns, float64) take 0.76 MiB per
-# training frame: about 230 MiB for the quick world's 3 training recordings of 100 frames, 210 MiB
-# for one recording of the paper's 279, 1.9 GiB for nine (over the bound: computed again).
-HIDDEN_KEEP_BYTES = 512 * 2**20
 
 
 @dataclass(frozen=True)
@@ -202,31 +196,22 @@ class _Node:
     def _hidden(self, x):
         return quadratic_expansion(self.sfa1.project(x))
 
-    def fit(self, chunk_iter_factory, keep_hidden: bool = False) -> list[np.ndarray] | None:
-        """``chunk_iter_factory()`` yields the (T, D) chunks; called twice (two passes).
-
-        With ``keep_hidden`` it returns the expanded signal of every chunk, in order and without
-        the noise ((T, E) each, float64): what :meth:`output` needs to give :meth:`transform`'s
-        answer for those chunks without projecting and expanding them again."""
+    def fit(self, chunk_iter_factory) -> None:
+        """``chunk_iter_factory()`` yields the (T, D) chunks; called twice (two passes)."""
         for c in chunk_iter_factory():
             self.sfa1.partial_fit(c)
         self.sfa1.finish_fit()
         rng = np.random.default_rng(self.seed)
-        kept = [] if keep_hidden else None
         for c in chunk_iter_factory():
             h = self._hidden(c)
             e = h
             if self.noise_std > 0:
-                # std * z + h: the same sum, bit for bit, as adding std * z to h in place, and h
-                # stays clean for the layer's output
+                # std * z + h, in the noise's buffer: the same sum, bit for bit, as h + std * z
                 e = rng.standard_normal(h.shape)
                 e *= self.noise_std
                 e += h
             self.sfa2.partial_fit(e)
-            if kept is not None:
-                kept.append(h)
         self.sfa2.finish_fit()
-        return kept
 
     def output(self, hidden: np.ndarray) -> np.ndarray:
         """(T, E) expanded signal (:meth:`_hidden`) -> (T, out_dim) node outputs, clipped."""
@@ -319,22 +304,12 @@ class HierarchicalSFA(SFAModel):
                         yield v[:, i, j].reshape(n, -1)
 
             node = self._make_node(li)
-            # The layer's output on the training chunks needs each patch's expansion again: kept
-            # from the node's second pass when every position is trained on and the copies fit
-            # HIDDEN_KEEP_BYTES, computed again otherwise. The outputs are the same bits either way;
-            # keeping saves about 15 % of a quick network's fit, for its memory.
-            e_dim = expanded_dim(c.hidden_dim)
-            keep = len(pos) == nr * nc and \
-                sum(v.shape[0] for v in views) * len(pos) * e_dim * 8 <= HIDDEN_KEEP_BYTES
-            kept = node.fit(chunk_iter, keep_hidden=keep)
+            # The layer's output on the training chunks projects and expands each patch again:
+            # keeping the second pass's expansions instead (up to 512 MiB of them) saved no time
+            # once the expansion was fast (x0.98-1.06 over 10-16 alternating fits, the same bits)
+            node.fit(chunk_iter)
             self.nodes_.append(node)
-            if keep:
-                per = len(pos)
-                acts = [self._layer_out(node, v, nr, nc, kept[k * per:(k + 1) * per])
-                        for k, v in enumerate(views)]
-                del kept
-            else:
-                acts = [self._layer_out(node, v, nr, nc) for v in views]
+            acts = [self._layer_out(node, v, nr, nc) for v in views]
             self.timings_.append(time.perf_counter() - t0)
             if self.verbose:
                 print(f"layer {li + 1}: grid {nr}x{nc}, node input {views[0][0, 0, 0].size}, "
@@ -345,17 +320,14 @@ class HierarchicalSFA(SFAModel):
         return self
 
     @staticmethod
-    def _layer_out(node: _Node, v: np.ndarray, nr: int, nc: int, hidden=None) -> np.ndarray:
+    def _layer_out(node: _Node, v: np.ndarray, nr: int, nc: int) -> np.ndarray:
         """The node's outputs at every position of the (N, nr, nc, ...) patch view ``v`` ->
-        (N, nr, nc, out_dim) float32; ``hidden``: the positions' expansions, row by row, if kept."""
+        (N, nr, nc, out_dim) float32."""
         n = v.shape[0]
         out = np.empty((n, nr, nc, node.sfa2.weights_.shape[1]), dtype=np.float32)
         for i in range(nr):
             for j in range(nc):
-                if hidden is None:
-                    out[:, i, j] = node.transform(v[:, i, j].reshape(n, -1))
-                else:
-                    out[:, i, j] = node.output(hidden[i * nc + j])
+                out[:, i, j] = node.transform(v[:, i, j].reshape(n, -1))
         return out
 
     def transform(self, panoramas) -> np.ndarray:
