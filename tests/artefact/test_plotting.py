@@ -224,6 +224,10 @@ def test_firing_maps_own_scale_or_shared_scale_with_colour_bar(rng):
     assert len(fig.axes) == 2 * 8 + 1  # two rows of panels and the colour bar
     assert fig.axes[8].get_ylabel() == "rotations 4" and fig.axes[8].get_title() == ""
     assert fig.axes[9].collections[0].get_clim() == (-2.5, 2.5) and fig.axes[-1].get_ylabel() == "output"
+    # the two rows of square panels stand together: the gap between them well under a panel's height
+    fig.canvas.draw()
+    top, bottom = fig.axes[0].get_position(), fig.axes[8].get_position()
+    assert top.y0 - bottom.y1 < 0.5 * top.height, (top, bottom)
     _done(fig)
 
 

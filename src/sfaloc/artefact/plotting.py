@@ -588,15 +588,19 @@ def firing_maps(xy: np.ndarray, outputs, n_outputs: int = 8, ncols: int | None =
 
     Colour scale: ``vlim=None`` gives every panel its own (the output's range); a number gives all
     panels the same -vlim..vlim (SFA outputs have unit variance in training, e.g. 2.5) and adds
-    one colour bar labelled ``colorbar_label``. ``figsize`` defaults to 1.75 x 2.1 inches a panel.
+    one colour bar labelled ``colorbar_label``. ``figsize`` defaults to 1.75 x 2.1 inches a panel
+    (1.75 x 1.6 with the colour bar, whose constrained layout packs the square panels' rows).
     """
     models = [outputs] if isinstance(outputs, np.ndarray) and outputs.ndim == 2 else list(outputs)
     ncols = ncols or n_outputs
     per_model = -(-n_outputs // ncols)
     nrows = len(models) * per_model
     if figsize is None:
-        figsize = (1.75 * ncols, 2.1 * nrows + 0.6)
-    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False)
+        figsize = (1.75 * ncols, (2.1 if vlim is None else 1.6) * nrows + 0.6)
+    # with one colour bar the constrained layout makes room for it beside the panels (tight_layout
+    # would not) and keeps the rows of square panels together, not a panel's height apart
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False,
+                             layout=None if vlim is None else "constrained")
     scale = {} if vlim is None else {"vmin": -vlim, "vmax": vlim}
     for i, out in enumerate(models):
         for j in range(n_outputs):
@@ -613,7 +617,7 @@ def firing_maps(xy: np.ndarray, outputs, n_outputs: int = 8, ncols: int | None =
         fig.suptitle(title, fontsize=9)
     if vlim is None:
         fig.tight_layout()
-    else:  # the colour bar takes room beside the panels (tight_layout would not leave it)
+    else:
         fig.colorbar(sc, ax=axes.ravel().tolist(), label=colorbar_label, shrink=0.8)
     return fig
 
