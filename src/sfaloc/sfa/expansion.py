@@ -27,18 +27,15 @@ def quadratic_expansion(x: np.ndarray, out: np.ndarray | None = None) -> np.ndar
     dt = np.float32 if x.dtype == np.float32 else np.float64
     x = x.astype(dt, copy=False)
     t, d = x.shape
+    if out is None:
+        out = np.empty((t, expanded_dim(d)), dtype=dt)
     if t <= SMALL_ROWS:
         # Few rows (one image on the robot, a network's patch sequence of one recording): one
         # gathered product beats d small ones (``take`` gathers faster than fancy indexing here).
         i, j = _triu_pairs(d)
-        pairs = x.take(i, axis=1) * x.take(j, axis=1)
-        if out is None:
-            return np.concatenate([x, pairs], axis=1)
         out[:, :d] = x
-        out[:, d:] = pairs
+        np.multiply(x.take(i, axis=1), x.take(j, axis=1), out=out[:, d:])
         return out
-    if out is None:
-        out = np.empty((t, d + d * (d + 1) // 2), dtype=dt)
     # Monomial by monomial in a transposed scratch: x_i x_j of every row is then one contiguous
     # run of t products, where a row-major loop writes runs of d - i products per row (a few
     # elements each); one transposing copy puts them in place.

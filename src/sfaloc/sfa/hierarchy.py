@@ -304,9 +304,8 @@ class HierarchicalSFA(SFAModel):
                         yield v[:, i, j].reshape(n, -1)
 
             node = self._make_node(li)
-            # The layer's output on the training chunks projects and expands each patch again:
-            # keeping the second pass's expansions instead (up to 512 MiB of them) saved no time
-            # once the expansion was fast (x0.98-1.06 over 10-16 alternating fits, the same bits)
+            # the layer's output projects and expands each training patch again: keeping the
+            # second pass's expansions would cost up to 512 MiB and save no time (docs/measurements.md)
             node.fit(chunk_iter)
             self.nodes_.append(node)
             acts = [self._layer_out(node, v, nr, nc) for v in views]
